@@ -1,0 +1,189 @@
+"""``tskill``: validate, inspect and (in later versions) run tactile skills.
+
+Every command delegates to one function of :mod:`tactile_dsl`. A user's mistake is printed as
+``path:line:col: location: message`` lines and exits 1, never with a traceback; a bug of ours is
+reported distinctly as an internal error (exit 70) with its traceback.
+"""
+
+from __future__ import annotations
+
+import enum
+import functools
+import json
+import sys
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, ParamSpec, TypeVar
+
+import typer
+from rich.console import Console
+
+from tactile_dsl import __version__
+from tactile_dsl.compiler import CheckResult, check_skill
+from tactile_dsl.describe import policy_to_dict, policy_to_mermaid
+from tactile_dsl.errors import TskillError
+from tactile_dsl.schema import json_schema_text
+
+from .render import policy_tree
+
+EXIT_INVALID = 1
+EXIT_INTERNAL = 70  # EX_SOFTWARE
+
+app = typer.Typer(
+    name="tskill",
+    help="Tactile disassembly skills for the Franka Panda, written as YAML files.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+    add_completion=False,
+)
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="params.NAME=VALUE",
+        help="Override a θ parameter of the skill (repeatable), e.g. --set params.press_force=6.",
+    ),
+]
+
+
+def _console() -> Console:
+    return Console(highlight=False)
+
+
+def guarded(fn: Callable[P, R]) -> Callable[P, R]:
+    """Report user errors without a traceback, and internal errors distinctly."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        try:
+            return fn(*args, **kwargs)
+        except (typer.Exit, typer.Abort, SystemExit, KeyboardInterrupt):
+            raise
+        except TskillError as exc:
+            typer.echo(str(exc), err=True)
+            raise typer.Exit(EXIT_INVALID) from None
+        except Exception:
+            typer.echo(
+                "tskill: internal error (a bug in tskill, not in your skill file); please report "
+                "it with the traceback below:\n" + traceback.format_exc().rstrip(),
+                err=True,
+            )
+            raise typer.Exit(EXIT_INTERNAL) from None
+
+    return wrapper
+
+
+def _print_problems(result: CheckResult) -> None:
+    for problem in result.problems:
+        typer.echo(problem.format())
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"tskill {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version_callback, is_eager=True, help="Show the version and exit."),
+    ] = False,
+) -> None:
+    """Tactile disassembly skills for the Franka Panda, written as YAML files."""
+
+
+@app.command()
+@guarded
+def validate(
+    files: Annotated[list[Path], typer.Argument(help="Skill files to check.", show_default=False)],
+    set_: SetOption = None,
+    strict: Annotated[bool, typer.Option("--strict", help="Count warnings as errors.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print problems only.")] = False,
+) -> None:
+    """Check skill files: syntax, types, references, primitive order and limits.
+
+    Prints every problem as path:line:col: location: message. Exits 0 when all files are valid,
+    1 when any is not.
+    """
+    failed = 0
+    for path in files:
+        result = check_skill(path, set_ or [])
+        _print_problems(result)
+        bad = not result.ok or (strict and bool(result.warnings))
+        failed += bad
+        if not quiet and not bad:
+            warn = f" ({len(result.warnings)} warning{'s' * (len(result.warnings) != 1)})" if result.warnings else ""
+            typer.echo(f"{path}: valid{warn}")
+    if not quiet:
+        if failed:
+            typer.echo(f"{failed} of {len(files)} file{'s' * (len(files) != 1)} invalid")
+        else:
+            typer.echo(f"{len(files)} file{'s' * (len(files) != 1)} valid")
+    if failed:
+        raise typer.Exit(EXIT_INVALID)
+
+
+class ShowFormat(enum.StrEnum):
+    tree = "tree"
+    json = "json"
+    mermaid = "mermaid"
+
+
+@app.command()
+@guarded
+def show(
+    file: Annotated[Path, typer.Argument(help="Skill file.", show_default=False)],
+    format_: Annotated[
+        ShowFormat, typer.Option("--format", "-f", help="tree, json, or mermaid (the state machine).")
+    ] = ShowFormat.tree,
+    set_: SetOption = None,
+) -> None:
+    """Print the compiled policy: primitives, transitions and resolved parameters."""
+    result = check_skill(file, set_ or [])
+    if result.policy is None:
+        _print_problems(result)
+        raise typer.Exit(EXIT_INVALID)
+    for w in result.warnings:
+        typer.echo(w.format(), err=True)
+    if format_ is ShowFormat.json:
+        typer.echo(json.dumps(policy_to_dict(result.policy), indent=2, ensure_ascii=False))
+    elif format_ is ShowFormat.mermaid:
+        typer.echo(policy_to_mermaid(result.policy), nl=False)
+    else:
+        _console().print(policy_tree(result.policy))
+
+
+@app.command()
+@guarded
+def schema(
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Write the JSON Schema to this file.")
+    ] = None,
+) -> None:
+    """Print (or write) the JSON Schema of skill files, for editors."""
+    text = json_schema_text()
+    if output is None:
+        typer.echo(text, nl=False)
+        return
+    try:
+        output.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise TskillError(f"{output}: cannot write: {exc.strerror or exc}") from None
+    typer.echo(f"wrote {output}", err=True)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    sys.exit(app())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,90 @@
+# yaml-language-server: $schema=../schemas/skill.schema.json
+#
+# The lever skill on a heat cost allocator fixed to an inclined surface (the seed's Fig. 7). The
+# primitives are those of lever.yaml, number for number: goals are written in the housing frame,
+# whose pose the backend supplies (as perception would), so only the workpiece changes. The
+# housing frame has its origin on the lid's hinge axis: the hook enters the gap under the lid's
+# front edge and pries it open along an arc about the hinge, in two strokes of the arc.
+skill: lever_inclined
+version: 1.0.0
+description: The lever skill, unchanged, on a heat cost allocator mounted on an inclined surface.
+robot: panda
+
+tool:
+  name: lever_hook
+  tip: [0.0, 0.0, 0.18]           # hook tip in the flange frame [m]
+  mass: 0.25                      # [kg]
+
+task_frame:
+  name: housing
+  description: Origin on the lid's hinge axis, x from the hinge towards the lid's front edge,
+    y along the hinge, z out of the housing.
+
+params:
+  gap_entry: [0.064, 0.0, -0.002]   # hook tip under the front edge [m]
+  arc_mid: [0.061, 0.0, 0.019]      # on the arc about the hinge, lid at about 20 deg [m]
+  arc_end: [0.050, 0.0, 0.039]      # lid at about 40 deg [m]
+  lift_force: 6.0                   # force the hook lifts the lid with [N]
+
+gains:
+  stiffness: {translation: [1500, 1500, 1500], rotation: 50}
+  damping: {ratio: 1.0}
+  force_pid: {kp: 0.3, ki: 3.0}
+  delta_frc: 0.008
+
+primitives:
+  - id: insert
+    kind: establish_contact
+    description: Put the hook into the gap under the lid's front edge.
+    motion:
+      goal:
+        position: $gap_entry
+        orientation: {axis: [1, 0, 0], angle: 3.14159265}   # tool pointing down
+      duration: 3.0
+    transitions:
+      - {when: arrived, position_tolerance: 0.002, orientation_tolerance: 0.05}
+      - {when: force_above, threshold: 3.0}
+
+  - id: pry
+    kind: apply_force
+    description: Break the snap fit, lifting the edge along the arc about the hinge.
+    motion:
+      goal: {position: $arc_mid}
+      duration: 3.0
+    force:
+      wrench: [0, 0, $lift_force, 0, 0, 0]
+      frame: task
+
+  - id: open
+    kind: apply_force
+    description: Carry the lid further open along the arc.
+    motion:
+      goal: {position: $arc_end}
+      duration: 3.0
+    force:
+      wrench: [0, 0, $lift_force, 0, 0, 0]
+      frame: task
+    transitions:
+      - {when: success}
+      - {when: completed}
+
+  - id: withdraw
+    kind: break_contact
+    description: Pull the hook out, away from the housing.
+    motion:
+      offset: {translation: [0.03, 0.0, 0.03], frame: task}
+      duration: 2.0
+
+limits:
+  max_contact_force: 18.0
+  max_tool_speed: 0.1
+  workspace: {min: [-0.05, -0.08, -0.02], max: [0.15, 0.08, 0.3]}
+  timeout: 40.0
+
+success:
+  metric: lid_angle
+  at_least: 0.52                    # about 30 deg [rad]
+
+simulation:
+  scene: lever
+  settings: {inclination_deg: 30.0, snap_torque_nm: 0.2}

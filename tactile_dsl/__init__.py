@@ -1,0 +1,42 @@
+"""tskill: tactile disassembly skills for the Franka Panda, written as YAML files.
+
+The package implements the framework of ReconCycle deliverable D3.1 ("A General Framework for
+Tactile Skill Definition in Robotic Disassembly"): every tactile skill is three manipulation
+primitives, P1 establish contact, P2 apply the force/motion profile, P3 break contact, each a DMP
+for motion plus a force profile, run by a force/impedance controller and chained by a blending
+strategy.
+
+Notation (the seed's): x pose, x_d desired pose, x0 start and g goal of a DMP, f_d desired
+wrench, f_ext measured external wrench, Ω virtual stiffness, x_zf zero-force point, K_C and D_C
+Cartesian stiffness and damping, ρ_frc the force shaping function of width δ_frc, μ the blending
+weight, θ the parameter server. SI units; quaternions (w, x, y, z).
+
+Dependencies point one way: schema -> compiler -> motion/force encoding -> policy (blending)
+-> control -> backend interface.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+
+from .compiled import CompiledSkill, PrimitiveKind
+from .compiler import CheckResult, check_skill, compile_skill, load_skill
+from .errors import Problem, SkillFileError, TskillError
+
+try:
+    __version__ = version("tskill")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
+
+__all__ = [
+    "CheckResult",
+    "CompiledSkill",
+    "PrimitiveKind",
+    "Problem",
+    "SkillFileError",
+    "TskillError",
+    "__version__",
+    "check_skill",
+    "compile_skill",
+    "load_skill",
+]

@@ -1,0 +1,116 @@
+"""Plain descriptions of a compiled policy: a JSON-ready dict, and the blending state machine
+(Alg. 1, eqs. 17–20) as a Mermaid state diagram."""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .compiled import (
+    ArrivedCondition,
+    CompiledPrimitive,
+    CompiledSkill,
+    CompiledTransition,
+    CompletedCondition,
+    ContactLostCondition,
+    ForceAboveCondition,
+    TimeoutCondition,
+)
+
+__all__ = ["describe_condition", "describe_transition", "policy_to_dict", "policy_to_mermaid"]
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return [_jsonable(v) for v in value.tolist()]
+    if isinstance(value, float):
+        return None if math.isnan(value) else value
+    if isinstance(value, enum.Enum):
+        return value.value
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        out = {f.name: _jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        return out
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    return value
+
+
+def policy_to_dict(policy: CompiledSkill) -> dict[str, Any]:
+    """The compiled policy as JSON-ready data (arrays as lists, enums as their values)."""
+    data: dict[str, Any] = _jsonable(policy)
+    for p_data, p in zip(data["primitives"], policy.primitives, strict=True):
+        p_data["symbol"] = p.kind.symbol
+        for t_data, t in zip(p_data["transitions"], p.transitions, strict=True):
+            t_data["when"] = t.name
+            t_data["target"] = t.target.describe(policy.primitives)
+    return data
+
+
+def _n(x: float) -> str:
+    return f"{x:g}"
+
+
+def describe_condition(t: CompiledTransition) -> str:
+    c = t.condition
+    if isinstance(c, ArrivedCondition):
+        return f"arrived within {_n(c.position_tolerance * 1000)} mm, {_n(c.orientation_tolerance)} rad"
+    if isinstance(c, CompletedCondition):
+        tail = f", force within {_n(c.force_tolerance)} N" if c.force_tolerance is not None else ""
+        return f"completed{tail}"
+    if isinstance(c, ForceAboveCondition):
+        along = "" if c.axis is None else f" along [{', '.join(_n(round(a, 3)) for a in c.axis)}]"
+        return f"force above {_n(c.threshold)} N{along}"
+    if isinstance(c, ContactLostCondition):
+        return f"contact lost (below {_n(c.force_below)} N for {_n(c.min_duration * 1000)} ms)"
+    if isinstance(c, TimeoutCondition):
+        return f"timeout after {_n(c.after)} s"
+    return "success criterion holds"
+
+
+def describe_transition(t: CompiledTransition, primitives: tuple[CompiledPrimitive, ...]) -> str:
+    effects = [f"μ={t.mu}"]
+    if t.reset_goal_to_contact:
+        effects.append("g = last pose in contact")
+    default = " (default)" if t.implicit else ""
+    return f"{describe_condition(t)} -> {t.target.describe(primitives)} [{', '.join(effects)}]{default}"
+
+
+def policy_to_mermaid(policy: CompiledSkill) -> str:
+    """The blending state machine: primitives as states, transitions as labelled edges."""
+    prims = policy.primitives
+    lines = ["stateDiagram-v2", f"    %% skill {policy.name} {policy.version}: blending of Alg. 1"]
+    for p in prims:
+        lines.append(f'    state "{p.id} ({p.kind.symbol} {p.kind.value})" as {p.id}')
+    uses_fail = any(t.target.kind == "fail" for p in prims for t in p.transitions)
+    if policy.repeat is not None:
+        lines.append("    state repeat_decision <<choice>>")
+        uses_fail = True
+    if uses_fail:
+        lines.append('    state "failed" as failed')
+    lines.append(f"    [*] --> {prims[0].id}")
+    for p in prims:
+        for t in p.transitions:
+            label = describe_condition(t).replace(":", " ")
+            if t.reset_goal_to_contact:
+                label += " / μ=0, g = last pose in contact"
+            kind = t.target.kind
+            dest = {"primitive": prims[t.target.index].id if kind == "primitive" else "",
+                    "repeat": "repeat_decision", "end": "[*]", "fail": "failed"}[kind]
+            lines.append(f"    {p.id} --> {dest}: {label}")
+    if policy.repeat is not None:
+        r = policy.repeat
+        after = prims[r.last + 1].id if r.last + 1 < len(prims) else "[*]"
+        metric = f"{policy.success.metric} >= {_n(policy.success.at_least)} {policy.success.unit}"
+        lines.append(f"    repeat_decision --> {after}: {metric}")
+        lines.append(f"    repeat_decision --> {prims[r.first].id}: not yet, fewer than {r.max_count} blocks")
+        lines.append(f"    repeat_decision --> failed: {r.max_count} blocks done, criterion not met")
+    if uses_fail:
+        lines.append("    failed --> [*]")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,84 @@
+"""``--set KEY=VALUE`` options: parsed once, applied by whoever owns the key's namespace.
+
+``params.NAME=VALUE`` overrides a θ parameter (applied by the compiler); other namespaces, such
+as ``scene.NAME``, belong to the runner. VALUE is read as YAML: ``5``, ``-0.01``,
+``[0, 0, 0.02]``.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import yaml
+
+from .errors import Problem, SkillFileError
+
+__all__ = ["Override", "parse_overrides"]
+
+_KEY = re.compile(r"^([a-z_]+)\.([A-Za-z_][A-Za-z0-9_]*)$")
+
+
+@dataclass(frozen=True, slots=True)
+class Override:
+    text: str  # as given, for messages
+    namespace: str  # 'params', 'scene', ...
+    name: str
+    value: float | tuple[float, ...]
+
+    @property
+    def origin(self) -> str:
+        return f"--set {self.text}"
+
+
+def parse_overrides(texts: Iterable[str], namespaces: Iterable[str] = ("params",)) -> list[Override]:
+    """Parse ``KEY=VALUE`` strings; raises :class:`SkillFileError` listing every bad one."""
+    allowed = tuple(namespaces)
+    out: list[Override] = []
+    problems: list[Problem] = []
+    for text in texts:
+        origin = f"--set {text}"
+        key, sep, raw = text.partition("=")
+        key = key.strip()
+        m = _KEY.match(key)
+        if not sep or m is None:
+            problems.append(Problem(origin, 0, 0, (), "expected KEY=VALUE with KEY such as params.NAME"))
+            continue
+        namespace, name = m.group(1), m.group(2)
+        if namespace not in allowed:
+            problems.append(
+                Problem(origin, 0, 0, (namespace,),
+                        f"unknown namespace '{namespace}'; valid here: {', '.join(allowed)}")
+            )
+            continue
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else None
+        except yaml.YAMLError:
+            value = None
+        parsed = _number_or_vector(value)
+        if parsed is None:
+            problems.append(
+                Problem(origin, 0, 0, (namespace, name),
+                        f"value '{raw}' is not a number or a list of numbers such as [0, 0, 0.01]")
+            )
+            continue
+        out.append(Override(text, namespace, name, parsed))
+    if problems:
+        raise SkillFileError(problems)
+    return out
+
+
+def _number_or_vector(value: object) -> float | tuple[float, ...] | None:
+    def num(v: object) -> float | None:
+        if isinstance(v, int | float) and not isinstance(v, bool):
+            return float(v)
+        return None
+
+    if (x := num(value)) is not None:
+        return x
+    if isinstance(value, list) and value:
+        items = [num(v) for v in value]
+        if all(i is not None for i in items):
+            return tuple(i for i in items if i is not None)
+    return None

@@ -1,0 +1,649 @@
+"""The skill file's models: the user-facing form of the seed document's framework.
+
+A skill is the primitive taxonomy of §4.1 (P1 ``establish_contact``, P2 ``apply_force``, P3
+``break_contact``), each primitive a DMP for motion (eqs. 3–7) plus, for P2, a force profile
+(a desired wrench, or the virtual stiffness Ω of eq. 8 with its zero-force point x_zf), the
+force/impedance gains of eqs. 11–16, and transitions (Alg. 1, eq. 20). The parameter server
+θ of Alg. 1 line 2 and eq. 19 is ``params``; fields reference its entries as ``$name``.
+
+Every model is strict (unknown fields are errors) and every field states its unit. Positions
+and orientations of goals are in the *task frame*, a frame attached to the workpiece whose pose
+the backend supplies, as perception would. Quaternions are (w, x, y, z).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    StringConstraints,
+    Tag,
+)
+
+from .types import (
+    PARAM_NAME_PATTERN,
+    NonNegativeScalar,
+    PlainNonNegVec3,
+    PlainVec3,
+    PositiveScalar,
+    Quat,
+    Scalar,
+    ScalarOrVec3,
+    Vec3,
+    Vec6,
+)
+
+__all__ = [
+    "ApplyForce",
+    "Arrived",
+    "AxisAngle",
+    "BreakContact",
+    "Completed",
+    "ContactLost",
+    "Damping",
+    "DampingRatio",
+    "DmpSettings",
+    "DmpWeights",
+    "EstablishContact",
+    "ForceAbove",
+    "ForcePid",
+    "Gains",
+    "GoalMotion",
+    "Limits",
+    "OffsetMotion",
+    "Param",
+    "PoseGoal",
+    "PoseOffset",
+    "Primitive",
+    "Repeat",
+    "Simulation",
+    "Skill",
+    "Stiffness",
+    "StiffnessForce",
+    "SuccessCriterion",
+    "SuccessReached",
+    "TaskFrame",
+    "Timeout",
+    "Tool",
+    "Workspace",
+    "WrenchForce",
+]
+
+Identifier = Annotated[str, StringConstraints(pattern=r"^[a-z][a-z0-9_]*$", max_length=64)]
+ParamName = Annotated[str, StringConstraints(pattern=PARAM_NAME_PATTERN, max_length=64)]
+TargetName = Annotated[
+    str,
+    Field(
+        description="Where to go when the condition holds: 'next' (the following primitive, or "
+        "the repeat decision at the end of a repeated block), 'fail' (abort the skill), or the "
+        "id of a later primitive (contact_lost may also name an earlier establish_contact)."
+    ),
+]
+Frame = Literal["task", "tool"]
+
+# Defaults that the compiler fills in; written here so the field descriptions can state them.
+DEFAULT_TRANSLATIONAL_STIFFNESS = 800.0  # [N/m]
+DEFAULT_ROTATIONAL_STIFFNESS = 40.0  # [Nm/rad]
+DEFAULT_DAMPING_RATIO = 1.0  # [-]
+DEFAULT_NULLSPACE_STIFFNESS = 10.0  # [Nm/rad]
+DEFAULT_FORCE_KP = 0.5  # [-]
+DEFAULT_FORCE_KI = 5.0  # [1/s]
+DEFAULT_FORCE_KD = 0.0  # [s]
+DEFAULT_FORCE_INTEGRAL_LIMIT = 10.0  # [N]
+DEFAULT_DELTA_FRC = 0.01  # [m]
+
+
+class StrictModel(BaseModel):
+    """Base of every model of the language: unknown fields are errors, values are frozen."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=False)
+
+
+# --------------------------------------------------------------------------- parameters (θ)
+
+ParamValue = float | list[float]
+
+
+class Param(StrictModel):
+    """A θ parameter written out in full, with its meaning."""
+
+    value: float | list[float] = Field(
+        description="The value: a number, or a list of 3, 4 or 6 numbers (a position [m], a "
+        "quaternion (w, x, y, z) or a wrench [N, Nm]). Units are those of the fields that use it."
+    )
+    description: str = Field("", description="What the parameter means, for the reader.")
+    unit: str = Field("", description="The unit of the value, for the reader (e.g. 'N', 'm').")
+
+
+def _param_tag(value: Any) -> str:
+    return "full" if isinstance(value, dict) else "short"
+
+
+ParamEntry = Annotated[
+    Annotated[Param, Tag("full")] | Annotated[float | list[float], Tag("short")],
+    Discriminator(_param_tag),
+]
+
+# --------------------------------------------------------------------------- geometry
+
+
+class AxisAngle(StrictModel):
+    """A rotation of ``angle`` about ``axis`` (normalised by the compiler)."""
+
+    axis: Vec3 = Field(description="Rotation axis, in the frame of the enclosing field [-].")
+    angle: Scalar = Field(description="Rotation angle about the axis, right-handed [rad].")
+
+
+def _orientation_tag(value: Any) -> str:
+    return "axis_angle" if isinstance(value, dict) else "quaternion"
+
+
+Orientation = Annotated[
+    Annotated[Quat, Tag("quaternion")] | Annotated[AxisAngle, Tag("axis_angle")],
+    Discriminator(_orientation_tag),
+]
+
+
+class PoseGoal(StrictModel):
+    """An absolute goal g of the DMP, in the task frame. An omitted part keeps its start value."""
+
+    position: Vec3 | None = Field(
+        None, description="Goal position of the tool tip in the task frame [m]."
+    )
+    orientation: Orientation | None = Field(
+        None,
+        description="Goal orientation of the tool-tip frame in the task frame: a unit "
+        "quaternion [w, x, y, z] or {axis, angle} [rad].",
+    )
+
+
+class PoseOffset(StrictModel):
+    """A goal relative to the primitive's start pose x0 (which the blending updates)."""
+
+    translation: Vec3 = Field(
+        (0.0, 0.0, 0.0), description="Translation from the start position, in `frame` [m]."
+    )
+    rotation: Orientation | None = Field(
+        None,
+        description="Rotation from the start orientation, about axes of `frame`: {axis, angle} "
+        "[rad] or a unit quaternion [w, x, y, z]. E.g. {axis: [0, 0, 1], angle: -2.6} with "
+        "frame: tool turns about the tool axis.",
+    )
+    frame: Frame = Field(
+        "task",
+        description="Frame the offset is expressed in: 'task' (the workpiece) or 'tool' (the "
+        "tool-tip frame at the start of the primitive).",
+    )
+
+
+# --------------------------------------------------------------------------- motion (DMP)
+
+
+class DmpWeights(StrictModel):
+    """Learned forcing-term weights ω_i of eq. 6, one row per degree of freedom."""
+
+    position: list[list[float]] | None = Field(
+        None, description="3 rows (x, y, z) of N weights each [m-scaled, dimensionless]."
+    )
+    orientation: list[list[float]] | None = Field(
+        None, description="3 rows (rotation-vector components) of N weights each [-]."
+    )
+
+
+class DmpSettings(StrictModel):
+    """Constants of the DMP (eqs. 3–7). Defaults are the literature's (Ijspeert et al. 2013)."""
+
+    basis_functions: int = Field(
+        25, ge=2, le=500, description="N, the number of radial basis functions ψ_i of eq. 7 [-]."
+    )
+    alpha_z: float = Field(25.0, gt=0, description="α_z of eq. 3 [-]. Default 25.")
+    beta_z: float | None = Field(
+        None, gt=0, description="β_z of eq. 3 [-]. Default α_z/4 (critical damping)."
+    )
+    alpha_s: float = Field(
+        4.6,
+        gt=0,
+        description="α_s of the phase eq. 5 [-]. Default 4.6: the phase decays to 1% over the "
+        "duration λ.",
+    )
+    integration: Literal["euler", "rk4"] = Field(
+        "euler", description="Integration of eqs. 3–5: 'euler' as in the seed, or 'rk4'."
+    )
+    weights: DmpWeights | None = Field(
+        None, description="Learned weights (written by `tskill teach`). None: weights that give a "
+        "minimum-jerk profile over the duration, so the motion takes `duration`."
+    )
+
+
+class _MotionBase(StrictModel):
+    duration: PositiveScalar = Field(
+        description="Duration of the motion, the temporal scaling λ of eqs. 3–5 [s]."
+    )
+    dmp: DmpSettings = Field(default_factory=DmpSettings, description="DMP constants.")
+
+
+class GoalMotion(_MotionBase):
+    """A DMP towards an absolute goal pose g in the task frame."""
+
+    goal: PoseGoal = Field(description="The DMP goal g, in the task frame.")
+
+
+class OffsetMotion(_MotionBase):
+    """A DMP towards a goal given relative to the primitive's start pose x0."""
+
+    offset: PoseOffset = Field(description="The DMP goal g as an offset from x0.")
+
+
+def _motion_tag(value: Any) -> str | None:
+    if not isinstance(value, dict):
+        return None
+    has_goal, has_offset = "goal" in value, "offset" in value
+    if has_goal == has_offset:
+        return None
+    return "goal" if has_goal else "offset"
+
+
+Motion = Annotated[
+    Annotated[GoalMotion, Tag("goal")] | Annotated[OffsetMotion, Tag("offset")],
+    Discriminator(
+        _motion_tag,
+        custom_error_type="motion_variant",
+        custom_error_message="a motion takes exactly one of 'goal' (an absolute pose in the "
+        "task frame) or 'offset' (relative to the start pose), plus 'duration'",
+    ),
+]
+
+# --------------------------------------------------------------------------- force
+
+
+class WrenchForce(StrictModel):
+    """A desired wrench f_d, constant over the primitive (eqs. 13–15)."""
+
+    wrench: Vec6 = Field(
+        description="Desired wrench the tool exerts on the workpiece, [fx, fy, fz] [N] and "
+        "[mx, my, mz] [Nm], in `frame`."
+    )
+    frame: Frame = Field("task", description="Frame of the wrench: 'task' or 'tool'.")
+
+
+class StiffnessForce(StrictModel):
+    """The virtual contact model of eq. 8: f_d = Ω (x_zf − x_d), active in contact (eq. 9)."""
+
+    stiffness: Vec3 = Field(
+        description="Ω, the diagonal virtual stiffness along the task axes [N/m]; 0 leaves an "
+        "axis without force."
+    )
+    zero_force_position: Vec3 = Field(
+        description="x_zf, the zero-force point in the task frame [m]: the desired force grows "
+        "as the desired motion x_d moves away from it."
+    )
+
+
+def _force_tag(value: Any) -> str | None:
+    if not isinstance(value, dict):
+        return None
+    if "wrench" in value and "stiffness" not in value:
+        return "wrench"
+    if "stiffness" in value and "wrench" not in value:
+        return "stiffness"
+    return None
+
+
+Force = Annotated[
+    Annotated[WrenchForce, Tag("wrench")] | Annotated[StiffnessForce, Tag("stiffness")],
+    Discriminator(
+        _force_tag,
+        custom_error_type="force_variant",
+        custom_error_message="a force takes exactly one of 'wrench' (a desired wrench f_d) or "
+        "'stiffness' with 'zero_force_position' (the model f = Ω(x_zf − x) of eq. 8)",
+    ),
+]
+
+# --------------------------------------------------------------------------- gains
+
+
+class Stiffness(StrictModel):
+    """K_C of eq. 11; a number applies to all three axes."""
+
+    translation: ScalarOrVec3 | None = Field(
+        None, description=f"Translational stiffness [N/m]. Default {DEFAULT_TRANSLATIONAL_STIFFNESS:g}."
+    )
+    rotation: ScalarOrVec3 | None = Field(
+        None, description=f"Rotational stiffness [Nm/rad]. Default {DEFAULT_ROTATIONAL_STIFFNESS:g}."
+    )
+
+
+class DampingRatio(StrictModel):
+    """D_C of eq. 11 from a damping ratio ζ and the Cartesian inertia: D = 2ζ√(K Λ)."""
+
+    ratio: PositiveScalar = Field(description="Damping ratio ζ [-]; 1 is critical damping.")
+
+
+class Damping(StrictModel):
+    """D_C of eq. 11 given directly."""
+
+    translation: ScalarOrVec3 = Field(description="Translational damping [Ns/m].")
+    rotation: ScalarOrVec3 = Field(description="Rotational damping [Nms/rad].")
+
+
+def _damping_tag(value: Any) -> str:
+    return "ratio" if isinstance(value, dict) and "ratio" in value else "explicit"
+
+
+DampingSpec = Annotated[
+    Annotated[DampingRatio, Tag("ratio")] | Annotated[Damping, Tag("explicit")],
+    Discriminator(_damping_tag),
+]
+
+
+class ForcePid(StrictModel):
+    """The force PID of eqs. 14–15 on the force error f̃ = f_d − f_ext."""
+
+    kp: NonNegativeScalar | None = Field(
+        None, description=f"Proportional gain k_p [-]. Default {DEFAULT_FORCE_KP:g}."
+    )
+    ki: NonNegativeScalar | None = Field(
+        None, description=f"Integral gain k_i [1/s]. Default {DEFAULT_FORCE_KI:g}."
+    )
+    kd: NonNegativeScalar | None = Field(
+        None, description=f"Derivative gain k_d [s]. Default {DEFAULT_FORCE_KD:g}."
+    )
+    integral_limit: PositiveScalar | None = Field(
+        None,
+        description="Anti-windup: bound on |k_i ∫f̃ dt| per axis [N]. "
+        f"Default {DEFAULT_FORCE_INTEGRAL_LIMIT:g}.",
+    )
+
+
+class Gains(StrictModel):
+    """Force/impedance controller gains (eqs. 11–16). Omitted values are inherited: a
+    primitive's gains override the skill's, which override the defaults."""
+
+    stiffness: Stiffness | None = Field(None, description="Cartesian stiffness K_C of eq. 11.")
+    damping: DampingSpec | None = Field(
+        None,
+        description="Cartesian damping D_C of eq. 11: {ratio: ζ} or {translation, rotation}. "
+        f"Default ratio {DEFAULT_DAMPING_RATIO:g}.",
+    )
+    nullspace_stiffness: PositiveScalar | None = Field(
+        None,
+        description="Stiffness of the null-space posture term [Nm/rad]. "
+        f"Default {DEFAULT_NULLSPACE_STIFFNESS:g}.",
+    )
+    force_pid: ForcePid | None = Field(None, description="Force PID of eqs. 14–15.")
+    delta_frc: PositiveScalar | None = Field(
+        None,
+        description="δ_frc of the shaping function eq. 16: the deviation along the force axis "
+        f"over which force control fades out [m]. Default {DEFAULT_DELTA_FRC:g}.",
+    )
+
+
+# --------------------------------------------------------------------------- transitions
+
+
+class Arrived(StrictModel):
+    """The pose reached the DMP goal g (Alg. 1 lines 8 and 13: g = x_r) within tolerances."""
+
+    when: Literal["arrived"] = Field(description="Condition: arrived at the goal pose.")
+    position_tolerance: PositiveScalar = Field(
+        0.002, description="Distance of the tool tip from the goal [m]."
+    )
+    orientation_tolerance: PositiveScalar = Field(
+        0.05, description="Angle between the tool orientation and the goal's [rad]."
+    )
+    then: TargetName = "next"
+
+
+class Completed(StrictModel):
+    """The desired motion and force profile was achieved (Alg. 1 line 11): the DMP ran its
+    duration and, if a tolerance is given, the contact force is within it of f_d."""
+
+    when: Literal["completed"] = Field(description="Condition: motion and force profile done.")
+    force_tolerance: PositiveScalar | None = Field(
+        None, description="Maximum |f_ext − f_d| along the force direction at the end [N]."
+    )
+    then: TargetName = "next"
+
+
+class ForceAbove(StrictModel):
+    """The contact force exceeds a threshold: contact is established."""
+
+    when: Literal["force_above"] = Field(description="Condition: contact force above threshold.")
+    threshold: PositiveScalar = Field(description="Force threshold [N].")
+    axis: Vec3 | None = Field(
+        None,
+        description="Task-frame direction along which the force the tool exerts is measured "
+        "[-]; none: the magnitude of the force.",
+    )
+    then: TargetName = "next"
+
+
+class ContactLost(StrictModel):
+    """Contact loss (eq. 20: f_extᵀ x̃ > 0): μ = 0, g ← the last pose in contact, and the
+    establish_contact primitive is repeated (Alg. 1 line 10)."""
+
+    when: Literal["contact_lost"] = Field(description="Condition: contact was lost.")
+    force_below: PositiveScalar = Field(
+        1.0, description="Contact counts as lost once the contact force stays below this [N]."
+    )
+    min_duration: PositiveScalar = Field(
+        0.02, description="... for at least this long, against sensor noise [s]."
+    )
+    then: str | None = Field(
+        None,
+        description="The establish_contact primitive to repeat. Default: the closest one "
+        "before this primitive.",
+    )
+
+
+class Timeout(StrictModel):
+    """The primitive ran too long."""
+
+    when: Literal["timeout"] = Field(description="Condition: time in the primitive exceeded.")
+    after: PositiveScalar = Field(description="Time since the primitive started [s].")
+    then: TargetName = "fail"
+
+
+class SuccessReached(StrictModel):
+    """The skill's success criterion holds (e.g. the screw is out)."""
+
+    when: Literal["success"] = Field(description="Condition: the success criterion holds.")
+    then: TargetName = "next"
+
+
+Transition = Annotated[
+    Arrived | Completed | ForceAbove | ContactLost | Timeout | SuccessReached,
+    Field(discriminator="when"),
+]
+
+# --------------------------------------------------------------------------- primitives
+
+
+class _PrimitiveBase(StrictModel):
+    id: Identifier = Field(description="Name of the primitive, unique in the skill.")
+    description: str = Field("", description="What the primitive does, for the reader.")
+    motion: Motion = Field(description="The DMP motion policy x_d (eqs. 3–7).")
+    gains: Gains | None = Field(None, description="Overrides of the skill's gains.")
+    transitions: list[Transition] | None = Field(
+        None,
+        description="When the primitive ends and where it goes. Replaces the kind's default "
+        "transitions; a timeout (default: 3 × duration + 2 s, then fail) and, for apply_force, "
+        "contact_lost (back to establish_contact) are always added when not given.",
+    )
+
+
+class EstablishContact(_PrimitiveBase):
+    """P1: align the tool with the workpiece and make contact. Defaults: ends when arrived."""
+
+    kind: Literal["establish_contact"] = Field(description="P1, establish contact (§4.1).")
+
+
+class ApplyForce(_PrimitiveBase):
+    """P2: apply the force/motion profile. Defaults: ends when completed; contact loss repeats
+    the preceding establish_contact."""
+
+    kind: Literal["apply_force"] = Field(description="P2, apply force/motion profile (§4.1).")
+    force: Force = Field(description="The force profile f_d (eqs. 8–9 or a constant wrench).")
+
+
+class BreakContact(_PrimitiveBase):
+    """P3: break contact smoothly and safely. Defaults: ends when arrived."""
+
+    kind: Literal["break_contact"] = Field(description="P3, break contact (§4.1).")
+
+
+Primitive = Annotated[EstablishContact | ApplyForce | BreakContact, Field(discriminator="kind")]
+
+# --------------------------------------------------------------------------- skill level
+
+
+class Tool(StrictModel):
+    """The tool mounted at the flange."""
+
+    name: str = Field(description="Name of the tool, for the reader (e.g. 'screwdriver').")
+    tip: PlainVec3 = Field(
+        description="Tool-tip position in the flange frame [m] (the TCP the skill controls)."
+    )
+    tip_orientation: Quat = Field(
+        (1.0, 0.0, 0.0, 0.0),
+        description="Tool-tip frame orientation in the flange frame, unit quaternion "
+        "[w, x, y, z]. Default: aligned with the flange (z along the tool).",
+    )
+    mass: float = Field(ge=0, le=3.0, description="Tool mass [kg]; the Panda's payload is 3 kg.")
+    center_of_mass: PlainVec3 | None = Field(
+        None, description="Centre of mass in the flange frame [m]. Default: half-way to the tip."
+    )
+    inertia: PlainNonNegVec3 | None = Field(
+        None,
+        description="Principal moments of inertia about the centre of mass, flange axes "
+        "[kg m²]. Default: a slender rod of the tool's mass and length.",
+    )
+
+
+class TaskFrame(StrictModel):
+    """The frame the skill is written in, attached to the workpiece. Its pose in the world is
+    supplied by the backend at run time (as perception would), so one skill serves a flat and
+    an inclined workpiece."""
+
+    name: Identifier = Field(description="Name of the frame, as the backend knows it.")
+    description: str = Field("", description="Where the origin is and how the axes point.")
+
+
+def _task_frame_tag(value: Any) -> str:
+    return "full" if isinstance(value, dict) else "name"
+
+
+TaskFrameSpec = Annotated[
+    Annotated[Identifier, Tag("name")] | Annotated[TaskFrame, Tag("full")],
+    Discriminator(_task_frame_tag),
+]
+
+
+class Workspace(StrictModel):
+    """An axis-aligned box in the task frame that the tool tip must stay inside."""
+
+    min: PlainVec3 = Field(description="Lower corner in the task frame [m].")
+    max: PlainVec3 = Field(description="Upper corner in the task frame [m].")
+
+
+class Limits(StrictModel):
+    """Safety limits of the skill; defaults sit inside the Panda's limits."""
+
+    max_contact_force: float = Field(
+        15.0, gt=0, description="Largest contact force magnitude allowed [N]."
+    )
+    max_tool_speed: float = Field(
+        0.25, gt=0, le=1.7, description="Largest tool-tip speed [m/s] (Panda: 1.7 m/s)."
+    )
+    max_tool_angular_speed: float = Field(
+        1.5, gt=0, le=2.5, description="Largest tool angular speed [rad/s] (Panda: 2.5 rad/s)."
+    )
+    workspace: Workspace = Field(
+        default_factory=lambda: Workspace(min=(-0.3, -0.3, -0.05), max=(0.3, 0.3, 0.4)),
+        description="Box in the task frame the tool tip stays in. Default ±0.3 m in x and y, "
+        "−0.05 to 0.4 m in z.",
+    )
+    timeout: float = Field(120.0, gt=0, description="Time allowed for the whole skill [s].")
+    reflex_force: float = Field(
+        20.0,
+        gt=0,
+        le=100.0,
+        description="Cartesian force reflex threshold the skill sets on the robot [N] "
+        "(franka_control's default: 20 N). max_contact_force must sit below it.",
+    )
+
+
+Metric = Literal["screw_turns", "lid_angle", "cut_depth"]
+METRIC_UNITS: dict[str, str] = {"screw_turns": "turns", "lid_angle": "rad", "cut_depth": "m"}
+
+
+class SuccessCriterion(StrictModel):
+    """When the skill has achieved its purpose, on the task state the backend reports."""
+
+    metric: Metric = Field(
+        description="Task-state quantity: 'screw_turns' [turns], 'lid_angle' [rad] or "
+        "'cut_depth' [m]."
+    )
+    at_least: Scalar = Field(description="Success once the metric reaches this value [its unit].")
+
+
+class Repeat(StrictModel):
+    """Repeat a block of primitives until the success criterion holds (e.g. turn strokes)."""
+
+    first: str | None = Field(None, description="Id of the block's first primitive. Default: the first.")
+    last: str | None = Field(None, description="Id of the block's last primitive. Default: the last.")
+    max_count: int = Field(ge=1, le=1000, description="Most executions of the block [-].")
+
+
+SceneName = Literal["unscrew", "lever", "cut"]
+
+
+class Simulation(StrictModel):
+    """The simulated scene this skill is meant for, used by `tskill run --backend mujoco`."""
+
+    scene: SceneName = Field(description="Task scene: 'unscrew', 'lever' or 'cut'.")
+    settings: dict[ParamName, float] = Field(
+        default_factory=dict,
+        description="Scene settings, each overridable with `--set scene.NAME=VALUE`; names carry "
+        "their unit (e.g. inclination_deg [deg], pitch_mm [mm]).",
+    )
+
+
+class Skill(StrictModel):
+    """A tactile skill: P1–P3 primitives, their parameters θ, limits and success criterion."""
+
+    skill: Identifier = Field(description="Name of the skill.")
+    version: Annotated[
+        str,
+        BeforeValidator(lambda v: str(v) if isinstance(v, int | float) and not isinstance(v, bool) else v),
+        StringConstraints(pattern=r"^\d+(\.\d+){0,2}$"),
+    ] = Field(
+        description="Version of this skill file, e.g. '1' or '1.2.0'."
+    )
+    description: str = Field("", description="What the skill does, for the reader.")
+    robot: Literal["panda"] = Field("panda", description="Robot the skill is written for.")
+    tool: Tool = Field(description="The tool at the flange.")
+    task_frame: TaskFrameSpec = Field(
+        description="The frame attached to the workpiece that goals are written in (a name, or "
+        "{name, description})."
+    )
+    params: dict[ParamName, ParamEntry] = Field(
+        default_factory=dict,
+        description="θ, the parameter server (Alg. 1 line 2, eq. 19): named numbers or vectors "
+        "that fields reference as $name; `--set params.NAME=VALUE` overrides them.",
+    )
+    gains: Gains = Field(default_factory=Gains, description="Gains for every primitive.")
+    primitives: list[Primitive] = Field(
+        min_length=1, description="The primitives P1–P3, in the order they run."
+    )
+    repeat: Repeat | None = Field(None, description="Repetition of a block of primitives.")
+    limits: Limits = Field(default_factory=Limits, description="Safety limits.")
+    success: SuccessCriterion = Field(description="The skill's success criterion.")
+    simulation: Simulation | None = Field(
+        None, description="The simulated scene to run the skill in (ignored on hardware)."
+    )

@@ -1,0 +1,247 @@
+"""Reading a skill file: bytes -> text -> YAML data, with the line and column of every node.
+
+PyYAML composes the node graph (which carries marks); we then build plain Python data from it
+ourselves, recording for each dotted path the position of its value and of its key. That is what
+lets a pydantic error location such as ``primitives.1.force.wrench`` be printed as
+``skills/x.yaml:14:9``. Duplicate keys, which PyYAML silently accepts (last one wins), are
+reported here, as are the failure modes of reading: missing file, binary or non-UTF-8 content,
+an empty file, an oversized file, tabs, and malformed YAML.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from yaml.constructor import SafeConstructor
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from .errors import Problem, SkillFileError
+
+__all__ = [
+    "MAX_SKILL_FILE_BYTES",
+    "Position",
+    "SourceDocument",
+    "load_source",
+    "parse_source_text",
+]
+
+MAX_SKILL_FILE_BYTES = 1 << 20  # 1 MiB: a skill with learned weights is a few kB
+_MAX_NODES = 200_000  # guards against alias expansion ("billion laughs")
+
+Path_ = tuple[str | int, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Position:
+    """Where a value (and, for a mapping entry, its key) starts; 1-based line and column."""
+
+    line: int
+    column: int
+    key_line: int
+    key_column: int
+
+
+@dataclass(frozen=True, slots=True)
+class SourceDocument:
+    """The data of a YAML file and the position of every node in it."""
+
+    path: str
+    text: str
+    data: Any
+    positions: dict[Path_, Position]
+
+    def position(self, loc: Path_, *, key: bool = False) -> tuple[int, int]:
+        """Line and column of the deepest node on ``loc`` that exists in the file.
+
+        Parts of ``loc`` that are not keys or indices of the data (pydantic adds the tag of a
+        discriminated union, or a type name, to its locations) are skipped.
+        """
+        full = self.data_path(loc)
+        path = full
+        while path and path not in self.positions:
+            path = path[:-1]
+        pos = self.positions.get(path)
+        if pos is None:
+            return (1, 1)
+        if key and path == full:
+            return (pos.key_line, pos.key_column)
+        return (pos.line, pos.column)
+
+    def data_path(self, loc: Path_) -> Path_:
+        """``loc`` with the parts that do not walk through the data dropped.
+
+        Pydantic puts the tag of a discriminated union, or a type name, into its locations;
+        those are skipped. A last part that is not in the data (a missing field) is kept.
+        """
+        node: Any = self.data
+        out: list[str | int] = []
+        for i, part in enumerate(loc):
+            if isinstance(node, dict) and part in node:
+                node = node[part]
+                out.append(part)
+            elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+                node = node[part]
+                out.append(part)
+            elif i == len(loc) - 1 and isinstance(part, str) and "[" not in part:
+                out.append(part)
+            elif not isinstance(node, dict | list):
+                break
+        return tuple(out)
+
+    def problem(self, loc: Path_, message: str, *, key: bool = False, warning: bool = False) -> Problem:
+        line, col = self.position(loc, key=key)
+        return Problem(
+            self.path, line, col, self.data_path(loc) if loc else (), message,
+            "warning" if warning else "error",
+        )
+
+
+def _fail(path: str, message: str, line: int = 0, column: int = 0) -> SkillFileError:
+    return SkillFileError([Problem(path, line, column, (), message)])
+
+
+def load_source(path: str | Path) -> SourceDocument:
+    """Read and parse a skill file; raises :class:`SkillFileError` for every reading problem."""
+    shown = str(path)
+    p = Path(path)
+    try:
+        if p.is_dir():
+            raise _fail(shown, "is a directory, not a skill file")
+        size = p.stat().st_size
+        if size > MAX_SKILL_FILE_BYTES:
+            raise _fail(
+                shown,
+                f"file is {size / 1e6:.1f} MB; skill files are limited to "
+                f"{MAX_SKILL_FILE_BYTES // 1024} KiB (is this really a skill file?)",
+            )
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise _fail(shown, "no such file") from None
+    except PermissionError:
+        raise _fail(shown, "permission denied") from None
+    except OSError as exc:
+        raise _fail(shown, f"cannot read the file: {exc.strerror or exc}") from None
+    return parse_source_bytes(raw, shown)
+
+
+def _line_col(raw: bytes, offset: int) -> tuple[int, int]:
+    before = raw[:offset]
+    line = before.count(b"\n") + 1
+    col = offset - (before.rfind(b"\n") + 1) + 1
+    return line, col
+
+
+def parse_source_bytes(raw: bytes, path: str) -> SourceDocument:
+    if b"\x00" in raw:
+        line, col = _line_col(raw, raw.index(b"\x00"))
+        raise _fail(path, "binary file (contains NUL bytes), not a YAML skill file", line, col)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, col = _line_col(raw, exc.start)
+        raise _fail(
+            path,
+            f"not valid UTF-8 (byte 0x{raw[exc.start]:02x}); save the file as UTF-8",
+            line,
+            col,
+        ) from None
+    return parse_source_text(text.removeprefix("\ufeff"), path)
+
+
+def _yaml_error(path: str, exc: yaml.YAMLError) -> SkillFileError:
+    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem_mark is not None:
+        mark = exc.problem_mark
+        problem = exc.problem or "invalid YAML"
+        if "'\\t'" in problem or "\t" in problem:
+            problem = "tab character: YAML does not allow tabs for indentation; use spaces"
+        elif exc.context:
+            problem = f"{problem} ({exc.context}"
+            if exc.context_mark is not None:
+                problem += f" at line {exc.context_mark.line + 1}"
+            problem += ")"
+        return _fail(path, f"YAML syntax error: {problem}", mark.line + 1, mark.column + 1)
+    return _fail(path, f"YAML syntax error: {exc}")
+
+
+def parse_source_text(text: str, path: str = "<string>") -> SourceDocument:
+    """Parse YAML text; raises :class:`SkillFileError` for syntax errors and duplicate keys."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as exc:
+        raise _yaml_error(path, exc) from None
+    if root is None:
+        raise _fail(path, "file is empty; a skill file starts with 'skill: NAME'", 1, 1)
+    builder = _Builder(path)
+    data = builder.build(root, (), None)
+    if builder.problems:
+        raise SkillFileError(builder.problems)
+    return SourceDocument(path, text, data, builder.positions)
+
+
+class _Builder:
+    """Builds plain data from a YAML node graph, recording positions and duplicate keys."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.positions: dict[Path_, Position] = {}
+        self.problems: list[Problem] = []
+        self._scalars = SafeConstructor()
+        self._count = 0
+
+    def build(self, node: Node, path: Path_, key_node: Node | None) -> Any:
+        self._count += 1
+        if self._count > _MAX_NODES:
+            raise _fail(self.path, f"document has more than {_MAX_NODES} nodes (alias expansion?)")
+        km = (key_node or node).start_mark
+        self.positions[path] = Position(
+            node.start_mark.line + 1, node.start_mark.column + 1, km.line + 1, km.column + 1
+        )
+        if isinstance(node, MappingNode):
+            return self._mapping(node, path)
+        if isinstance(node, SequenceNode):
+            return [self.build(child, (*path, i), None) for i, child in enumerate(node.value)]
+        assert isinstance(node, ScalarNode)
+        try:
+            return self._scalars.construct_object(node, deep=True)
+        except yaml.YAMLError as exc:
+            mark = node.start_mark
+            self.problems.append(
+                Problem(self.path, mark.line + 1, mark.column + 1, path, f"bad scalar: {exc}")
+            )
+            return None
+
+    def _mapping(self, node: MappingNode, path: Path_) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        seen: dict[str, int] = {}
+        for key_node, value_node in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                # "<<: *anchor" merges the anchored mapping(s); explicit keys win
+                merged = value_node.value if isinstance(value_node, SequenceNode) else [value_node]
+                for m in merged:
+                    if isinstance(m, MappingNode):
+                        for k, v in self._mapping(m, path).items():
+                            out.setdefault(k, v)
+                continue
+            mark = key_node.start_mark
+            if not isinstance(key_node, ScalarNode):
+                self.problems.append(
+                    Problem(self.path, mark.line + 1, mark.column + 1, path,
+                            "a mapping key must be a plain name, not a list or mapping")
+                )
+                continue
+            key = str(self._scalars.construct_object(key_node))
+            if key in seen:
+                self.problems.append(
+                    Problem(
+                        self.path, mark.line + 1, mark.column + 1, (*path, key),
+                        f"duplicate key '{key}' (first defined at line {seen[key]}); "
+                        "YAML would silently keep only the last one",
+                    )
+                )
+                continue
+            seen[key] = mark.line + 1
+            out[key] = self.build(value_node, (*path, key), key_node)
+        return out

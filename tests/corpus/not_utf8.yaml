@@ -1,0 +1,2 @@
+skill: unscrew
+description: café latin-1
