@@ -94,7 +94,12 @@ def _version_callback(value: bool) -> None:
 def _root(
     version: Annotated[
         bool,
-        typer.Option("--version", callback=_version_callback, is_eager=True, help="Show the version and exit."),
+        typer.Option(
+            "--version",
+            callback=_version_callback,
+            is_eager=True,
+            help="Show the version and exit.",
+        ),
     ] = False,
 ) -> None:
     """Tactile disassembly skills for the Franka Panda, written as YAML files."""
@@ -120,7 +125,11 @@ def validate(
         bad = not result.ok or (strict and bool(result.warnings))
         failed += bad
         if not quiet and not bad:
-            warn = f" ({len(result.warnings)} warning{'s' * (len(result.warnings) != 1)})" if result.warnings else ""
+            warn = (
+                f" ({len(result.warnings)} warning{'s' * (len(result.warnings) != 1)})"
+                if result.warnings
+                else ""
+            )
             typer.echo(f"{path}: valid{warn}")
     if not quiet:
         if failed:
@@ -142,7 +151,8 @@ class ShowFormat(enum.StrEnum):
 def show(
     file: Annotated[Path, typer.Argument(help="Skill file.", show_default=False)],
     format_: Annotated[
-        ShowFormat, typer.Option("--format", "-f", help="tree, json, or mermaid (the state machine).")
+        ShowFormat,
+        typer.Option("--format", "-f", help="tree, json, or mermaid (the state machine)."),
     ] = ShowFormat.tree,
     set_: SetOption = None,
 ) -> None:

@@ -41,9 +41,11 @@ def _motion(p: CompiledPrimitive) -> str:
         where = f"offset from x0 in {m.frame} frame"
     d = m.dmp
     learned = "learned weights" if d.weights_position is not None else "minimum-jerk shape"
-    return (f"motion: DMP {where}: {', '.join(parts) or 'hold'}; λ = {m.duration:g} s, "
-            f"N = {d.n_basis}, α_z = {d.alpha_z:g}, β_z = {d.beta_z:g}, α_s = {d.alpha_s:g}, "
-            f"{d.integration}, {learned}")
+    return (
+        f"motion: DMP {where}: {', '.join(parts) or 'hold'}; λ = {m.duration:g} s, "
+        f"N = {d.n_basis}, α_z = {d.alpha_z:g}, β_z = {d.beta_z:g}, α_s = {d.alpha_s:g}, "
+        f"{d.integration}, {learned}"
+    )
 
 
 def _force(p: CompiledPrimitive) -> str:
@@ -52,18 +54,27 @@ def _force(p: CompiledPrimitive) -> str:
         return "force: none (impedance only)"
     if f.mode == "wrench":
         return f"force: f_d = {_v(f.wrench[:3])} N, {_v(f.wrench[3:])} Nm in {f.frame} frame"
-    return (f"force: f_d = Ω (x_zf − x_d) (eq. 8), Ω = {_v(f.stiffness)} N/m, "
-            f"x_zf = {_v(f.zero_force_position)} m")
+    return (
+        f"force: f_d = Ω (x_zf − x_d) (eq. 8), Ω = {_v(f.stiffness)} N/m, "
+        f"x_zf = {_v(f.zero_force_position)} m"
+    )
 
 
 def _gains(p: CompiledPrimitive) -> str:
     g = p.gains
-    damping = f"ζ = {g.damping_ratio:g}" if g.damping_ratio is not None else f"D = {_v(g.damping)}" \
-        if g.damping is not None else "?"
-    return (f"gains: K = {_v(g.stiffness[:3])} N/m, {_v(g.stiffness[3:])} Nm/rad, {damping}, "
-            f"null space {g.nullspace_stiffness:g} Nm/rad; force PID k_p = {g.kp:g}, "
-            f"k_i = {g.ki:g} 1/s, k_d = {g.kd:g} s (|I| ≤ {g.integral_limit:g} N); "
-            f"δ_frc = {g.delta_frc:g} m")
+    damping = (
+        f"ζ = {g.damping_ratio:g}"
+        if g.damping_ratio is not None
+        else f"D = {_v(g.damping)}"
+        if g.damping is not None
+        else "?"
+    )
+    return (
+        f"gains: K = {_v(g.stiffness[:3])} N/m, {_v(g.stiffness[3:])} Nm/rad, {damping}, "
+        f"null space {g.nullspace_stiffness:g} Nm/rad; force PID k_p = {g.kp:g}, "
+        f"k_i = {g.ki:g} 1/s, k_d = {g.kd:g} s (|I| ≤ {g.integral_limit:g} N); "
+        f"δ_frc = {g.delta_frc:g} m"
+    )
 
 
 def policy_tree(policy: CompiledSkill) -> Tree:
@@ -78,7 +89,11 @@ def policy_tree(policy: CompiledSkill) -> Tree:
     root.add(frame)
     theta = root.add("θ (parameter server)")
     for name, value in policy.params.items():
-        shown = f"{value:g}" if isinstance(value, float) else "[" + ", ".join(f"{x:g}" for x in value) + "]"
+        shown = (
+            f"{value:g}"
+            if isinstance(value, float)
+            else "[" + ", ".join(f"{x:g}" for x in value) + "]"
+        )
         mark = "  [yellow](set on the command line)[/yellow]" if name in policy.overrides else ""
         theta.add(f"{name} = {shown}{mark}")
     prims = root.add("primitives")
@@ -97,13 +112,17 @@ def policy_tree(policy: CompiledSkill) -> Tree:
         for transition in p.transitions:
             tr.add(describe_transition(transition, policy.primitives))
     if r is not None:
-        root.add(f"repeat: {policy.primitives[r.first].id} … {policy.primitives[r.last].id} "
-                 f"until success, at most {r.max_count} times")
+        root.add(
+            f"repeat: {policy.primitives[r.first].id} … {policy.primitives[r.last].id} "
+            f"until success, at most {r.max_count} times"
+        )
     lim = policy.limits
-    root.add(f"limits: contact force < {lim.max_contact_force:g} N (reflex {lim.reflex_force:g} N), "
-             f"tool speed ≤ {lim.max_tool_speed:g} m/s, ≤ {lim.max_tool_angular_speed:g} rad/s, "
-             f"workspace {_v(lim.workspace_min)} … {_v(lim.workspace_max)} m, "
-             f"timeout {lim.timeout:g} s")
+    root.add(
+        f"limits: contact force < {lim.max_contact_force:g} N (reflex {lim.reflex_force:g} N), "
+        f"tool speed ≤ {lim.max_tool_speed:g} m/s, ≤ {lim.max_tool_angular_speed:g} rad/s, "
+        f"workspace {_v(lim.workspace_min)} … {_v(lim.workspace_max)} m, "
+        f"timeout {lim.timeout:g} s"
+    )
     s = policy.success
     root.add(f"success: {s.metric} ≥ {s.at_least:g} {s.unit}")
     if policy.scene is not None:

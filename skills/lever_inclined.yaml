@@ -39,7 +39,7 @@ primitives:
     motion:
       goal:
         position: $gap_entry
-        orientation: {axis: [1, 0, 0], angle: 3.14159265}   # tool pointing down
+        orientation: [0.0, 1.0, 0.0, 0.0]   # tool pointing down
       duration: 3.0
     transitions:
       - {when: arrived, position_tolerance: 0.002, orientation_tolerance: 0.05}

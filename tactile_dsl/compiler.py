@@ -22,11 +22,10 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Literal, cast
+from typing import Any, Literal
 
 import numpy as np
 
-from . import panda_limits
 from .compiled import (
     ArrivedCondition,
     CompiledLimits,
@@ -54,8 +53,8 @@ from .compiled import (
 from .errors import Problem, SkillFileError, did_you_mean
 from .overrides import Override, parse_overrides
 from .schema import METRIC_UNITS, Skill
-from .schema import skill as S
-from .schema.types import is_ref, ref_name
+from .schema import skill as lang
+from .schema.types import ref_name
 from .source import SourceDocument, load_source, parse_source_text
 from .validation import validate_model
 
@@ -69,7 +68,12 @@ MIN_JERK_PEAK_SPEED_FACTOR = 1.875  # peak speed of a minimum-jerk profile = 1.8
 _ALLOWED_CONDITIONS: dict[PrimitiveKind, tuple[str, ...]] = {
     PrimitiveKind.ESTABLISH_CONTACT: ("arrived", "force_above", "timeout"),
     PrimitiveKind.APPLY_FORCE: (
-        "completed", "arrived", "force_above", "contact_lost", "success", "timeout",
+        "completed",
+        "arrived",
+        "force_above",
+        "contact_lost",
+        "success",
+        "timeout",
     ),
     PrimitiveKind.BREAK_CONTACT: ("arrived", "timeout"),
 }
@@ -116,7 +120,7 @@ def check_document(doc: SourceDocument, overrides: Iterable[str | Override] = ()
     if model is None:
         return CheckResult(doc.path, None, tuple(problems))
     assert isinstance(model, Skill)
-    ctx = _Compiler(doc, cast(Skill, model), parsed)
+    ctx = _Compiler(doc, model, parsed)
     policy = ctx.compile()
     failed = any(p.severity == "error" for p in ctx.problems)
     return CheckResult(doc.path, None if failed else policy, tuple(ctx.sorted_problems()))
@@ -130,7 +134,9 @@ def load_skill(path: str | Path, overrides: Iterable[str | Override] = ()) -> Co
     return result.policy
 
 
-def compile_skill(text: str, path: str = "<string>", overrides: Iterable[str | Override] = ()) -> CompiledSkill:
+def compile_skill(
+    text: str, path: str = "<string>", overrides: Iterable[str | Override] = ()
+) -> CompiledSkill:
     """Compile skill text (e.g. from a test); raises :class:`SkillFileError` on errors."""
     result = check_document(parse_source_text(text, path), overrides)
     if result.policy is None:
@@ -183,8 +189,10 @@ class _Compiler:
 
     def _collect_params(self) -> None:
         for name, entry in self.model.params.items():
-            raw = entry.value if isinstance(entry, S.Param) else entry
-            loc: Loc = ("params", name, "value") if isinstance(entry, S.Param) else ("params", name)
+            raw = entry.value if isinstance(entry, lang.Param) else entry
+            loc: Loc = (
+                ("params", name, "value") if isinstance(entry, lang.Param) else ("params", name)
+            )
             value: ParamValue = tuple(raw) if isinstance(raw, list) else float(raw)
             if isinstance(value, tuple) and not value:
                 self.error(loc, "a parameter list needs at least one number")
@@ -193,15 +201,25 @@ class _Compiler:
             p = self.params.get(o.name)
             if p is None:
                 self.problems.append(
-                    Problem(o.origin, 0, 0, ("params", o.name),
-                            f"unknown parameter '{o.name}'; {did_you_mean(o.name, self.params)}")
+                    Problem(
+                        o.origin,
+                        0,
+                        0,
+                        ("params", o.name),
+                        f"unknown parameter '{o.name}'; {did_you_mean(o.name, self.params)}",
+                    )
                 )
                 continue
             if _shape(o.value) != _shape(p.value):
                 self.problems.append(
-                    Problem(o.origin, 0, 0, ("params", o.name),
-                            f"'{o.name}' is {_shape_text(p.value)} in the file; the override gives "
-                            f"{_shape_text(o.value)}")
+                    Problem(
+                        o.origin,
+                        0,
+                        0,
+                        ("params", o.name),
+                        f"'{o.name}' is {_shape_text(p.value)} in the file; the override gives "
+                        f"{_shape_text(o.value)}",
+                    )
                 )
                 continue
             p.value = o.value
@@ -234,7 +252,9 @@ class _Compiler:
             self.error(loc, f"must be 0 or more, but {value} = {x:g}")
         return x
 
-    def vector(self, value: Sequence[float | str] | str, n: int, loc: Loc, bound: str = "") -> FloatArray:
+    def vector(
+        self, value: Sequence[float | str] | str, n: int, loc: Loc, bound: str = ""
+    ) -> FloatArray:
         if isinstance(value, str):
             found = self._lookup(value, loc)
             if found is None:
@@ -247,7 +267,9 @@ class _Compiler:
             if bound == "positive" and np.any(out <= 0):
                 self.error(loc, f"every element must be greater than 0, but {value} = {list(out)}")
             return out
-        return np.array([self.scalar(v, (*loc, i), bound) for i, v in enumerate(value)], dtype=float)
+        return np.array(
+            [self.scalar(v, (*loc, i), bound) for i, v in enumerate(value)], dtype=float
+        )
 
     def scalar_or_vec3(self, value: float | str | tuple[float | str, ...], loc: Loc) -> FloatArray:
         if isinstance(value, tuple):
@@ -260,7 +282,7 @@ class _Compiler:
 
     def orientation(self, value: Any, loc: Loc) -> FloatArray:
         """A unit quaternion (w, x, y, z) from a quaternion or {axis, angle}."""
-        if isinstance(value, S.AxisAngle):
+        if isinstance(value, lang.AxisAngle):
             axis = self.vector(value.axis, 3, (*loc, "axis"))
             angle = self.scalar(value.angle, (*loc, "angle"))
             norm = float(np.linalg.norm(axis))
@@ -284,7 +306,9 @@ class _Compiler:
         repeat = self._repeat(ids)
         self._check_taxonomy(repeat)
         limits = self._limits()
-        primitives = tuple(self._primitive(i, p, ids, repeat, limits) for i, p in enumerate(m.primitives))
+        primitives = tuple(
+            self._primitive(i, p, ids, repeat, limits) for i, p in enumerate(m.primitives)
+        )
         success = SuccessSpec(
             m.success.metric,
             METRIC_UNITS[m.success.metric],
@@ -321,9 +345,15 @@ class _Compiler:
         ids: dict[str, int] = {}
         for i, p in enumerate(self.model.primitives):
             if p.id in RESERVED_TARGETS:
-                self.error(("primitives", i, "id"), f"'{p.id}' is reserved (a transition target); choose another id")
+                self.error(
+                    ("primitives", i, "id"),
+                    f"'{p.id}' is reserved (a transition target); choose another id",
+                )
             elif p.id in ids:
-                self.error(("primitives", i, "id"), f"duplicate primitive id '{p.id}' (also primitive {ids[p.id]})")
+                self.error(
+                    ("primitives", i, "id"),
+                    f"duplicate primitive id '{p.id}' (also primitive {ids[p.id]})",
+                )
             else:
                 ids[p.id] = i
         return ids
@@ -338,11 +368,16 @@ class _Compiler:
         if first is None or last is None:
             return None
         if first > last:
-            self.error(("repeat", "last"), f"the block's last primitive '{r.last}' comes before its first '{r.first}'")
+            self.error(
+                ("repeat", "last"),
+                f"the block's last primitive '{r.last}' comes before its first '{r.first}'",
+            )
             return None
         return RepeatBlock(first, last, r.max_count)
 
-    def _primitive_ref(self, name: str | None, ids: dict[str, int], loc: Loc, default: int) -> int | None:
+    def _primitive_ref(
+        self, name: str | None, ids: dict[str, int], loc: Loc, default: int
+    ) -> int | None:
         if name is None:
             return default
         if name not in ids:
@@ -360,13 +395,19 @@ class _Compiler:
             loc: Loc = ("primitives", i, "kind")
             if p.kind == "establish_contact":
                 if in_contact:
-                    self.error(loc, f"'{p.id}' establishes contact while already in contact; "
-                               "break contact (break_contact) first")
+                    self.error(
+                        loc,
+                        f"'{p.id}' establishes contact while already in contact; "
+                        "break contact (break_contact) first",
+                    )
                 in_contact = True
             elif p.kind == "apply_force":
                 if not in_contact:
-                    self.error(loc, f"'{p.id}' applies force before contact is established; "
-                               "put an establish_contact primitive before it")
+                    self.error(
+                        loc,
+                        f"'{p.id}' applies force before contact is established; "
+                        "put an establish_contact primitive before it",
+                    )
                 in_contact = True
             else:
                 if not in_contact:
@@ -374,23 +415,32 @@ class _Compiler:
                 in_contact = False
         state_at.append(in_contact)
         if in_contact:
-            self.error(("primitives", len(prims) - 1, "kind"),
-                       "a skill must end by breaking contact: the last primitive must be break_contact")
+            self.error(
+                ("primitives", len(prims) - 1, "kind"),
+                "a skill must end by breaking contact: the last primitive must be break_contact",
+            )
         if not any(p.kind == "apply_force" for p in prims):
             self.warn(("primitives",), "the skill has no apply_force primitive")
         if repeat is not None and state_at[repeat.first] != state_at[repeat.last + 1]:
-            self.error(("repeat",), "the repeated block must end in the contact state it starts in "
-                       "(e.g. from establish_contact to break_contact)")
+            self.error(
+                ("repeat",),
+                "the repeated block must end in the contact state it starts in "
+                "(e.g. from establish_contact to break_contact)",
+            )
 
     def _limits(self) -> CompiledLimits:
         lim = self.model.limits
         if lim.max_contact_force >= lim.reflex_force:
-            self.error(("limits", "max_contact_force"),
-                       f"{lim.max_contact_force:g} N must sit below limits.reflex_force "
-                       f"({lim.reflex_force:g} N), or the robot's reflex stops the skill first")
+            self.error(
+                ("limits", "max_contact_force"),
+                f"{lim.max_contact_force:g} N must sit below limits.reflex_force "
+                f"({lim.reflex_force:g} N), or the robot's reflex stops the skill first",
+            )
         lo, hi = np.array(lim.workspace.min), np.array(lim.workspace.max)
         if np.any(lo >= hi):
-            self.error(("limits", "workspace"), "workspace.min must be below workspace.max on every axis")
+            self.error(
+                ("limits", "workspace"), "workspace.min must be below workspace.max on every axis"
+            )
         return CompiledLimits(
             max_contact_force=lim.max_contact_force,
             max_tool_speed=lim.max_tool_speed,
@@ -406,7 +456,10 @@ class _Compiler:
         tip = np.array(t.tip)
         length = float(np.linalg.norm(tip))
         if length > 0.5:
-            self.warn(("tool", "tip"), f"the tool tip is {length:.2f} m from the flange; is that in metres?")
+            self.warn(
+                ("tool", "tip"),
+                f"the tool tip is {length:.2f} m from the flange; is that in metres?",
+            )
         com = np.array(t.center_of_mass) if t.center_of_mass is not None else 0.5 * tip
         if t.inertia is not None:
             inertia = np.array(t.inertia)
@@ -417,7 +470,9 @@ class _Compiler:
         return ToolModel(
             name=t.name,
             tip_position=frozen_array(tip),
-            tip_orientation=frozen_array(self.orientation(t.tip_orientation, ("tool", "tip_orientation"))),
+            tip_orientation=frozen_array(
+                self.orientation(t.tip_orientation, ("tool", "tip_orientation"))
+            ),
             mass=t.mass,
             center_of_mass=frozen_array(com),
             inertia=frozen_array(inertia),
@@ -426,7 +481,11 @@ class _Compiler:
     # ------------------------------------------------------------------ primitives
 
     def _primitive(
-        self, i: int, p: S.Primitive, ids: dict[str, int], repeat: RepeatBlock | None,
+        self,
+        i: int,
+        p: lang.Primitive,
+        ids: dict[str, int],
+        repeat: RepeatBlock | None,
         limits: CompiledLimits,
     ) -> CompiledPrimitive:
         loc: Loc = ("primitives", i)
@@ -437,7 +496,9 @@ class _Compiler:
         transitions = self._transitions(i, p, kind, motion, ids, repeat, limits)
         return CompiledPrimitive(i, p.id, kind, p.description, motion, force, gains, transitions)
 
-    def _motion(self, m: S.GoalMotion | S.OffsetMotion, loc: Loc, limits: CompiledLimits) -> MotionPolicy:
+    def _motion(
+        self, m: lang.GoalMotion | lang.OffsetMotion, loc: Loc, limits: CompiledLimits
+    ) -> MotionPolicy:
         duration = self.scalar(m.duration, (*loc, "duration"), "positive")
         d = m.dmp
         dmp = DmpParams(
@@ -447,12 +508,14 @@ class _Compiler:
             alpha_s=d.alpha_s,
             integration=d.integration,
             weights_position=self._weights(d, "position", (*loc, "dmp", "weights", "position")),
-            weights_orientation=self._weights(d, "orientation", (*loc, "dmp", "weights", "orientation")),
+            weights_orientation=self._weights(
+                d, "orientation", (*loc, "dmp", "weights", "orientation")
+            ),
         )
         position: FloatArray | None = None
         orientation: FloatArray | None = None
         frame: Literal["task", "tool"] = "task"
-        if isinstance(m, S.GoalMotion):
+        if isinstance(m, lang.GoalMotion):
             mode: Literal["goal", "offset"] = "goal"
             g = m.goal
             if g.position is None and g.orientation is None:
@@ -460,11 +523,14 @@ class _Compiler:
             if g.position is not None:
                 position = self.vector(g.position, 3, (*loc, "goal", "position"))
                 if np.all(np.isfinite(position)) and (
-                    np.any(position < limits.workspace_min) or np.any(position > limits.workspace_max)
+                    np.any(position < limits.workspace_min)
+                    or np.any(position > limits.workspace_max)
                 ):
-                    self.error((*loc, "goal", "position"),
-                               f"goal {_fmt(position)} m lies outside limits.workspace "
-                               f"[{_fmt(limits.workspace_min)}, {_fmt(limits.workspace_max)}]")
+                    self.error(
+                        (*loc, "goal", "position"),
+                        f"goal {_fmt(position)} m lies outside limits.workspace "
+                        f"[{_fmt(limits.workspace_min)}, {_fmt(limits.workspace_max)}]",
+                    )
             if g.orientation is not None:
                 orientation = self.orientation(g.orientation, (*loc, "goal", "orientation"))
         else:
@@ -477,17 +543,24 @@ class _Compiler:
             if duration > 0 and dmp.weights_position is None:
                 speed = MIN_JERK_PEAK_SPEED_FACTOR * float(np.linalg.norm(position)) / duration
                 if speed > limits.max_tool_speed:
-                    self.error((*loc, "duration"),
-                               f"the motion's peak speed would be {speed:.3g} m/s, above "
-                               f"limits.max_tool_speed ({limits.max_tool_speed:g} m/s); lengthen the duration")
+                    self.error(
+                        (*loc, "duration"),
+                        f"the motion's peak speed would be {speed:.3g} m/s, above "
+                        f"limits.max_tool_speed ({limits.max_tool_speed:g} m/s); "
+                        "lengthen the duration",
+                    )
             if orientation is not None and duration > 0 and dmp.weights_orientation is None:
-                angle = 2.0 * math.atan2(float(np.linalg.norm(orientation[1:])), abs(float(orientation[0])))
+                angle = 2.0 * math.atan2(
+                    float(np.linalg.norm(orientation[1:])), abs(float(orientation[0]))
+                )
                 speed = MIN_JERK_PEAK_SPEED_FACTOR * angle / duration
                 if speed > limits.max_tool_angular_speed:
-                    self.error((*loc, "duration"),
-                               f"the motion's peak angular speed would be {speed:.3g} rad/s, above "
-                               f"limits.max_tool_angular_speed ({limits.max_tool_angular_speed:g} "
-                               "rad/s); lengthen the duration")
+                    self.error(
+                        (*loc, "duration"),
+                        f"the motion's peak angular speed would be {speed:.3g} rad/s, above "
+                        f"limits.max_tool_angular_speed ({limits.max_tool_angular_speed:g} "
+                        "rad/s); lengthen the duration",
+                    )
         return MotionPolicy(
             mode=mode,
             duration=duration,
@@ -497,7 +570,7 @@ class _Compiler:
             dmp=dmp,
         )
 
-    def _weights(self, d: S.DmpSettings, which: str, loc: Loc) -> FloatArray | None:
+    def _weights(self, d: lang.DmpSettings, which: str, loc: Loc) -> FloatArray | None:
         rows = None if d.weights is None else getattr(d.weights, which)
         if rows is None:
             return None
@@ -512,62 +585,81 @@ class _Compiler:
             return None
         return frozen_array(w)
 
-    def _force(self, p: S.Primitive, loc: Loc, motion: MotionPolicy, limits: CompiledLimits) -> ForceProfile:
+    def _force(
+        self, p: lang.Primitive, loc: Loc, motion: MotionPolicy, limits: CompiledLimits
+    ) -> ForceProfile:
         zeros6, zeros3 = frozen_array(np.zeros(6)), frozen_array(np.zeros(3))
-        if not isinstance(p, S.ApplyForce):
+        if not isinstance(p, lang.ApplyForce):
             return ForceProfile("none", zeros6, "task", zeros3, zeros3)
         f = p.force
-        if isinstance(f, S.WrenchForce):
+        if isinstance(f, lang.WrenchForce):
             w = self.vector(f.wrench, 6, (*loc, "wrench"))
             magnitude = float(np.linalg.norm(w[:3]))
             if magnitude >= limits.max_contact_force:
-                self.error((*loc, "wrench"),
-                           f"the desired force {magnitude:.3g} N must be below "
-                           f"limits.max_contact_force ({limits.max_contact_force:g} N)")
+                self.error(
+                    (*loc, "wrench"),
+                    f"the desired force {magnitude:.3g} N must be below "
+                    f"limits.max_contact_force ({limits.max_contact_force:g} N)",
+                )
             if np.all(w == 0):
-                self.warn((*loc, "wrench"), "the desired wrench is zero: this primitive applies no force")
+                self.warn(
+                    (*loc, "wrench"), "the desired wrench is zero: this primitive applies no force"
+                )
             return ForceProfile("wrench", frozen_array(w), f.frame, zeros3, zeros3)
         omega = self.vector(f.stiffness, 3, (*loc, "stiffness"), "nonnegative")
         x_zf = self.vector(f.zero_force_position, 3, (*loc, "zero_force_position"))
         if motion.mode == "goal" and motion.position is not None:
             at_goal = float(np.linalg.norm(omega * (x_zf - motion.position)))
             if at_goal >= limits.max_contact_force:
-                self.error((*loc, "stiffness"),
-                           f"at the goal the model asks for {at_goal:.3g} N (eq. 8), not below "
-                           f"limits.max_contact_force ({limits.max_contact_force:g} N)")
+                self.error(
+                    (*loc, "stiffness"),
+                    f"at the goal the model asks for {at_goal:.3g} N (eq. 8), not below "
+                    f"limits.max_contact_force ({limits.max_contact_force:g} N)",
+                )
         return ForceProfile("stiffness", zeros6, "task", frozen_array(omega), frozen_array(x_zf))
 
-    def _gains(self, own: S.Gains | None, loc: Loc) -> ControllerGains:
+    def _gains(self, own: lang.Gains | None, loc: Loc) -> ControllerGains:
         """Defaults <- the skill's gains <- the primitive's gains, field by field."""
-        layers: list[tuple[S.Gains, Loc]] = [(self.model.gains, ("gains",))]
+        layers: list[tuple[lang.Gains, Loc]] = [(self.model.gains, ("gains",))]
         if own is not None:
             layers.append((own, loc))
-        k_t = np.full(3, S.DEFAULT_TRANSLATIONAL_STIFFNESS)
-        k_r = np.full(3, S.DEFAULT_ROTATIONAL_STIFFNESS)
-        ratio: float | None = S.DEFAULT_DAMPING_RATIO
+        k_t = np.full(3, lang.DEFAULT_TRANSLATIONAL_STIFFNESS)
+        k_r = np.full(3, lang.DEFAULT_ROTATIONAL_STIFFNESS)
+        ratio: float | None = lang.DEFAULT_DAMPING_RATIO
         damping: FloatArray | None = None
         values = {
-            "nullspace_stiffness": S.DEFAULT_NULLSPACE_STIFFNESS,
-            "kp": S.DEFAULT_FORCE_KP, "ki": S.DEFAULT_FORCE_KI, "kd": S.DEFAULT_FORCE_KD,
-            "integral_limit": S.DEFAULT_FORCE_INTEGRAL_LIMIT, "delta_frc": S.DEFAULT_DELTA_FRC,
+            "nullspace_stiffness": lang.DEFAULT_NULLSPACE_STIFFNESS,
+            "kp": lang.DEFAULT_FORCE_KP,
+            "ki": lang.DEFAULT_FORCE_KI,
+            "kd": lang.DEFAULT_FORCE_KD,
+            "integral_limit": lang.DEFAULT_FORCE_INTEGRAL_LIMIT,
+            "delta_frc": lang.DEFAULT_DELTA_FRC,
         }
         for g, gl in layers:
             if g.stiffness is not None:
                 if g.stiffness.translation is not None:
-                    k_t = self.scalar_or_vec3(g.stiffness.translation, (*gl, "stiffness", "translation"))
+                    k_t = self.scalar_or_vec3(
+                        g.stiffness.translation, (*gl, "stiffness", "translation")
+                    )
                 if g.stiffness.rotation is not None:
                     k_r = self.scalar_or_vec3(g.stiffness.rotation, (*gl, "stiffness", "rotation"))
-            if isinstance(g.damping, S.DampingRatio):
-                ratio, damping = self.scalar(g.damping.ratio, (*gl, "damping", "ratio"), "positive"), None
-            elif isinstance(g.damping, S.Damping):
+            if isinstance(g.damping, lang.DampingRatio):
+                ratio, damping = (
+                    self.scalar(g.damping.ratio, (*gl, "damping", "ratio"), "positive"),
+                    None,
+                )
+            elif isinstance(g.damping, lang.Damping):
                 ratio = None
-                damping = np.concatenate((
-                    self.scalar_or_vec3(g.damping.translation, (*gl, "damping", "translation")),
-                    self.scalar_or_vec3(g.damping.rotation, (*gl, "damping", "rotation")),
-                ))
+                damping = np.concatenate(
+                    (
+                        self.scalar_or_vec3(g.damping.translation, (*gl, "damping", "translation")),
+                        self.scalar_or_vec3(g.damping.rotation, (*gl, "damping", "rotation")),
+                    )
+                )
             if g.nullspace_stiffness is not None:
                 values["nullspace_stiffness"] = self.scalar(
-                    g.nullspace_stiffness, (*gl, "nullspace_stiffness"), "positive")
+                    g.nullspace_stiffness, (*gl, "nullspace_stiffness"), "positive"
+                )
             if g.delta_frc is not None:
                 values["delta_frc"] = self.scalar(g.delta_frc, (*gl, "delta_frc"), "positive")
             if g.force_pid is not None:
@@ -591,8 +683,14 @@ class _Compiler:
     # ------------------------------------------------------------------ transitions
 
     def _transitions(
-        self, i: int, p: S.Primitive, kind: PrimitiveKind, motion: MotionPolicy,
-        ids: dict[str, int], repeat: RepeatBlock | None, limits: CompiledLimits,
+        self,
+        i: int,
+        p: lang.Primitive,
+        kind: PrimitiveKind,
+        motion: MotionPolicy,
+        ids: dict[str, int],
+        repeat: RepeatBlock | None,
+        limits: CompiledLimits,
     ) -> tuple[CompiledTransition, ...]:
         loc: Loc = ("primitives", i, "transitions")
         written: list[tuple[Any, Loc, bool]] = []
@@ -600,47 +698,59 @@ class _Compiler:
             written = [(t, (*loc, j), False) for j, t in enumerate(p.transitions)]
         else:
             default: Any = (
-                S.Completed(when="completed") if kind is PrimitiveKind.APPLY_FORCE
-                else S.Arrived(when="arrived")
+                lang.Completed(when="completed")
+                if kind is PrimitiveKind.APPLY_FORCE
+                else lang.Arrived(when="arrived")
             )
             written = [(default, loc, True)]
         present = {t.when for t, _, _ in written}
         if kind is PrimitiveKind.APPLY_FORCE and "contact_lost" not in present:
-            written.insert(0, (S.ContactLost(when="contact_lost"), loc, True))
+            written.insert(0, (lang.ContactLost(when="contact_lost"), loc, True))
         if "timeout" not in present and not math.isnan(motion.duration):
-            written.append((S.Timeout(when="timeout", after=3.0 * motion.duration + 2.0), loc, True))
+            written.append(
+                (lang.Timeout(when="timeout", after=3.0 * motion.duration + 2.0), loc, True)
+            )
         out: list[CompiledTransition] = []
         for t, tloc, implicit in written:
             if t.when not in _ALLOWED_CONDITIONS[kind]:
-                self.error((*tloc, "when"),
-                           f"'{t.when}' is not a transition of {kind.value}; valid: "
-                           + ", ".join(_ALLOWED_CONDITIONS[kind]))
+                self.error(
+                    (*tloc, "when"),
+                    f"'{t.when}' is not a transition of {kind.value}; valid: "
+                    + ", ".join(_ALLOWED_CONDITIONS[kind]),
+                )
                 continue
             condition = self._condition(t, tloc, motion, limits)
             target = self._target(i, t, tloc, kind, ids, repeat, implicit)
             if target is None:
                 continue
-            contact_loss = isinstance(t, S.ContactLost)
+            contact_loss = isinstance(t, lang.ContactLost)
             mu = 0 if contact_loss or target.kind == "fail" else 1
             out.append(CompiledTransition(condition, target, mu, contact_loss, implicit))
         return tuple(out)
 
-    def _condition(self, t: Any, loc: Loc, motion: MotionPolicy, limits: CompiledLimits) -> Condition:
-        if isinstance(t, S.Arrived):
+    def _condition(
+        self, t: Any, loc: Loc, motion: MotionPolicy, limits: CompiledLimits
+    ) -> Condition:
+        if isinstance(t, lang.Arrived):
             return ArrivedCondition(
                 self.scalar(t.position_tolerance, (*loc, "position_tolerance"), "positive"),
                 self.scalar(t.orientation_tolerance, (*loc, "orientation_tolerance"), "positive"),
             )
-        if isinstance(t, S.Completed):
-            tol = None if t.force_tolerance is None else self.scalar(
-                t.force_tolerance, (*loc, "force_tolerance"), "positive")
+        if isinstance(t, lang.Completed):
+            tol = (
+                None
+                if t.force_tolerance is None
+                else self.scalar(t.force_tolerance, (*loc, "force_tolerance"), "positive")
+            )
             return CompletedCondition(tol)
-        if isinstance(t, S.ForceAbove):
+        if isinstance(t, lang.ForceAbove):
             threshold = self.scalar(t.threshold, (*loc, "threshold"), "positive")
             if threshold >= limits.max_contact_force:
-                self.error((*loc, "threshold"),
-                           f"{threshold:g} N is not below limits.max_contact_force "
-                           f"({limits.max_contact_force:g} N): the limit would stop the skill first")
+                self.error(
+                    (*loc, "threshold"),
+                    f"{threshold:g} N is not below limits.max_contact_force "
+                    f"({limits.max_contact_force:g} N): the limit would stop the skill first",
+                )
             axis: FloatArray | None = None
             if t.axis is not None:
                 a = self.vector(t.axis, 3, (*loc, "axis"))
@@ -650,39 +760,53 @@ class _Compiler:
                 else:
                     axis = frozen_array(a / norm)
             return ForceAboveCondition(threshold, axis)
-        if isinstance(t, S.ContactLost):
+        if isinstance(t, lang.ContactLost):
             return ContactLostCondition(
                 self.scalar(t.force_below, (*loc, "force_below"), "positive"),
                 self.scalar(t.min_duration, (*loc, "min_duration"), "positive"),
             )
-        if isinstance(t, S.Timeout):
+        if isinstance(t, lang.Timeout):
             after = self.scalar(t.after, (*loc, "after"), "positive")
             if after < motion.duration:
-                self.warn((*loc, "after"),
-                          f"the timeout ({after:g} s) is shorter than the motion ({motion.duration:g} s)")
+                self.warn(
+                    (*loc, "after"),
+                    f"the timeout ({after:g} s) is shorter than the motion ({motion.duration:g} s)",
+                )
             return TimeoutCondition(after)
         return SuccessCondition()
 
     def _target(
-        self, i: int, t: Any, loc: Loc, kind: PrimitiveKind, ids: dict[str, int],
-        repeat: RepeatBlock | None, implicit: bool,
+        self,
+        i: int,
+        t: Any,
+        loc: Loc,
+        kind: PrimitiveKind,
+        ids: dict[str, int],
+        repeat: RepeatBlock | None,
+        implicit: bool,
     ) -> Target | None:
         prims = self.model.primitives
-        if isinstance(t, S.ContactLost):
+        if isinstance(t, lang.ContactLost):
             if t.then is None:
                 before = [j for j in range(i - 1, -1, -1) if prims[j].kind == "establish_contact"]
                 if not before:
-                    self.error(loc, "contact_lost needs an establish_contact primitive before this one")
+                    self.error(
+                        loc, "contact_lost needs an establish_contact primitive before this one"
+                    )
                     return None
                 return Target("primitive", before[0])
             j = ids.get(t.then)
             if j is None:
-                self.error((*loc, "then"), f"unknown primitive '{t.then}'; {did_you_mean(t.then, ids)}")
+                self.error(
+                    (*loc, "then"), f"unknown primitive '{t.then}'; {did_you_mean(t.then, ids)}"
+                )
                 return None
             if prims[j].kind != "establish_contact" or j >= i:
-                self.error((*loc, "then"),
-                           f"after a contact loss the skill repeats an earlier establish_contact "
-                           f"(Alg. 1 line 10); '{t.then}' is not one")
+                self.error(
+                    (*loc, "then"),
+                    f"after a contact loss the skill repeats an earlier establish_contact "
+                    f"(Alg. 1 line 10); '{t.then}' is not one",
+                )
                 return None
             return Target("primitive", j)
         then = t.then
@@ -692,16 +816,27 @@ class _Compiler:
             return self._next(i, repeat)
         j = ids.get(then)
         if j is None:
-            self.error((*loc, "then"),
-                       f"unknown target '{then}'; {did_you_mean(then, [*RESERVED_TARGETS, *ids])}")
+            self.error(
+                (*loc, "then"),
+                f"unknown target '{then}'; {did_you_mean(then, [*RESERVED_TARGETS, *ids])}",
+            )
             return None
         if j <= i:
-            self.error((*loc, "then"),
-                       f"'{then}' is not after this primitive: transitions jump forward; use "
-                       "'repeat' to run primitives again")
+            self.error(
+                (*loc, "then"),
+                f"'{then}' is not after this primitive: transitions jump forward; use "
+                "'repeat' to run primitives again",
+            )
             return None
-        if repeat is not None and repeat.first < j <= repeat.last and not repeat.first <= i <= repeat.last:
-            self.error((*loc, "then"), f"'{then}' lies inside the repeated block; jump to its first primitive")
+        if (
+            repeat is not None
+            and repeat.first < j <= repeat.last
+            and not repeat.first <= i <= repeat.last
+        ):
+            self.error(
+                (*loc, "then"),
+                f"'{then}' lies inside the repeated block; jump to its first primitive",
+            )
             return None
         return Target("primitive", j)
 
@@ -713,17 +848,22 @@ class _Compiler:
         return Target("end")
 
     def _check_total_time(
-        self, primitives: tuple[CompiledPrimitive, ...], repeat: RepeatBlock | None, limits: CompiledLimits
+        self,
+        primitives: tuple[CompiledPrimitive, ...],
+        repeat: RepeatBlock | None,
+        limits: CompiledLimits,
     ) -> None:
         total = 0.0
         for p in primitives:
             count = repeat.max_count if repeat and repeat.first <= p.index <= repeat.last else 1
             total += count * p.motion.duration
         if repeat is not None and total > limits.timeout:
-            self.warn(("limits", "timeout"),
-                      f"{repeat.max_count} repetitions take {total:.0f} s of motion, more than "
-                      f"limits.timeout ({limits.timeout:g} s): the skill may time out before "
-                      "its last repetition")
+            self.warn(
+                ("limits", "timeout"),
+                f"{repeat.max_count} repetitions take {total:.0f} s of motion, more than "
+                f"limits.timeout ({limits.timeout:g} s): the skill may time out before "
+                "its last repetition",
+            )
 
 
 def _shape(v: ParamValue) -> int:

@@ -60,7 +60,8 @@ def _n(x: float) -> str:
 def describe_condition(t: CompiledTransition) -> str:
     c = t.condition
     if isinstance(c, ArrivedCondition):
-        return f"arrived within {_n(c.position_tolerance * 1000)} mm, {_n(c.orientation_tolerance)} rad"
+        mm = _n(c.position_tolerance * 1000)
+        return f"arrived within {mm} mm, {_n(c.orientation_tolerance)} rad"
     if isinstance(c, CompletedCondition):
         tail = f", force within {_n(c.force_tolerance)} N" if c.force_tolerance is not None else ""
         return f"completed{tail}"
@@ -79,7 +80,8 @@ def describe_transition(t: CompiledTransition, primitives: tuple[CompiledPrimiti
     if t.reset_goal_to_contact:
         effects.append("g = last pose in contact")
     default = " (default)" if t.implicit else ""
-    return f"{describe_condition(t)} -> {t.target.describe(primitives)} [{', '.join(effects)}]{default}"
+    target = t.target.describe(primitives)
+    return f"{describe_condition(t)} -> {target} [{', '.join(effects)}]{default}"
 
 
 def policy_to_mermaid(policy: CompiledSkill) -> str:
@@ -101,16 +103,24 @@ def policy_to_mermaid(policy: CompiledSkill) -> str:
             if t.reset_goal_to_contact:
                 label += " / μ=0, g = last pose in contact"
             kind = t.target.kind
-            dest = {"primitive": prims[t.target.index].id if kind == "primitive" else "",
-                    "repeat": "repeat_decision", "end": "[*]", "fail": "failed"}[kind]
+            dest = {
+                "primitive": prims[t.target.index].id if kind == "primitive" else "",
+                "repeat": "repeat_decision",
+                "end": "[*]",
+                "fail": "failed",
+            }[kind]
             lines.append(f"    {p.id} --> {dest}: {label}")
     if policy.repeat is not None:
         r = policy.repeat
         after = prims[r.last + 1].id if r.last + 1 < len(prims) else "[*]"
         metric = f"{policy.success.metric} >= {_n(policy.success.at_least)} {policy.success.unit}"
         lines.append(f"    repeat_decision --> {after}: {metric}")
-        lines.append(f"    repeat_decision --> {prims[r.first].id}: not yet, fewer than {r.max_count} blocks")
-        lines.append(f"    repeat_decision --> failed: {r.max_count} blocks done, criterion not met")
+        lines.append(
+            f"    repeat_decision --> {prims[r.first].id}: not yet, fewer than {r.max_count} blocks"
+        )
+        lines.append(
+            f"    repeat_decision --> failed: {r.max_count} blocks done, criterion not met"
+        )
     if uses_fail:
         lines.append("    failed --> [*]")
     return "\n".join(lines) + "\n"

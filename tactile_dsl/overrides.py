@@ -11,9 +11,8 @@ import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-import yaml
-
 from .errors import Problem, SkillFileError
+from .source import parse_source_text
 
 __all__ = ["Override", "parse_overrides"]
 
@@ -32,7 +31,9 @@ class Override:
         return f"--set {self.text}"
 
 
-def parse_overrides(texts: Iterable[str], namespaces: Iterable[str] = ("params",)) -> list[Override]:
+def parse_overrides(
+    texts: Iterable[str], namespaces: Iterable[str] = ("params",)
+) -> list[Override]:
     """Parse ``KEY=VALUE`` strings; raises :class:`SkillFileError` listing every bad one."""
     allowed = tuple(namespaces)
     out: list[Override] = []
@@ -43,24 +44,36 @@ def parse_overrides(texts: Iterable[str], namespaces: Iterable[str] = ("params",
         key = key.strip()
         m = _KEY.match(key)
         if not sep or m is None:
-            problems.append(Problem(origin, 0, 0, (), "expected KEY=VALUE with KEY such as params.NAME"))
+            problems.append(
+                Problem(origin, 0, 0, (), "expected KEY=VALUE with KEY such as params.NAME")
+            )
             continue
         namespace, name = m.group(1), m.group(2)
         if namespace not in allowed:
             problems.append(
-                Problem(origin, 0, 0, (namespace,),
-                        f"unknown namespace '{namespace}'; valid here: {', '.join(allowed)}")
+                Problem(
+                    origin,
+                    0,
+                    0,
+                    (namespace,),
+                    f"unknown namespace '{namespace}'; valid here: {', '.join(allowed)}",
+                )
             )
             continue
         try:
-            value = yaml.safe_load(raw) if raw.strip() else None
-        except yaml.YAMLError:
+            value = parse_source_text(raw, origin).data if raw.strip() else None
+        except SkillFileError:
             value = None
         parsed = _number_or_vector(value)
         if parsed is None:
             problems.append(
-                Problem(origin, 0, 0, (namespace, name),
-                        f"value '{raw}' is not a number or a list of numbers such as [0, 0, 0.01]")
+                Problem(
+                    origin,
+                    0,
+                    0,
+                    (namespace, name),
+                    f"value '{raw}' is not a number or a list of numbers such as [0, 0, 0.01]",
+                )
             )
             continue
         out.append(Override(text, namespace, name, parsed))

@@ -10,6 +10,7 @@ an empty file, an oversized file, tabs, and malformed YAML.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -79,10 +80,9 @@ class SourceDocument:
         node: Any = self.data
         out: list[str | int] = []
         for i, part in enumerate(loc):
-            if isinstance(node, dict) and part in node:
-                node = node[part]
-                out.append(part)
-            elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            in_dict = isinstance(node, dict) and part in node
+            in_list = isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+            if in_dict or in_list:
                 node = node[part]
                 out.append(part)
             elif i == len(loc) - 1 and isinstance(part, str) and "[" not in part:
@@ -91,10 +91,16 @@ class SourceDocument:
                 break
         return tuple(out)
 
-    def problem(self, loc: Path_, message: str, *, key: bool = False, warning: bool = False) -> Problem:
+    def problem(
+        self, loc: Path_, message: str, *, key: bool = False, warning: bool = False
+    ) -> Problem:
         line, col = self.position(loc, key=key)
         return Problem(
-            self.path, line, col, self.data_path(loc) if loc else (), message,
+            self.path,
+            line,
+            col,
+            self.data_path(loc) if loc else (),
+            message,
             "warning" if warning else "error",
         )
 
@@ -166,10 +172,22 @@ def _yaml_error(path: str, exc: yaml.YAMLError) -> SkillFileError:
     return _fail(path, f"YAML syntax error: {exc}")
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading ``1e-3`` as a number as YAML 1.2 does (YAML 1.1, which
+    PyYAML follows, wants ``1.0e-3``); a skill author writes small SI values that way."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
 def parse_source_text(text: str, path: str = "<string>") -> SourceDocument:
     """Parse YAML text; raises :class:`SkillFileError` for syntax errors and duplicate keys."""
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=_Loader)
     except yaml.YAMLError as exc:
         raise _yaml_error(path, exc) from None
     if root is None:
@@ -228,15 +246,23 @@ class _Builder:
             mark = key_node.start_mark
             if not isinstance(key_node, ScalarNode):
                 self.problems.append(
-                    Problem(self.path, mark.line + 1, mark.column + 1, path,
-                            "a mapping key must be a plain name, not a list or mapping")
+                    Problem(
+                        self.path,
+                        mark.line + 1,
+                        mark.column + 1,
+                        path,
+                        "a mapping key must be a plain name, not a list or mapping",
+                    )
                 )
                 continue
             key = str(self._scalars.construct_object(key_node))
             if key in seen:
                 self.problems.append(
                     Problem(
-                        self.path, mark.line + 1, mark.column + 1, (*path, key),
+                        self.path,
+                        mark.line + 1,
+                        mark.column + 1,
+                        (*path, key),
                         f"duplicate key '{key}' (first defined at line {seen[key]}); "
                         "YAML would silently keep only the last one",
                     )

@@ -28,7 +28,9 @@ _MISPLACED: dict[str, str] = {
 }
 
 
-def validate_model(model: type[BaseModel], doc: SourceDocument) -> tuple[BaseModel | None, list[Problem]]:
+def validate_model(
+    model: type[BaseModel], doc: SourceDocument
+) -> tuple[BaseModel | None, list[Problem]]:
     """Validate ``doc.data`` against ``model``; returns the instance or the problems."""
     try:
         return model.model_validate(doc.data), []
@@ -52,13 +54,14 @@ def problems_from_validation_error(
 
 
 def _problem(model: type[BaseModel], doc: SourceDocument, err: ErrorDetails) -> Problem:
-    loc = _without_tags(model, tuple(err["loc"]))
+    raw_loc = tuple(err["loc"])
+    loc = _without_tags(model, raw_loc)
     kind = err["type"]
     ctx: dict[str, Any] = dict(err.get("ctx") or {})
     value = err.get("input")
     if kind == "extra_forbidden":
         name = str(loc[-1])
-        valid = _field_names(model, loc[:-1])
+        valid = _field_names(model, raw_loc[:-1])
         hint = _MISPLACED.get(name)
         msg = f"unknown field '{name}'"
         if hint and name not in valid:
@@ -79,11 +82,16 @@ def _problem(model: type[BaseModel], doc: SourceDocument, err: ErrorDetails) -> 
         return doc.problem(loc, f"missing field '{disc}'")
     if kind == "literal_error":
         expected = re.findall(r"'([^']*)'", str(ctx.get("expected", "")))
-        return doc.problem(loc, f"'{value}' is not valid here; {did_you_mean(str(value), expected)}")
+        return doc.problem(
+            loc, f"'{value}' is not valid here; {did_you_mean(str(value), expected)}"
+        )
     if kind == "string_pattern_mismatch":
         pattern = str(ctx.get("pattern", ""))
         if pattern.startswith("^[a-z]"):
-            msg = f"'{value}' is not a valid name: use lower-case letters, digits and '_', starting with a letter"
+            msg = (
+                f"'{value}' is not a valid name: use lower-case letters, digits and '_', "
+                "starting with a letter"
+            )
         elif "\\d+" in pattern:
             msg = f"'{value}' is not a version such as '1' or '1.2.0'"
         elif pattern.startswith("^[A-Za-z_]"):
@@ -94,8 +102,18 @@ def _problem(model: type[BaseModel], doc: SourceDocument, err: ErrorDetails) -> 
             return doc.problem(loc[:-1], msg, key=True)
         return doc.problem(loc, msg)
     msg = err["msg"]
-    if kind in {"float_type", "int_type", "string_type", "bool_type", "model_type", "list_type",
-                "dict_type", "float_parsing", "int_parsing", "int_from_float"}:
+    if kind in {
+        "float_type",
+        "int_type",
+        "string_type",
+        "bool_type",
+        "model_type",
+        "list_type",
+        "dict_type",
+        "float_parsing",
+        "int_parsing",
+        "int_from_float",
+    }:
         msg = f"{msg}, got {_describe(value)}"
     return doc.problem(loc, msg)
 
@@ -175,8 +193,11 @@ def _union_members_keep_tags(tp: Any) -> list[Any]:
     if typing.get_origin(base) in (typing.Union, types.UnionType):
         out: list[Any] = []
         for a in typing.get_args(base):
-            out.extend(_union_members_keep_tags(a) if typing.get_origin(_unwrap(a)) in (
-                typing.Union, types.UnionType) else [a])
+            out.extend(
+                _union_members_keep_tags(a)
+                if typing.get_origin(_unwrap(a)) in (typing.Union, types.UnionType)
+                else [a]
+            )
         return out
     return [tp]
 
@@ -187,7 +208,9 @@ def _without_tags(model: type[BaseModel], loc: tuple[str | int, ...]) -> tuple[s
     out: list[str | int] = []
     for part in loc:
         tagged = [
-            m for tp in candidates for m in _union_members_keep_tags(tp)
+            m
+            for tp in candidates
+            for m in _union_members_keep_tags(tp)
             if len(_union_members_keep_tags(tp)) > 1 and _tag_of(m) == part
         ]
         if tagged:

@@ -10,6 +10,7 @@ from .types import is_ref, ref_name
 
 __all__ = ["METRIC_UNITS", "Skill", "is_ref", "json_schema", "json_schema_text", "ref_name"]
 
+
 def json_schema() -> dict[str, Any]:
     """The JSON Schema of a skill file (what editors use to complete and check it)."""
     schema = Skill.model_json_schema(mode="validation")

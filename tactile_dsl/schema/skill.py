@@ -121,7 +121,7 @@ class Param(StrictModel):
 
 
 def _param_tag(value: Any) -> str:
-    return "full" if isinstance(value, dict) else "short"
+    return "full" if isinstance(value, dict | Param) else "short"
 
 
 ParamEntry = Annotated[
@@ -140,7 +140,7 @@ class AxisAngle(StrictModel):
 
 
 def _orientation_tag(value: Any) -> str:
-    return "axis_angle" if isinstance(value, dict) else "quaternion"
+    return "axis_angle" if isinstance(value, dict | AxisAngle) else "quaternion"
 
 
 Orientation = Annotated[
@@ -215,8 +215,9 @@ class DmpSettings(StrictModel):
         "euler", description="Integration of eqs. 3–5: 'euler' as in the seed, or 'rk4'."
     )
     weights: DmpWeights | None = Field(
-        None, description="Learned weights (written by `tskill teach`). None: weights that give a "
-        "minimum-jerk profile over the duration, so the motion takes `duration`."
+        None,
+        description="Learned weights (written by `tskill teach`). None: weights that give a "
+        "minimum-jerk profile over the duration, so the motion takes `duration`.",
     )
 
 
@@ -240,6 +241,8 @@ class OffsetMotion(_MotionBase):
 
 
 def _motion_tag(value: Any) -> str | None:
+    if isinstance(value, GoalMotion | OffsetMotion):
+        return "goal" if isinstance(value, GoalMotion) else "offset"
     if not isinstance(value, dict):
         return None
     has_goal, has_offset = "goal" in value, "offset" in value
@@ -285,6 +288,8 @@ class StiffnessForce(StrictModel):
 
 
 def _force_tag(value: Any) -> str | None:
+    if isinstance(value, WrenchForce | StiffnessForce):
+        return "wrench" if isinstance(value, WrenchForce) else "stiffness"
     if not isinstance(value, dict):
         return None
     if "wrench" in value and "stiffness" not in value:
@@ -311,10 +316,12 @@ class Stiffness(StrictModel):
     """K_C of eq. 11; a number applies to all three axes."""
 
     translation: ScalarOrVec3 | None = Field(
-        None, description=f"Translational stiffness [N/m]. Default {DEFAULT_TRANSLATIONAL_STIFFNESS:g}."
+        None,
+        description=f"Translational stiffness [N/m]. Default {DEFAULT_TRANSLATIONAL_STIFFNESS:g}.",
     )
     rotation: ScalarOrVec3 | None = Field(
-        None, description=f"Rotational stiffness [Nm/rad]. Default {DEFAULT_ROTATIONAL_STIFFNESS:g}."
+        None,
+        description=f"Rotational stiffness [Nm/rad]. Default {DEFAULT_ROTATIONAL_STIFFNESS:g}.",
     )
 
 
@@ -332,6 +339,8 @@ class Damping(StrictModel):
 
 
 def _damping_tag(value: Any) -> str:
+    if isinstance(value, DampingRatio | Damping):
+        return "ratio" if isinstance(value, DampingRatio) else "explicit"
     return "ratio" if isinstance(value, dict) and "ratio" in value else "explicit"
 
 
@@ -535,7 +544,7 @@ class TaskFrame(StrictModel):
 
 
 def _task_frame_tag(value: Any) -> str:
-    return "full" if isinstance(value, dict) else "name"
+    return "full" if isinstance(value, dict | TaskFrame) else "name"
 
 
 TaskFrameSpec = Annotated[
@@ -595,8 +604,12 @@ class SuccessCriterion(StrictModel):
 class Repeat(StrictModel):
     """Repeat a block of primitives until the success criterion holds (e.g. turn strokes)."""
 
-    first: str | None = Field(None, description="Id of the block's first primitive. Default: the first.")
-    last: str | None = Field(None, description="Id of the block's last primitive. Default: the last.")
+    first: str | None = Field(
+        None, description="Id of the block's first primitive. Default: the first."
+    )
+    last: str | None = Field(
+        None, description="Id of the block's last primitive. Default: the last."
+    )
     max_count: int = Field(ge=1, le=1000, description="Most executions of the block [-].")
 
 
@@ -620,11 +633,11 @@ class Skill(StrictModel):
     skill: Identifier = Field(description="Name of the skill.")
     version: Annotated[
         str,
-        BeforeValidator(lambda v: str(v) if isinstance(v, int | float) and not isinstance(v, bool) else v),
+        BeforeValidator(
+            lambda v: str(v) if isinstance(v, int | float) and not isinstance(v, bool) else v
+        ),
         StringConstraints(pattern=r"^\d+(\.\d+){0,2}$"),
-    ] = Field(
-        description="Version of this skill file, e.g. '1' or '1.2.0'."
-    )
+    ] = Field(description="Version of this skill file, e.g. '1' or '1.2.0'.")
     description: str = Field("", description="What the skill does, for the reader.")
     robot: Literal["panda"] = Field("panda", description="Robot the skill is written for.")
     tool: Tool = Field(description="The tool at the flange.")
@@ -635,7 +648,8 @@ class Skill(StrictModel):
     params: dict[ParamName, ParamEntry] = Field(
         default_factory=dict,
         description="θ, the parameter server (Alg. 1 line 2, eq. 19): named numbers or vectors "
-        "that fields reference as $name; `--set params.NAME=VALUE` overrides them.",
+        "[in the units of the fields that reference them as $name]; "
+        "`--set params.NAME=VALUE` overrides them.",
     )
     gains: Gains = Field(default_factory=Gains, description="Gains for every primitive.")
     primitives: list[Primitive] = Field(

@@ -13,7 +13,7 @@ import re
 from collections.abc import Callable
 from typing import Annotated, Any
 
-from pydantic import PlainValidator, WithJsonSchema
+from pydantic import PlainSerializer, PlainValidator, WithJsonSchema
 from pydantic_core import PydanticCustomError
 
 __all__ = [
@@ -22,8 +22,8 @@ __all__ = [
     "NonNegativeScalar",
     "PlainNonNegVec3",
     "PlainVec3",
-    "Quat",
     "PositiveScalar",
+    "Quat",
     "Scalar",
     "ScalarOrVec3",
     "Vec3",
@@ -71,7 +71,8 @@ def _check_scalar(value: object, bound: str) -> float | str:
             return value
         if value.startswith("$") or value.startswith("-$"):
             raise PydanticCustomError(
-                "param_ref", "'{v}' is not a valid parameter reference ($ followed by a name)",
+                "param_ref",
+                "'{v}' is not a valid parameter reference ($ followed by a name)",
                 {"v": value},
             )
     if isinstance(value, int | float) and not isinstance(value, bool):
@@ -103,7 +104,8 @@ def _vec_validator(
         if not isinstance(value, list | tuple):
             raise PydanticCustomError(
                 "vector",
-                "expected {n} numbers {names}" + (" or a parameter reference" if refs else "")
+                "expected {n} numbers {names}"
+                + (" or a parameter reference" if refs else "")
                 + ", got {got}",
                 {"n": n, "names": names, "got": _describe(value)},
             )
@@ -158,31 +160,47 @@ def _vec_schema(n: int, bound: str = "", refs: bool = True) -> dict[str, Any]:
     return {"anyOf": [array, _ref_schema()]} if refs else array
 
 
+def _plain(value: Any) -> Any:
+    """Serialise as plain data: tuples as lists, so that YAML and JSON dumps round-trip."""
+    return list(value) if isinstance(value, tuple) else value
+
+
+_SER = PlainSerializer(_plain, return_type=Any)
+
 Scalar = Annotated[
-    ScalarValue, PlainValidator(_scalar_validator("")), WithJsonSchema(_scalar_schema(""))
+    ScalarValue, PlainValidator(_scalar_validator("")), _SER, WithJsonSchema(_scalar_schema(""))
 ]
 PositiveScalar = Annotated[
     ScalarValue,
     PlainValidator(_scalar_validator("positive")),
+    _SER,
     WithJsonSchema(_scalar_schema("positive")),
 ]
 NonNegativeScalar = Annotated[
     ScalarValue,
     PlainValidator(_scalar_validator("nonnegative")),
+    _SER,
     WithJsonSchema(_scalar_schema("nonnegative")),
 ]
-Vec3 = Annotated[VecValue, PlainValidator(_vec_validator(3, "[x, y, z]")), WithJsonSchema(_vec_schema(3))]
+Vec3 = Annotated[
+    VecValue, PlainValidator(_vec_validator(3, "[x, y, z]")), _SER, WithJsonSchema(_vec_schema(3))
+]
 Vec6 = Annotated[
     VecValue,
     PlainValidator(_vec_validator(6, "[fx, fy, fz, mx, my, mz]")),
+    _SER,
     WithJsonSchema(_vec_schema(6)),
 ]
 Quat = Annotated[
-    VecValue, PlainValidator(_vec_validator(4, "[w, x, y, z]")), WithJsonSchema(_vec_schema(4))
+    VecValue,
+    PlainValidator(_vec_validator(4, "[w, x, y, z]")),
+    _SER,
+    WithJsonSchema(_vec_schema(4)),
 ]
 ScalarOrVec3 = Annotated[
     float | str | tuple[float | str, ...],
     PlainValidator(_scalar_or_vec3),
+    _SER,
     WithJsonSchema(
         {"anyOf": [_num_schema("positive"), _vec_schema(3, "positive")["anyOf"][0], _ref_schema()]}
     ),
@@ -190,10 +208,12 @@ ScalarOrVec3 = Annotated[
 PlainVec3 = Annotated[
     tuple[float, ...],
     PlainValidator(_vec_validator(3, "[x, y, z]", refs=False)),
+    _SER,
     WithJsonSchema(_vec_schema(3, refs=False)),
 ]
 PlainNonNegVec3 = Annotated[
     tuple[float, ...],
     PlainValidator(_vec_validator(3, "[x, y, z]", "nonnegative", refs=False)),
+    _SER,
     WithJsonSchema(_vec_schema(3, "nonnegative", refs=False)),
 ]

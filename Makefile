@@ -1,0 +1,34 @@
+# The two set-up commands of the README: `make demo` and `make test`. Each creates the virtual
+# environment in .venv when it is missing (or older than pyproject.toml) and installs the project.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.tskill-installed
+
+.PHONY: demo test lint install clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+## The main job: validate the shipped skills and show the compiled unscrew policy.
+demo: $(STAMP)
+	$(BIN)/tskill validate skills/*.yaml
+	$(BIN)/tskill show skills/unscrew.yaml
+	$(BIN)/tskill show skills/unscrew.yaml --format mermaid
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+
+## The tests (CI runs exactly this): lint, types, then pytest.
+test: lint
+	$(BIN)/python -m pytest
+
+clean:
+	rm -rf $(VENV) .mypy_cache .ruff_cache .pytest_cache .hypothesis

@@ -1,0 +1,23 @@
+"""Shared fixtures: paths of the repository, and the shipped skills."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SKILLS = sorted((ROOT / "skills").glob("*.yaml"))
+CORPUS = ROOT / "tests" / "corpus"
+
+
+@pytest.fixture
+def in_repo(monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Run from the repository root, so that printed paths are relative and stable."""
+    monkeypatch.chdir(ROOT)
+    return ROOT
+
+
+@pytest.fixture
+def unscrew_text() -> str:
+    return (ROOT / "skills" / "unscrew.yaml").read_text(encoding="utf-8")

@@ -1,0 +1,249 @@
+"""The compiler: shipped skills compile; θ resolution, overrides and the semantic checks."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tactile_dsl.compiled import (
+    CompiledSkill,
+    ContactLostCondition,
+    ForceAboveCondition,
+    PrimitiveKind,
+    TimeoutCondition,
+)
+from tactile_dsl.compiler import check_document, check_skill, compile_skill, load_skill
+from tactile_dsl.errors import SkillFileError
+from tactile_dsl.source import parse_source_text
+
+from .conftest import SKILLS
+
+
+def messages(text: str, *overrides: str) -> list[str]:
+    result = check_document(parse_source_text(text, "t.yaml"), overrides)
+    return [f"{'.'.join(map(str, p.loc))}: {p.message}" for p in result.problems]
+
+
+def errors(text: str, *overrides: str) -> list[str]:
+    result = check_document(parse_source_text(text, "t.yaml"), overrides)
+    return [f"{'.'.join(map(str, p.loc))}: {p.message}" for p in result.errors]
+
+
+@pytest.mark.parametrize("path", SKILLS, ids=[p.stem for p in SKILLS])
+def test_shipped_skill_compiles_without_problems(path: Path) -> None:
+    result = check_skill(path)
+    assert result.problems == ()
+    policy = result.policy
+    assert isinstance(policy, CompiledSkill)
+    kinds = [p.kind for p in policy.primitives]
+    assert kinds[0] is PrimitiveKind.ESTABLISH_CONTACT
+    assert kinds[-1] is PrimitiveKind.BREAK_CONTACT
+    assert PrimitiveKind.APPLY_FORCE in kinds
+    for p in policy.primitives:
+        assert p.motion.duration > 0
+        assert any(isinstance(t.condition, TimeoutCondition) for t in p.transitions)
+        if p.kind is PrimitiveKind.APPLY_FORCE:
+            lost = [t for t in p.transitions if isinstance(t.condition, ContactLostCondition)]
+            assert len(lost) == 1 and lost[0].mu == 0 and lost[0].reset_goal_to_contact
+            target = policy.primitives[lost[0].target.index]
+            assert target.kind is PrimitiveKind.ESTABLISH_CONTACT
+            assert np.linalg.norm(p.force.wrench[:3]) < policy.limits.max_contact_force
+        # compiled arrays are read-only
+        if p.motion.position is not None:
+            with pytest.raises(ValueError, match="read-only"):
+                p.motion.position[0] = 1.0
+
+
+def test_lever_and_lever_inclined_share_every_primitive_parameter() -> None:
+    flat, inclined = (load_skill(Path("skills") / n) for n in ("lever.yaml", "lever_inclined.yaml"))
+    from tactile_dsl.describe import policy_to_dict
+
+    a, b = policy_to_dict(flat), policy_to_dict(inclined)
+    assert a["primitives"] == b["primitives"]
+    assert a["params"] == b["params"] and a["limits"] == b["limits"]
+    assert flat.scene_settings["inclination_deg"] == 0.0
+    assert inclined.scene_settings["inclination_deg"] > 0.0
+
+
+def test_unscrew_resolves_theta_and_matches_the_seed() -> None:
+    policy = load_skill("skills/unscrew.yaml")
+    turn = policy.primitive("turn")
+    assert turn.force.mode == "wrench"
+    np.testing.assert_allclose(turn.force.wrench, [0, 0, -5.0, 0, 0, 0])  # the seed's ≈ 5 N
+    # a rotation of stroke_angle about the screw axis: q = (cos θ/2, 0, 0, sin θ/2)
+    q = turn.motion.orientation
+    assert q is not None
+    np.testing.assert_allclose(q, [math.cos(1.3), 0, 0, math.sin(1.3)], atol=1e-12)
+    release = policy.primitive("release")
+    assert release.transitions[0].target.kind == "repeat"
+    assert policy.repeat is not None and policy.repeat.max_count == 12
+    engage = policy.primitive("engage")
+    assert isinstance(engage.transitions[0].condition, ForceAboveCondition)
+    assert policy.success.metric == "screw_turns" and policy.success.at_least == 3.0
+
+
+def test_override_changes_theta_everywhere_it_is_used(unscrew_text: str) -> None:
+    policy = compile_skill(
+        unscrew_text, overrides=["params.press_force=6.5", "params.stroke_angle=2"]
+    )
+    np.testing.assert_allclose(policy.primitive("turn").force.wrench[2], -6.5)
+    release_q = policy.primitive("release").motion.orientation
+    assert release_q is not None
+    np.testing.assert_allclose(release_q[3], math.sin(-1.0))
+    assert policy.overrides == {"press_force": 6.5, "stroke_angle": 2.0}
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("params.press_forse=6", "unknown parameter 'press_forse'; did you mean 'press_force'?"),
+        (
+            "params.press_force=[1, 2, 3]",
+            "is a single number in the file; the override gives a list",
+        ),
+        ("params.press_force=strong", "is not a number or a list of numbers"),
+        ("scene.pitch_mm=1", "unknown namespace 'scene'"),
+        ("press_force", "expected KEY=VALUE"),
+    ],
+)
+def test_bad_overrides_are_reported(unscrew_text: str, override: str, message: str) -> None:
+    result = check_document(parse_source_text(unscrew_text, "u.yaml"), [override])
+    assert not result.ok
+    (p,) = result.problems
+    assert message in p.message
+    assert p.path == f"--set {override}"
+
+
+def test_override_pushing_force_over_the_limit_is_caught(unscrew_text: str) -> None:
+    assert errors(unscrew_text, "params.press_force=16") == [
+        "primitives.1.force.wrench: the desired force 16 N must be below "
+        "limits.max_contact_force (15 N)"
+    ]
+
+
+def test_all_semantic_problems_are_reported_at_once(unscrew_text: str) -> None:
+    text = (
+        unscrew_text.replace("first: engage", "first: trun")
+        .replace("max_contact_force: 15.0", "max_contact_force: 25.0")
+        .replace("{when: completed}", "{when: arrived, then: engage}")
+    )
+    assert errors(text) == [
+        "primitives.1.transitions.1.then: 'engage' is not after this primitive: transitions jump "
+        "forward; use 'repeat' to run primitives again",
+        "repeat.first: unknown primitive 'trun'; did you mean 'turn'? "
+        "(valid: engage, release, turn)",
+        "limits.max_contact_force: 25 N must sit below limits.reflex_force (20 N), or the robot's "
+        "reflex stops the skill first",
+    ]
+
+
+def test_transition_not_allowed_for_the_kind(unscrew_text: str) -> None:
+    text = unscrew_text.replace(
+        "      - {when: force_above, threshold: 2.0}", "      - {when: contact_lost}"
+    )
+    assert errors(text) == [
+        "primitives.0.transitions.0.when: 'contact_lost' is not a transition of "
+        "establish_contact; valid: arrived, force_above, timeout"
+    ]
+
+
+def test_dmp_weights_must_match_the_basis(unscrew_text: str) -> None:
+    text = unscrew_text.replace(
+        "      duration: 5.0\n",
+        "      duration: 5.0\n      dmp:\n        basis_functions: 3\n"
+        "        weights: {orientation: [[0, 1, 2], [0, 0, 0], [1, 1]]}\n",
+    )
+    assert errors(text) == [
+        "primitives.1.motion.dmp.weights.orientation: expected 3 rows of 3 weights "
+        "(dmp.basis_functions), got 3 rows of [2, 3]"
+    ]
+
+
+def test_learned_weights_are_carried_as_arrays(unscrew_text: str) -> None:
+    text = unscrew_text.replace(
+        "      duration: 5.0\n",
+        "      duration: 5.0\n      dmp:\n        basis_functions: 2\n"
+        "        weights: {orientation: [[0.5, 1], [0, 0], [1, -1]]}\n",
+    )
+    w = compile_skill(text).primitive("turn").motion.dmp.weights_orientation
+    assert w is not None and w.shape == (3, 2)
+    np.testing.assert_array_equal(w[2], [1, -1])
+
+
+def test_goal_outside_the_workspace(unscrew_text: str) -> None:
+    text = unscrew_text.replace("position: [0.0, 0.0, $contact_depth]", "position: [0.2, 0.0, 0.0]")
+    assert errors(text) == [
+        "primitives.0.motion.goal.position: goal [0.2, 0, 0] m lies outside limits.workspace "
+        "[[-0.05, -0.05, -0.01], [0.05, 0.05, 0.3]]"
+    ]
+
+
+def test_speed_estimate_uses_the_minimum_jerk_peak(unscrew_text: str) -> None:
+    # 10 mm in 0.15 s: 1.875 * 0.01 / 0.15 = 0.125 m/s > 0.1 m/s; the rotation is turned off
+    text = unscrew_text.replace(
+        "        rotation: {axis: [0, 0, 1], angle: -$stroke_angle}\n        frame: task\n"
+        "      duration: 4.0",
+        "        frame: task\n      duration: 0.15",
+    )
+    found = errors(text)
+    assert len(found) == 1 and "peak speed would be 0.125 m/s" in found[0]
+
+
+def test_unused_parameter_is_a_warning_not_an_error(unscrew_text: str) -> None:
+    text = unscrew_text.replace("params:", "params:\n  leftover: 1.0", 1)
+    result = check_document(parse_source_text(text, "t.yaml"))
+    assert result.ok
+    (w,) = result.warnings
+    assert w.loc == ("params", "leftover") and "never used" in w.message
+
+
+def test_contact_loss_needs_an_earlier_establish_contact() -> None:
+    text = (
+        Path("skills/cut.yaml")
+        .read_text()
+        .replace(
+            "      - {when: completed}",
+            "      - {when: completed}\n      - {when: contact_lost, then: lift}",
+        )
+    )
+    assert errors(text) == [
+        "primitives.1.transitions.2.then: after a contact loss the skill repeats an earlier "
+        "establish_contact (Alg. 1 line 10); 'lift' is not one"
+    ]
+
+
+def test_stiffness_force_model_is_checked_at_the_goal() -> None:
+    text = (
+        Path("skills/lever.yaml")
+        .read_text()
+        .replace(
+            "      wrench: [0, 0, $lift_force, 0, 0, 0]\n      frame: task\n",
+            "      stiffness: [0, 0, 2000]\n      zero_force_position: [0, 0, 0.05]\n",
+            1,
+        )
+    )
+    # at arc_mid z = 0.019: 2000 * (0.05 - 0.019) = 62 N
+    found = errors(text)
+    assert found == [
+        "primitives.1.force.stiffness: at the goal the model asks for 62 N (eq. 8), not below "
+        "limits.max_contact_force (18 N)"
+    ]
+
+
+def test_load_skill_raises_with_every_problem(tmp_path: Path) -> None:
+    f = tmp_path / "bad.yaml"
+    f.write_text("skill: Bad Name\nversion: x\n")
+    with pytest.raises(SkillFileError) as info:
+        load_skill(f)
+    locs = {p.loc for p in info.value.problems}
+    assert locs == {
+        ("skill",),
+        ("version",),
+        ("tool",),
+        ("task_frame",),
+        ("primitives",),
+        ("success",),
+    }

@@ -1,0 +1,84 @@
+"""The positional YAML loader: positions of every node, duplicates, merges, reading failures."""
+
+from __future__ import annotations
+
+import pytest
+
+from tactile_dsl.errors import SkillFileError
+from tactile_dsl.source import parse_source_bytes, parse_source_text
+
+TEXT = """\
+skill: demo
+tool:
+  name: t
+  tip: [0, 0, 0.1]
+primitives:
+  - id: a
+    motion: {goal: {position: [1, 2, 3]}, duration: 2}
+"""
+
+
+def test_records_line_and_column_of_values_and_keys() -> None:
+    doc = parse_source_text(TEXT, "x.yaml")
+    assert doc.position(("skill",)) == (1, 8)
+    assert doc.position(("tool", "tip")) == (4, 8)
+    assert doc.position(("tool", "tip"), key=True) == (4, 3)
+    assert doc.position(("tool", "tip", 2)) == (4, 15)
+    assert doc.position(("primitives", 0, "motion", "duration")) == (7, 53)
+
+
+def test_location_of_a_missing_field_falls_back_to_its_parent() -> None:
+    doc = parse_source_text(TEXT, "x.yaml")
+    assert doc.data_path(("tool", "mass")) == ("tool", "mass")
+    assert doc.position(("tool", "mass")) == (3, 3)
+
+
+def test_union_tags_in_pydantic_locations_are_skipped() -> None:
+    doc = parse_source_text(TEXT, "x.yaml")
+    loc = ("primitives", 0, "establish_contact", "motion", "duration")
+    assert doc.data_path(loc) == ("primitives", 0, "motion", "duration")
+
+
+def test_duplicate_keys_are_errors_with_both_lines() -> None:
+    with pytest.raises(SkillFileError) as info:
+        parse_source_text("a: 1\nb: 2\na: 3\n", "d.yaml")
+    (p,) = info.value.problems
+    assert (p.line, p.column, p.loc) == (3, 1, ("a",))
+    assert "first defined at line 1" in p.message
+
+
+def test_merge_keys_are_supported_and_explicit_keys_win() -> None:
+    doc = parse_source_text("base: &b {x: 1, y: 2}\nother:\n  <<: *b\n  y: 5\n")
+    assert doc.data["other"] == {"y": 5, "x": 1}
+
+
+def test_alias_bomb_is_refused() -> None:
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 7)]
+    with pytest.raises(SkillFileError, match="more than"):
+        parse_source_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize(
+    ("raw", "message", "line", "col"),
+    [
+        (b"a: 1\n\x00\x01", "binary file", 2, 1),
+        (b"a: 1\nb: caf\xe9\n", "not valid UTF-8 (byte 0xe9)", 2, 7),
+        (b"", "file is empty", 1, 1),
+        (b"# only a comment\n", "file is empty", 1, 1),
+        (b"a:\n\tb: 1\n", "tab character", 2, 1),
+        (b"a: [1, 2\n", "YAML syntax error", 2, 1),
+        (b"a: 1\n---\nb: 2\n", "YAML syntax error", 2, 1),
+    ],
+)
+def test_reading_failures_are_positioned(raw: bytes, message: str, line: int, col: int) -> None:
+    with pytest.raises(SkillFileError) as info:
+        parse_source_bytes(raw, "f.yaml")
+    (p,) = info.value.problems
+    assert message in p.message
+    assert (p.line, p.column) == (line, col)
+
+
+def test_byte_order_mark_is_accepted() -> None:
+    doc = parse_source_bytes("\ufeffa: 1\n".encode(), "bom.yaml")
+    assert doc.data == {"a": 1}
