@@ -247,3 +247,12 @@ def test_load_skill_raises_with_every_problem(tmp_path: Path) -> None:
         ("primitives",),
         ("success",),
     }
+
+
+def test_readme_example_is_a_valid_skill() -> None:
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    block = readme.split("```yaml\n", 1)[1].split("```", 1)[0]
+    result = check_document(parse_source_text(block, "README.md"))
+    assert result.problems == ()
+    assert result.policy is not None
+    assert [p.id for p in result.policy.primitives] == ["engage", "turn", "release"]
