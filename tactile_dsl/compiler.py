@@ -724,9 +724,29 @@ class _Compiler:
             if target is None:
                 continue
             contact_loss = isinstance(t, lang.ContactLost)
+            if isinstance(condition, ContactLostCondition) and target.kind == "primitive":
+                self._check_hysteresis(
+                    condition, target.index, tloc if implicit else (*tloc, "force_below")
+                )
             mu = 0 if contact_loss or target.kind == "fail" else 1
             out.append(CompiledTransition(condition, target, mu, contact_loss, implicit))
         return tuple(out)
+
+    def _check_hysteresis(self, lost: ContactLostCondition, p1_index: int, loc: Loc) -> None:
+        """Contact must count as lost below a force under the one at which the establish_contact
+        it returns to counts it as made, or the two would chatter."""
+        p1 = self.model.primitives[p1_index]
+        made = [
+            t.threshold
+            for t in p1.transitions or ()
+            if isinstance(t, lang.ForceAbove) and not isinstance(t.threshold, str)
+        ]
+        if made and lost.force_below >= min(made):
+            self.error(
+                loc,
+                f"contact counts as lost below {lost.force_below:g} N, not below the "
+                f"{min(made):g} N at which '{p1.id}' counts it as made; lower force_below",
+            )
 
     def _condition(
         self, t: Any, loc: Loc, motion: MotionPolicy, limits: CompiledLimits

@@ -256,3 +256,11 @@ def test_readme_example_is_a_valid_skill() -> None:
     assert result.problems == ()
     assert result.policy is not None
     assert [p.id for p in result.policy.primitives] == ["engage", "turn", "release"]
+
+
+def test_contact_loss_threshold_must_sit_below_the_contact_threshold(unscrew_text: str) -> None:
+    text = unscrew_text.replace("force_below: 1.0, min_duration", "force_below: 2.5, min_duration")
+    assert errors(text) == [
+        "primitives.1.transitions.2.force_below: contact counts as lost below 2.5 N, not below "
+        "the 2 N at which 'engage' counts it as made; lower force_below"
+    ]

@@ -583,7 +583,8 @@ class Limits(StrictModel):
         gt=0,
         le=100.0,
         description="Cartesian force reflex threshold the skill sets on the robot [N] "
-        "(franka_control's default: 20 N). max_contact_force must sit below it.",
+        "(franka_control's default: 20 N). max_contact_force must sit below it. At most 100 N: "
+        "a bound of ours, not Franka's, against typing mistakes.",
     )
 
 
