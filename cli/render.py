@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from rich.tree import Tree
 
@@ -12,16 +10,7 @@ from tactile_dsl.describe import describe_transition
 
 
 def _v(a: FloatArray, scale: float = 1.0) -> str:
-    return "[" + ", ".join(f"{x * scale:.4g}" for x in a) + "]"
-
-
-def _angle(q: FloatArray) -> float:
-    return 2.0 * math.atan2(float(np.linalg.norm(q[1:])), abs(float(q[0])))
-
-
-def _axis(q: FloatArray) -> FloatArray:
-    n = float(np.linalg.norm(q[1:]))
-    return q[1:] / n * (1.0 if q[0] >= 0 else -1.0) if n > 1e-12 else np.array([0.0, 0.0, 1.0])
+    return "[" + ", ".join(f"{x * scale + 0.0:.4g}" for x in a) + "]"  # + 0.0: no "-0"
 
 
 def _motion(p: CompiledPrimitive) -> str:
@@ -36,8 +25,10 @@ def _motion(p: CompiledPrimitive) -> str:
     else:
         if m.position is not None and np.any(m.position != 0):
             parts.append(f"translate {_v(m.position)} m")
-        if m.orientation is not None:
-            parts.append(f"rotate {_angle(m.orientation):.4g} rad about {_v(_axis(m.orientation))}")
+        if m.rotation is not None:
+            angle = float(np.linalg.norm(m.rotation))
+            axis = m.rotation / angle if angle > 0 else m.rotation
+            parts.append(f"rotate {angle:.4g} rad about {_v(axis)}")
         where = f"offset from x0 in {m.frame} frame"
     d = m.dmp
     learned = "learned weights" if d.weights_position is not None else "minimum-jerk shape"

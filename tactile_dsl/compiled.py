@@ -96,7 +96,8 @@ class MotionPolicy:
     mode: Literal["goal", "offset"]
     duration: float  # λ [s]
     position: FloatArray | None  # (3,) [m]; goal: task frame (None keeps x0); offset: in frame
-    orientation: FloatArray | None  # (4,) (w,x,y,z); goal: in task frame; offset: rotation
+    orientation: FloatArray | None  # (4,) (w,x,y,z) goal orientation in the task frame, or None
+    rotation: FloatArray | None  # (3,) offset rotation vector axis·angle in frame [rad], or None
     frame: Literal["task", "tool"]  # frame of an offset (a goal is always in the task frame)
     dmp: DmpParams
 

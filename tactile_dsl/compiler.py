@@ -16,7 +16,6 @@ Pydantic ends here: the compiled policy is frozen dataclasses and read-only nump
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -26,6 +25,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from . import panda_limits
 from .compiled import (
     ArrivedCondition,
     CompiledLimits,
@@ -171,6 +171,7 @@ class _Compiler:
     overrides: list[Override]
     problems: list[Problem] = field(default_factory=list)
     params: dict[str, _Param] = field(default_factory=dict)
+    _in_contact_before: list[bool] = field(default_factory=list)
 
     # ------------------------------------------------------------------ reporting
 
@@ -181,8 +182,11 @@ class _Compiler:
         self.problems.append(self.doc.problem(loc, message, warning=True))
 
     def sorted_problems(self) -> list[Problem]:
-        cli = [p for p in self.problems if p.line == 0]
-        infile = sorted((p for p in self.problems if p.line > 0), key=lambda p: (p.line, p.column))
+        """Command-line problems first, then the file's by position; each reported once (a
+        skill-level value used by every primitive is checked once per primitive)."""
+        unique = list(dict.fromkeys(self.problems))
+        cli = [p for p in unique if p.line == 0]
+        infile = sorted((p for p in unique if p.line > 0), key=lambda p: (p.line, p.column))
         return cli + infile
 
     # ------------------------------------------------------------------ θ and references
@@ -193,7 +197,7 @@ class _Compiler:
             loc: Loc = (
                 ("params", name, "value") if isinstance(entry, lang.Param) else ("params", name)
             )
-            value: ParamValue = tuple(raw) if isinstance(raw, list) else float(raw)
+            value: ParamValue = tuple(raw) if isinstance(raw, tuple | list) else float(raw)
             if isinstance(value, tuple) and not value:
                 self.error(loc, "a parameter list needs at least one number")
             self.params[name] = _Param(value, loc)
@@ -235,22 +239,34 @@ class _Compiler:
         return p.value, name, sign
 
     def scalar(self, value: float | str, loc: Loc, bound: str = "") -> float:
-        """Resolve a number or ``$ref``; reports and returns NaN when it cannot."""
+        """Resolve a number or ``$ref`` and check its bound; reports and returns NaN when it
+        cannot."""
+        if not isinstance(value, str):
+            x = float(value)
+        else:
+            found = self._lookup(value, loc)
+            if found is None:
+                return math.nan
+            pv, name, sign = found
+            if isinstance(pv, tuple):
+                self.error(loc, f"'${name}' is {_shape_text(pv)}; a single number is expected here")
+                return math.nan
+            x = sign * pv
+        shown = f"{value} = {x:g}" if isinstance(value, str) else f"{x:g}"
+        if bound == "positive" and not x > 0:
+            self.error(loc, f"must be greater than 0, but is {shown}")
+        elif bound == "nonnegative" and not x >= 0:
+            self.error(loc, f"must be 0 or more, but is {shown}")
+        return x
+
+    def peek(self, value: float | str) -> float | None:
+        """The value of a number or scalar ``$ref`` without reporting anything (for checks that
+        combine values already checked where they stand)."""
         if not isinstance(value, str):
             return float(value)
-        found = self._lookup(value, loc)
-        if found is None:
-            return math.nan
-        pv, name, sign = found
-        if isinstance(pv, tuple):
-            self.error(loc, f"'${name}' is {_shape_text(pv)}; a single number is expected here")
-            return math.nan
-        x = sign * pv
-        if bound == "positive" and x <= 0:
-            self.error(loc, f"must be greater than 0, but {value} = {x:g}")
-        elif bound == "nonnegative" and x < 0:
-            self.error(loc, f"must be 0 or more, but {value} = {x:g}")
-        return x
+        name, sign = ref_name(value)
+        p = self.params.get(name)
+        return sign * p.value if p is not None and isinstance(p.value, float) else None
 
     def vector(
         self, value: Sequence[float | str] | str, n: int, loc: Loc, bound: str = ""
@@ -264,8 +280,10 @@ class _Compiler:
                 self.error(loc, f"'${name}' is {_shape_text(pv)}; {n} numbers are expected here")
                 return np.full(n, math.nan)
             out = sign * np.array(pv, dtype=float)
-            if bound == "positive" and np.any(out <= 0):
-                self.error(loc, f"every element must be greater than 0, but {value} = {list(out)}")
+            if bound == "positive" and not np.all(out > 0):
+                self.error(loc, f"every element must be greater than 0, but {value} = {_fmt(out)}")
+            elif bound == "nonnegative" and not np.all(out >= 0):
+                self.error(loc, f"every element must be 0 or more, but {value} = {_fmt(out)}")
             return out
         return np.array(
             [self.scalar(v, (*loc, i), bound) for i, v in enumerate(value)], dtype=float
@@ -297,6 +315,23 @@ class _Compiler:
             return np.array([1.0, 0.0, 0.0, 0.0])
         return q / norm if norm > 0 else q
 
+    def rotation_vector(self, value: Any, loc: Loc) -> FloatArray:
+        """A rotation vector axis·angle [rad]; an {axis, angle} keeps its winding (an angle of
+        4 rad stays 4 rad), a quaternion gives the short way round."""
+        if isinstance(value, lang.AxisAngle):
+            axis = self.vector(value.axis, 3, (*loc, "axis"))
+            angle = self.scalar(value.angle, (*loc, "angle"))
+            norm = float(np.linalg.norm(axis))
+            if not math.isnan(norm) and norm < 1e-9:
+                self.error((*loc, "axis"), "the rotation axis must not be zero")
+                return np.zeros(3)
+            return np.asarray(axis / norm * angle if norm > 0 else axis, dtype=float)
+        q = self.orientation(value, loc)
+        if q[0] < 0:
+            q = -q
+        n = float(np.linalg.norm(q[1:]))
+        return np.asarray(q[1:] / n * 2.0 * math.atan2(n, q[0]) if n > 1e-12 else np.zeros(3))
+
     # ------------------------------------------------------------------ the compile
 
     def compile(self) -> CompiledSkill:
@@ -325,7 +360,7 @@ class _Compiler:
             description=m.description,
             robot=m.robot,
             source_path=self.doc.path,
-            source_sha256=hashlib.sha256(self.doc.text.encode("utf-8")).hexdigest(),
+            source_sha256=self.doc.sha256,
             overrides=MappingProxyType({o.name: o.value for o in self.overrides}),
             task_frame=task_frame if isinstance(task_frame, str) else task_frame.name,
             task_frame_description="" if isinstance(task_frame, str) else task_frame.description,
@@ -414,6 +449,7 @@ class _Compiler:
                     self.error(loc, f"'{p.id}' breaks contact that was never established")
                 in_contact = False
         state_at.append(in_contact)
+        self._in_contact_before = state_at  # [i]: in contact when primitive i starts
         if in_contact:
             self.error(
                 ("primitives", len(prims) - 1, "kind"),
@@ -493,7 +529,7 @@ class _Compiler:
         motion = self._motion(p.motion, (*loc, "motion"), limits)
         force = self._force(p, (*loc, "force"), motion, limits)
         gains = self._gains(p.gains, (*loc, "gains"))
-        transitions = self._transitions(i, p, kind, motion, ids, repeat, limits)
+        transitions = self._transitions(i, p, kind, motion, force, ids, repeat, limits)
         return CompiledPrimitive(i, p.id, kind, p.description, motion, force, gains, transitions)
 
     def _motion(
@@ -514,6 +550,7 @@ class _Compiler:
         )
         position: FloatArray | None = None
         orientation: FloatArray | None = None
+        rotation: FloatArray | None = None
         frame: Literal["task", "tool"] = "task"
         if isinstance(m, lang.GoalMotion):
             mode: Literal["goal", "offset"] = "goal"
@@ -539,7 +576,14 @@ class _Compiler:
             frame = o.frame
             position = self.vector(o.translation, 3, (*loc, "offset", "translation"))
             if o.rotation is not None:
-                orientation = self.orientation(o.rotation, (*loc, "offset", "rotation"))
+                rotation = self.rotation_vector(o.rotation, (*loc, "offset", "rotation"))
+                angle = float(np.linalg.norm(rotation))
+                if dmp.weights_orientation is not None and angle > math.pi:
+                    self.error(
+                        (*loc, "offset", "rotation"),
+                        f"a rotation of {angle:.3g} rad (more than π) with learned "
+                        "orientation weights is not supported; split it into two primitives",
+                    )
             if duration > 0 and dmp.weights_position is None:
                 speed = MIN_JERK_PEAK_SPEED_FACTOR * float(np.linalg.norm(position)) / duration
                 if speed > limits.max_tool_speed:
@@ -549,11 +593,8 @@ class _Compiler:
                         f"limits.max_tool_speed ({limits.max_tool_speed:g} m/s); "
                         "lengthen the duration",
                     )
-            if orientation is not None and duration > 0 and dmp.weights_orientation is None:
-                angle = 2.0 * math.atan2(
-                    float(np.linalg.norm(orientation[1:])), abs(float(orientation[0]))
-                )
-                speed = MIN_JERK_PEAK_SPEED_FACTOR * angle / duration
+            if rotation is not None and duration > 0 and dmp.weights_orientation is None:
+                speed = MIN_JERK_PEAK_SPEED_FACTOR * float(np.linalg.norm(rotation)) / duration
                 if speed > limits.max_tool_angular_speed:
                     self.error(
                         (*loc, "duration"),
@@ -566,6 +607,7 @@ class _Compiler:
             duration=duration,
             position=None if position is None else frozen_array(position),
             orientation=None if orientation is None else frozen_array(orientation),
+            rotation=None if rotation is None else frozen_array(rotation),
             frame=frame,
             dmp=dmp,
         )
@@ -600,6 +642,13 @@ class _Compiler:
                     (*loc, "wrench"),
                     f"the desired force {magnitude:.3g} N must be below "
                     f"limits.max_contact_force ({limits.max_contact_force:g} N)",
+                )
+            torque = float(np.linalg.norm(w[3:]))
+            if torque >= panda_limits.CARTESIAN_REFLEX_TORQUE_NM:
+                self.error(
+                    (*loc, "wrench"),
+                    f"the desired torque {torque:.3g} Nm is not below the Panda's Cartesian "
+                    f"torque reflex threshold ({panda_limits.CARTESIAN_REFLEX_TORQUE_NM:g} Nm)",
                 )
             if np.all(w == 0):
                 self.warn(
@@ -668,6 +717,16 @@ class _Compiler:
                     if v is not None:
                         bound = "positive" if name == "integral_limit" else "nonnegative"
                         values[name] = self.scalar(v, (*gl, "force_pid", name), bound)
+        for stiff, limit, unit, name in (
+            (k_t, 5000.0, "N/m", "translation"),
+            (k_r, 300.0, "Nm/rad", "rotation"),
+        ):
+            if np.any(stiff > limit):
+                self.warn(
+                    (*layers[-1][1], "stiffness", name),
+                    f"a stiffness above {limit:g} {unit} is unusually stiff for a Panda in "
+                    "contact: expect large forces from small position errors",
+                )
         return ControllerGains(
             stiffness=frozen_array(np.concatenate((k_t, k_r))),
             damping_ratio=ratio,
@@ -688,6 +747,7 @@ class _Compiler:
         p: lang.Primitive,
         kind: PrimitiveKind,
         motion: MotionPolicy,
+        force: ForceProfile,
         ids: dict[str, int],
         repeat: RepeatBlock | None,
         limits: CompiledLimits,
@@ -724,28 +784,65 @@ class _Compiler:
             if target is None:
                 continue
             contact_loss = isinstance(t, lang.ContactLost)
-            if isinstance(condition, ContactLostCondition) and target.kind == "primitive":
-                self._check_hysteresis(
-                    condition, target.index, tloc if implicit else (*tloc, "force_below")
-                )
+            if isinstance(condition, ContactLostCondition):
+                where = tloc if implicit else (*tloc, "force_below")
+                if target.kind == "primitive":
+                    self._check_hysteresis(condition, target.index, where, implicit)
+                self._check_force_above_loss(i, condition, force, where, implicit)
             mu = 0 if contact_loss or target.kind == "fail" else 1
             out.append(CompiledTransition(condition, target, mu, contact_loss, implicit))
+        if (
+            written
+            and not any(tr.target.kind != "fail" and not tr.reset_goal_to_contact for tr in out)
+            and len(out) == len(written)
+        ):
+            self.error(
+                loc,
+                f"'{p.id}' has no transition that leads on (only to fail or back after a "
+                "contact loss); add one, e.g. {when: arrived}",
+            )
         return tuple(out)
 
-    def _check_hysteresis(self, lost: ContactLostCondition, p1_index: int, loc: Loc) -> None:
+    def _check_force_above_loss(
+        self, i: int, lost: ContactLostCondition, force: ForceProfile, loc: Loc, implicit: bool
+    ) -> None:
+        """A primitive that presses with less than its contact-loss threshold loses contact by
+        design and would return to establish_contact for ever."""
+        if force.mode == "wrench":
+            pressed = float(np.linalg.norm(force.wrench[:3]))
+        else:
+            return  # eq. (8): the force depends on the motion; judged at run time
+        if math.isfinite(pressed) and pressed <= lost.force_below:
+            which = "the default contact_lost" if implicit else "contact_lost"
+            self.error(
+                loc,
+                f"the desired force {pressed:.3g} N is not above the force below which "
+                f"{which} counts contact as lost ({lost.force_below:g} N): the primitive would "
+                "lose contact by design",
+            )
+
+    def _check_hysteresis(
+        self, lost: ContactLostCondition, p1_index: int, loc: Loc, implicit: bool
+    ) -> None:
         """Contact must count as lost below a force under the one at which the establish_contact
         it returns to counts it as made, or the two would chatter."""
         p1 = self.model.primitives[p1_index]
         made = [
-            t.threshold
+            x
             for t in p1.transitions or ()
-            if isinstance(t, lang.ForceAbove) and not isinstance(t.threshold, str)
+            if isinstance(t, lang.ForceAbove) and (x := self.peek(t.threshold)) is not None
         ]
         if made and lost.force_below >= min(made):
+            fix = (
+                "add a contact_lost transition with a lower force_below, or raise the threshold"
+                if implicit
+                else "lower force_below"
+            )
+            which = "the default contact_lost" if implicit else "contact_lost"
             self.error(
                 loc,
-                f"contact counts as lost below {lost.force_below:g} N, not below the "
-                f"{min(made):g} N at which '{p1.id}' counts it as made; lower force_below",
+                f"{which} counts contact as lost below {lost.force_below:g} N, not below the "
+                f"{min(made):g} N at which '{p1.id}' counts it as made; {fix}",
             )
 
     def _condition(
@@ -807,6 +904,8 @@ class _Compiler:
     ) -> Target | None:
         prims = self.model.primitives
         if isinstance(t, lang.ContactLost):
+            if t.then == "fail":
+                return Target("fail")
             if t.then is None:
                 before = [j for j in range(i - 1, -1, -1) if prims[j].kind == "establish_contact"]
                 if not before:
@@ -839,6 +938,19 @@ class _Compiler:
             self.error(
                 (*loc, "then"),
                 f"unknown target '{then}'; {did_you_mean(then, [*RESERVED_TARGETS, *ids])}",
+            )
+            return None
+        if (
+            j > i
+            and self._in_contact_before
+            and (self._in_contact_before[i + 1] != self._in_contact_before[j])
+        ):
+            state = {True: "in contact", False: "out of contact"}
+            self.error(
+                (*loc, "then"),
+                f"after '{prims[i].id}' the tool is {state[self._in_contact_before[i + 1]]}, but "
+                f"'{then}' starts {state[self._in_contact_before[j]]}: the jump skips the "
+                "taxonomy's order (P1 before P2, P3 to break contact)",
             )
             return None
         if j <= i:
@@ -877,12 +989,20 @@ class _Compiler:
         for p in primitives:
             count = repeat.max_count if repeat and repeat.first <= p.index <= repeat.last else 1
             total += count * p.motion.duration
-        if repeat is not None and total > limits.timeout:
+        if not total > limits.timeout:
+            return
+        if repeat is not None:
             self.warn(
                 ("limits", "timeout"),
                 f"{repeat.max_count} repetitions take {total:.0f} s of motion, more than "
                 f"limits.timeout ({limits.timeout:g} s): the skill may time out before "
                 "its last repetition",
+            )
+        else:
+            self.error(
+                ("limits", "timeout"),
+                f"the primitives' motions take {total:.0f} s, more than limits.timeout "
+                f"({limits.timeout:g} s): the skill would always time out",
             )
 
 

@@ -29,7 +29,7 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return [_jsonable(v) for v in value.tolist()]
     if isinstance(value, float):
-        return None if math.isnan(value) else value
+        return value if math.isfinite(value) else None
     if isinstance(value, enum.Enum):
         return value.value
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
@@ -49,7 +49,13 @@ def policy_to_dict(policy: CompiledSkill) -> dict[str, Any]:
         p_data["symbol"] = p.kind.symbol
         for t_data, t in zip(p_data["transitions"], p.transitions, strict=True):
             t_data["when"] = t.name
-            t_data["target"] = t.target.describe(policy.primitives)
+            t_data["target"] = {
+                "kind": t.target.kind,
+                "index": t.target.index if t.target.kind == "primitive" else None,
+                "id": policy.primitives[t.target.index].id
+                if t.target.kind == "primitive"
+                else None,
+            }
     return data
 
 
@@ -87,16 +93,19 @@ def describe_transition(t: CompiledTransition, primitives: tuple[CompiledPrimiti
 def policy_to_mermaid(policy: CompiledSkill) -> str:
     """The blending state machine: primitives as states, transitions as labelled edges."""
     prims = policy.primitives
+    # state ids are generated (p0, p1, ...): a primitive may be called 'note' or 'failed',
+    # which Mermaid reads as keywords or would merge with our own states
+    sid = [f"p{p.index}" for p in prims]
     lines = ["stateDiagram-v2", f"    %% skill {policy.name} {policy.version}: blending of Alg. 1"]
     for p in prims:
-        lines.append(f'    state "{p.id} ({p.kind.symbol} {p.kind.value})" as {p.id}')
+        lines.append(f'    state "{p.id} ({p.kind.symbol} {p.kind.value})" as {sid[p.index]}')
     uses_fail = any(t.target.kind == "fail" for p in prims for t in p.transitions)
     if policy.repeat is not None:
         lines.append("    state repeat_decision <<choice>>")
         uses_fail = True
     if uses_fail:
         lines.append('    state "failed" as failed')
-    lines.append(f"    [*] --> {prims[0].id}")
+    lines.append(f"    [*] --> {sid[0]}")
     for p in prims:
         for t in p.transitions:
             label = describe_condition(t).replace(":", " ")
@@ -104,19 +113,19 @@ def policy_to_mermaid(policy: CompiledSkill) -> str:
                 label += " / μ=0, g = last pose in contact"
             kind = t.target.kind
             dest = {
-                "primitive": prims[t.target.index].id if kind == "primitive" else "",
+                "primitive": sid[t.target.index] if kind == "primitive" else "",
                 "repeat": "repeat_decision",
                 "end": "[*]",
                 "fail": "failed",
             }[kind]
-            lines.append(f"    {p.id} --> {dest}: {label}")
+            lines.append(f"    {sid[p.index]} --> {dest}: {label}")
     if policy.repeat is not None:
         r = policy.repeat
-        after = prims[r.last + 1].id if r.last + 1 < len(prims) else "[*]"
+        after = sid[r.last + 1] if r.last + 1 < len(prims) else "[*]"
         metric = f"{policy.success.metric} >= {_n(policy.success.at_least)} {policy.success.unit}"
         lines.append(f"    repeat_decision --> {after}: {metric}")
         lines.append(
-            f"    repeat_decision --> {prims[r.first].id}: not yet, fewer than {r.max_count} blocks"
+            f"    repeat_decision --> {sid[r.first]}: not yet, fewer than {r.max_count} blocks"
         )
         lines.append(
             f"    repeat_decision --> failed: {r.max_count} blocks done, criterion not met"

@@ -76,6 +76,8 @@ def did_you_mean(name: str, valid: Iterable[str]) -> str:
         parts.append("did you mean " + " or ".join(f"'{c}'" for c in close) + "?")
     if not options:
         parts.append("(none are defined)")
-    elif len(options) <= 12:
+    elif len(options) <= 24:
         parts.append("(valid: " + ", ".join(options) + ")")
+    elif not close:
+        parts.append("(`tskill schema` lists the valid names)")
     return " ".join(parts)

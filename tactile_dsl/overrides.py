@@ -7,6 +7,7 @@ as ``scene.NAME``, belong to the runner. VALUE is read as YAML: ``5``, ``-0.01``
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -76,6 +77,11 @@ def parse_overrides(
                 )
             )
             continue
+        if any(o.namespace == namespace and o.name == name for o in out):
+            problems.append(
+                Problem(origin, 0, 0, (namespace, name), f"{namespace}.{name} is set twice")
+            )
+            continue
         out.append(Override(text, namespace, name, parsed))
     if problems:
         raise SkillFileError(problems)
@@ -84,7 +90,7 @@ def parse_overrides(
 
 def _number_or_vector(value: object) -> float | tuple[float, ...] | None:
     def num(v: object) -> float | None:
-        if isinstance(v, int | float) and not isinstance(v, bool):
+        if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v):
             return float(v)
         return None
 

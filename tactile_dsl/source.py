@@ -10,6 +10,9 @@ an empty file, an oversized file, tabs, and malformed YAML.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import hashlib
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +34,7 @@ __all__ = [
 
 MAX_SKILL_FILE_BYTES = 1 << 20  # 1 MiB: a skill with learned weights is a few kB
 _MAX_NODES = 200_000  # guards against alias expansion ("billion laughs")
+_MAX_DEPTH = 64  # a skill file nests about 8 levels deep
 
 Path_ = tuple[str | int, ...]
 
@@ -53,6 +57,7 @@ class SourceDocument:
     text: str
     data: Any
     positions: dict[Path_, Position]
+    sha256: str = ""  # of the file's bytes as read
 
     def position(self, loc: Path_, *, key: bool = False) -> tuple[int, int]:
         """Line and column of the deepest node on ``loc`` that exists in the file.
@@ -154,7 +159,8 @@ def parse_source_bytes(raw: bytes, path: str) -> SourceDocument:
             line,
             col,
         ) from None
-    return parse_source_text(text.removeprefix("\ufeff"), path)
+    doc = parse_source_text(text.removeprefix("\ufeff"), path)
+    return dataclasses.replace(doc, sha256=hashlib.sha256(raw).hexdigest())
 
 
 def _yaml_error(path: str, exc: yaml.YAMLError) -> SkillFileError:
@@ -173,10 +179,18 @@ def _yaml_error(path: str, exc: yaml.YAMLError) -> SkillFileError:
 
 
 class _Loader(yaml.SafeLoader):
-    """PyYAML's safe loader, reading ``1e-3`` as a number as YAML 1.2 does (YAML 1.1, which
-    PyYAML follows, wants ``1.0e-3``); a skill author writes small SI values that way."""
+    """PyYAML's safe loader with YAML 1.2's plain scalars where 1.1 surprises: ``1e-3`` is a
+    number (1.1 wants ``1.0e-3``), and only true/false are booleans (1.1 also takes on, off,
+    yes, no, y, n, so that a parameter named ``off`` would become ``False``)."""
 
 
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in copy.deepcopy(yaml.SafeLoader.yaml_implicit_resolvers).items()
+}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"^[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+$"),
@@ -190,13 +204,18 @@ def parse_source_text(text: str, path: str = "<string>") -> SourceDocument:
         root = yaml.compose(text, Loader=_Loader)
     except yaml.YAMLError as exc:
         raise _yaml_error(path, exc) from None
+    except RecursionError:  # PyYAML composes recursively; a skill nests about 8 levels
+        raise _fail(
+            path, f"YAML nested too deeply (a skill file nests far less than {_MAX_DEPTH} levels)"
+        ) from None
     if root is None:
         raise _fail(path, "file is empty; a skill file starts with 'skill: NAME'", 1, 1)
     builder = _Builder(path)
     data = builder.build(root, (), None)
     if builder.problems:
         raise SkillFileError(builder.problems)
-    return SourceDocument(path, text, data, builder.positions)
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return SourceDocument(path, text, data, builder.positions, digest)
 
 
 class _Builder:
@@ -208,40 +227,70 @@ class _Builder:
         self.problems: list[Problem] = []
         self._scalars = SafeConstructor()
         self._count = 0
+        self._open: set[int] = set()  # nodes being built: a node met again is a recursive alias
+
+    def _node_problem(self, node: Node, path: Path_, message: str) -> None:
+        mark = node.start_mark
+        self.problems.append(Problem(self.path, mark.line + 1, mark.column + 1, path, message))
 
     def build(self, node: Node, path: Path_, key_node: Node | None) -> Any:
         self._count += 1
         if self._count > _MAX_NODES:
             raise _fail(self.path, f"document has more than {_MAX_NODES} nodes (alias expansion?)")
+        if id(node) in self._open:
+            self._node_problem(node, path, "recursive alias: this node contains itself")
+            return None
+        if len(path) > _MAX_DEPTH:
+            self._node_problem(node, path, f"nested more than {_MAX_DEPTH} levels deep")
+            return None
         km = (key_node or node).start_mark
         self.positions[path] = Position(
             node.start_mark.line + 1, node.start_mark.column + 1, km.line + 1, km.column + 1
         )
-        if isinstance(node, MappingNode):
-            return self._mapping(node, path)
-        if isinstance(node, SequenceNode):
-            return [self.build(child, (*path, i), None) for i, child in enumerate(node.value)]
+        if isinstance(node, MappingNode | SequenceNode):
+            self._open.add(id(node))
+            try:
+                if isinstance(node, MappingNode):
+                    return self._mapping(node, path)
+                return [self.build(child, (*path, i), None) for i, child in enumerate(node.value)]
+            finally:
+                self._open.discard(id(node))
         assert isinstance(node, ScalarNode)
         try:
             return self._scalars.construct_object(node, deep=True)
         except yaml.YAMLError as exc:
-            mark = node.start_mark
-            self.problems.append(
-                Problem(self.path, mark.line + 1, mark.column + 1, path, f"bad scalar: {exc}")
+            what = (
+                exc.problem if isinstance(exc, yaml.MarkedYAMLError) and exc.problem else str(exc)
             )
+            self._node_problem(node, path, f"bad value: {what.splitlines()[0]}")
             return None
 
     def _mapping(self, node: MappingNode, path: Path_) -> dict[str, Any]:
         out: dict[str, Any] = {}
         seen: dict[str, int] = {}
+        # "<<: *anchor" merges the anchored mapping(s) first; explicit keys, built after them,
+        # win, positions included
+        for key_node, value_node in node.value:
+            if key_node.tag != "tag:yaml.org,2002:merge":
+                continue
+            merged = value_node.value if isinstance(value_node, SequenceNode) else [value_node]
+            for m in merged:
+                if not isinstance(m, MappingNode):
+                    self._node_problem(
+                        m, path, "a merge (<<) takes a mapping or a list of mappings"
+                    )
+                    continue
+                if id(m) in self._open:
+                    self._node_problem(m, path, "recursive alias: this node contains itself")
+                    continue
+                self._open.add(id(m))
+                try:
+                    for k, v in self._mapping(m, path).items():
+                        out.setdefault(k, v)
+                finally:
+                    self._open.discard(id(m))
         for key_node, value_node in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":
-                # "<<: *anchor" merges the anchored mapping(s); explicit keys win
-                merged = value_node.value if isinstance(value_node, SequenceNode) else [value_node]
-                for m in merged:
-                    if isinstance(m, MappingNode):
-                        for k, v in self._mapping(m, path).items():
-                            out.setdefault(k, v)
                 continue
             mark = key_node.start_mark
             if not isinstance(key_node, ScalarNode):

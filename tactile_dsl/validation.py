@@ -102,6 +102,20 @@ def _problem(model: type[BaseModel], doc: SourceDocument, err: ErrorDetails) -> 
             return doc.problem(loc[:-1], msg, key=True)
         return doc.problem(loc, msg)
     msg = err["msg"]
+    if kind == "model_type" and not loc:
+        return doc.problem(
+            loc,
+            f"a skill file is a mapping of fields (skill:, version:, tool:, ...), not "
+            f"{_describe(value)}",
+        )
+    if kind == "model_type":
+        return doc.problem(loc, f"expected a mapping of fields here, got {_describe(value)}")
+    if kind == "string_type" and loc == ("version",) and isinstance(value, float):
+        return doc.problem(
+            loc,
+            "write the version in quotes, e.g. '1.10': YAML reads an unquoted "
+            "1.10 as the number 1.1",
+        )
     if kind in {
         "float_type",
         "int_type",
@@ -193,11 +207,9 @@ def _union_members_keep_tags(tp: Any) -> list[Any]:
     if typing.get_origin(base) in (typing.Union, types.UnionType):
         out: list[Any] = []
         for a in typing.get_args(base):
-            out.extend(
-                _union_members_keep_tags(a)
-                if typing.get_origin(_unwrap(a)) in (typing.Union, types.UnionType)
-                else [a]
-            )
+            nested = typing.get_origin(_unwrap(a)) in (typing.Union, types.UnionType)
+            # a tagged member is one member, even when its own type is a union (Quat is)
+            out.extend(_union_members_keep_tags(a) if nested and _tag_of(a) is None else [a])
         return out
     return [tp]
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -73,10 +72,10 @@ def test_unscrew_resolves_theta_and_matches_the_seed() -> None:
     turn = policy.primitive("turn")
     assert turn.force.mode == "wrench"
     np.testing.assert_allclose(turn.force.wrench, [0, 0, -5.0, 0, 0, 0])  # the seed's ≈ 5 N
-    # a rotation of stroke_angle about the screw axis: q = (cos θ/2, 0, 0, sin θ/2)
-    q = turn.motion.orientation
-    assert q is not None
-    np.testing.assert_allclose(q, [math.cos(1.3), 0, 0, math.sin(1.3)], atol=1e-12)
+    # a rotation of stroke_angle about the screw axis, as a rotation vector [rad]
+    r = turn.motion.rotation
+    assert r is not None and turn.motion.orientation is None
+    np.testing.assert_allclose(r, [0, 0, 2.6], atol=1e-12)
     release = policy.primitive("release")
     assert release.transitions[0].target.kind == "repeat"
     assert policy.repeat is not None and policy.repeat.max_count == 12
@@ -90,9 +89,9 @@ def test_override_changes_theta_everywhere_it_is_used(unscrew_text: str) -> None
         unscrew_text, overrides=["params.press_force=6.5", "params.stroke_angle=2"]
     )
     np.testing.assert_allclose(policy.primitive("turn").force.wrench[2], -6.5)
-    release_q = policy.primitive("release").motion.orientation
-    assert release_q is not None
-    np.testing.assert_allclose(release_q[3], math.sin(-1.0))
+    release_r = policy.primitive("release").motion.rotation
+    assert release_r is not None
+    np.testing.assert_allclose(release_r, [0, 0, -2.0])
     assert policy.overrides == {"press_force": 6.5, "stroke_angle": 2.0}
 
 
@@ -261,6 +260,6 @@ def test_readme_example_is_a_valid_skill() -> None:
 def test_contact_loss_threshold_must_sit_below_the_contact_threshold(unscrew_text: str) -> None:
     text = unscrew_text.replace("force_below: 1.0, min_duration", "force_below: 2.5, min_duration")
     assert errors(text) == [
-        "primitives.1.transitions.2.force_below: contact counts as lost below 2.5 N, not below "
-        "the 2 N at which 'engage' counts it as made; lower force_below"
+        "primitives.1.transitions.2.force_below: contact_lost counts contact as lost below 2.5 N, "
+        "not below the 2 N at which 'engage' counts it as made; lower force_below"
     ]

@@ -26,6 +26,7 @@ def test_did_you_mean() -> None:
     )
     assert did_you_mean("zzz", ["a", "b"]) == "(valid: a, b)"
     assert did_you_mean("x", []) == "(none are defined)"
-    many = [f"name{i}" for i in range(20)]
+    many = [f"name{i}" for i in range(30)]
     assert did_you_mean("name_3", many).startswith("did you mean 'name3'")
     assert "valid" not in did_you_mean("name_3", many)
+    assert did_you_mean("zzz", many) == "(`tskill schema` lists the valid names)"

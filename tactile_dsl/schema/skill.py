@@ -23,11 +23,14 @@ from pydantic import (
     Field,
     StringConstraints,
     Tag,
+    WithJsonSchema,
 )
 
 from .types import (
     PARAM_NAME_PATTERN,
     NonNegativeScalar,
+    NonNegVec3,
+    ParamNumber,
     PlainNonNegVec3,
     PlainVec3,
     PositiveScalar,
@@ -101,18 +104,18 @@ DEFAULT_DELTA_FRC = 0.01  # [m]
 class StrictModel(BaseModel):
     """Base of every model of the language: unknown fields are errors, values are frozen."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=False)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=False, strict=True, allow_inf_nan=False
+    )
 
 
 # --------------------------------------------------------------------------- parameters (θ)
-
-ParamValue = float | list[float]
 
 
 class Param(StrictModel):
     """A θ parameter written out in full, with its meaning."""
 
-    value: float | list[float] = Field(
+    value: ParamNumber = Field(
         description="The value: a number, or a list of 3, 4 or 6 numbers (a position [m], a "
         "quaternion (w, x, y, z) or a wrench [N, Nm]). Units are those of the fields that use it."
     )
@@ -125,7 +128,7 @@ def _param_tag(value: Any) -> str:
 
 
 ParamEntry = Annotated[
-    Annotated[Param, Tag("full")] | Annotated[float | list[float], Tag("short")],
+    Annotated[Param, Tag("full")] | Annotated[ParamNumber, Tag("short")],
     Discriminator(_param_tag),
 ]
 
@@ -277,7 +280,7 @@ class WrenchForce(StrictModel):
 class StiffnessForce(StrictModel):
     """The virtual contact model of eq. 8: f_d = Ω (x_zf − x_d), active in contact (eq. 9)."""
 
-    stiffness: Vec3 = Field(
+    stiffness: NonNegVec3 = Field(
         description="Ω, the diagonal virtual stiffness along the task axes [N/m]; 0 leaves an "
         "axis without force."
     )
@@ -445,8 +448,8 @@ class ContactLost(StrictModel):
     )
     then: str | None = Field(
         None,
-        description="The establish_contact primitive to repeat. Default: the closest one "
-        "before this primitive.",
+        description="The establish_contact primitive to repeat, or 'fail'. Default: the closest "
+        "establish_contact before this primitive.",
     )
 
 
@@ -599,7 +602,9 @@ class SuccessCriterion(StrictModel):
         description="Task-state quantity: 'screw_turns' [turns], 'lid_angle' [rad] or "
         "'cut_depth' [m]."
     )
-    at_least: Scalar = Field(description="Success once the metric reaches this value [its unit].")
+    at_least: PositiveScalar = Field(
+        description="Success once the metric reaches this value [its unit]."
+    )
 
 
 class Repeat(StrictModel):
@@ -634,11 +639,12 @@ class Skill(StrictModel):
     skill: Identifier = Field(description="Name of the skill.")
     version: Annotated[
         str,
-        BeforeValidator(
-            lambda v: str(v) if isinstance(v, int | float) and not isinstance(v, bool) else v
-        ),
+        BeforeValidator(lambda v: str(v) if isinstance(v, int) and not isinstance(v, bool) else v),
         StringConstraints(pattern=r"^\d+(\.\d+){0,2}$"),
-    ] = Field(description="Version of this skill file, e.g. '1' or '1.2.0'.")
+        WithJsonSchema(
+            {"anyOf": [{"type": "string", "pattern": r"^\d+(\.\d+){0,2}$"}, {"type": "integer"}]}
+        ),
+    ] = Field(description="Version of this skill file [text: '1', '1.2' or '1.2.0'].")
     description: str = Field("", description="What the skill does, for the reader.")
     robot: Literal["panda"] = Field("panda", description="Robot the skill is written for.")
     tool: Tool = Field(description="The tool at the flange.")

@@ -19,7 +19,9 @@ from pydantic_core import PydanticCustomError
 __all__ = [
     "PARAM_NAME_PATTERN",
     "REF_PATTERN",
+    "NonNegVec3",
     "NonNegativeScalar",
+    "ParamNumber",
     "PlainNonNegVec3",
     "PlainVec3",
     "PositiveScalar",
@@ -190,6 +192,44 @@ Vec6 = Annotated[
     PlainValidator(_vec_validator(6, "[fx, fy, fz, mx, my, mz]")),
     _SER,
     WithJsonSchema(_vec_schema(6)),
+]
+NonNegVec3 = Annotated[
+    VecValue,
+    PlainValidator(_vec_validator(3, "[x, y, z]", "nonnegative")),
+    _SER,
+    WithJsonSchema(_vec_schema(3, "nonnegative")),
+]
+
+
+def _param_value(value: Any) -> float | tuple[float, ...]:
+    if isinstance(value, list | tuple):
+        if not 1 <= len(value) <= 6:
+            raise PydanticCustomError(
+                "param_len", "a parameter list takes 1 to 6 numbers, got {n}", {"n": len(value)}
+            )
+        out = _vec_validator(len(value), "", refs=False)(value)
+        return tuple(float(v) for v in out)
+    if isinstance(value, str):
+        raise PydanticCustomError(
+            "param", "expected a number or a list of numbers, got {got}", {"got": _describe(value)}
+        )
+    x = _check_scalar(value, "")
+    assert isinstance(x, float)
+    return x
+
+
+ParamNumber = Annotated[
+    float | tuple[float, ...],
+    PlainValidator(_param_value),
+    _SER,
+    WithJsonSchema(
+        {
+            "anyOf": [
+                {"type": "number"},
+                {"type": "array", "items": {"type": "number"}, "minItems": 1, "maxItems": 6},
+            ]
+        }
+    ),
 ]
 Quat = Annotated[
     VecValue,

@@ -105,6 +105,8 @@ def test_show_json_is_the_compiled_policy(in_repo: Path) -> None:
         "contact_lost",
         "timeout",
     }
+    lost = next(t for t in turn["transitions"] if t["when"] == "contact_lost")
+    assert lost["target"] == {"kind": "primitive", "index": 0, "id": "engage"}
     assert data["repeat"] == {"first": 0, "last": 2, "max_count": 12}
 
 
@@ -113,13 +115,22 @@ def test_show_mermaid_is_the_blending_state_machine(in_repo: Path) -> None:
     assert result.exit_code == 0
     lines = result.output.splitlines()
     assert lines[0] == "stateDiagram-v2"
-    assert "    [*] --> engage" in lines
+    assert '    state "engage (P1 establish_contact)" as p0' in lines
+    assert "    [*] --> p0" in lines
     assert (
-        "    turn --> engage: contact lost (below 1 N for 20 ms) / μ=0, g = last pose in contact"
-        in lines
+        "    p1 --> p0: contact lost (below 1 N for 20 ms) / μ=0, g = last pose in contact" in lines
     )
-    assert "    release --> repeat_decision: arrived within 2 mm, 0.05 rad" in lines
-    assert "    repeat_decision --> engage: not yet, fewer than 12 blocks" in lines
+    assert "    p2 --> repeat_decision: arrived within 2 mm, 0.05 rad" in lines
+    assert "    repeat_decision --> p0: not yet, fewer than 12 blocks" in lines
+
+
+def test_mermaid_state_ids_do_not_clash_with_keywords(tmp_path: Path, unscrew_text: str) -> None:
+    f = tmp_path / "note.yaml"
+    f.write_text(unscrew_text.replace("release", "note").replace("engage", "failed"))
+    result = runner.invoke(app, ["show", str(f), "-f", "mermaid"])
+    assert result.exit_code == 0, result.output
+    assert '    state "note (P3 break_contact)" as p2' in result.output
+    assert "    note -->" not in result.output and "    failed --> p" not in result.output
 
 
 def test_show_invalid_file_prints_problems(in_repo: Path) -> None:
