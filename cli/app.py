@@ -190,6 +190,37 @@ def schema(
     typer.echo(f"wrote {output}", err=True)
 
 
+@app.command()
+@guarded
+def bench(
+    json_: Annotated[bool, typer.Option("--json", help="Print the figures as JSON.")] = False,
+    repeats: Annotated[int, typer.Option(min=1, help="Timed repeats (medians are reported).")] = 7,
+    steps: Annotated[int, typer.Option(min=100, help="Steps per repeat.")] = 2000,
+) -> None:
+    """Time one control step (policy look-up + control law) against one bare mj_step of a
+    Panda pressing a table, in one run, and print both with their ratio."""
+    from tactile_dsl.bench import run_bench  # MuJoCo and pinocchio load only when needed
+
+    result = run_bench(repeats=repeats, steps=steps)
+    if json_:
+        typer.echo(json.dumps(result.as_dict(), indent=2))
+        return
+    console = _console()
+    console.print(
+        f"bare mj_step (Panda pressing a table, {result.contact_force_n:.2f} N): "
+        f"{result.mj_step_us:.2f} µs"
+    )
+    console.print(
+        f"control step (policy look-up + force/impedance law): "
+        f"{result.control_step_us:.2f} µs  "
+        f"(p99 {result.control_step_p99_us:.1f} µs, p99.9 {result.control_step_p999_us:.1f} µs)"
+    )
+    console.print(
+        f"ratio control / mj_step: {result.control_to_mj_step_ratio:.2f}  "
+        f"(medians of {result.repeats} repeats × {result.steps_per_repeat} steps)"
+    )
+
+
 def main() -> None:
     """Console-script entry point."""
     sys.exit(app())

@@ -188,7 +188,9 @@ class PoseOffset(StrictModel):
 
 
 class DmpWeights(StrictModel):
-    """Learned forcing-term weights ω_i of eq. 6, one row per degree of freedom."""
+    """Learned forcing-term weights ω_i of eq. 6, one row per degree of freedom. The forcing
+    term is scaled per axis by g − x0 (eq. 6), or by 1 mm (0.01 rad) where |g − x0| is smaller,
+    so that an axis that returns to its start can still be shaped."""
 
     position: list[list[float]] | None = Field(
         None, description="3 rows (x, y, z) of N weights each [m-scaled, dimensionless]."

@@ -1,0 +1,304 @@
+"""The force/impedance controller of the seed, eqs. (10)–(16).
+
+τ_in = τ_imp + τ_frc + τ_g (eq. 10), in the Cartesian space of the tool tip, world axes, twists
+[v; ω]:
+
+- eq. (11), impedance: τ_imp = Jᵀ (K_C x̃ + D_C x̃̇ + M_C ẍ_d + C_C ẋ_d) with x̃ = x_d − x (eq. 12).
+  The robot's own M_C ẍ + C_C ẋ sit on the other side of eq. (1); with the joint-space Coriolis
+  term C q̇ compensated and μ = −Λ J̇ q̇, the closed loop is M_C x̃̈ + (C_C + D_C) x̃̇ + K_C x̃ =
+  −f_ext. M_C = Λ = (J M⁻¹ Jᵀ)⁻¹, computed as a damped inverse so it stays finite at
+  singularities. D_C from a damping ratio ζ: D_i = 2 ζ √(K_i Λ_ii), axis by axis.
+- eqs. (13)–(15), force: f_frc = f_d + k_p f̃ + k_i ∫ f̃ dt + k_d f̃̇, f̃ = f_d − f_ext, along the
+  unit direction n of the desired force (the seed's task z axis), shaped by ρ_frc and applied
+  as τ_frc = Jᵀ ρ_frc f_frc. The integral is clamped (anti-windup) and frozen while ρ_frc < 1.
+  Here f_ext is the measured wrench the tool exerts on the workpiece, the same sign as f_d.
+- eq. (16), shaping: with d = −nᵀ x̃ the deviation beyond x_d along the force direction,
+  ρ_frc = 1 for d ≤ 0 (f_dᵀ x̃ > 0), ½ (1 − cos(π (d/δ_frc − 1))) for 0 ≤ d ≤ δ_frc, 0 beyond:
+  continuous at both ends (1 at d = 0, 0 at d = δ_frc).
+- τ_g and C q̇ from pinocchio (on hardware the robot compensates gravity itself:
+  ``compensate_gravity=False``).
+- a null-space posture term for the 7th degree of freedom, through the dynamically consistent
+  null-space projector I − Jᵀ J̄ᵀ, J̄ = M⁻¹ Jᵀ Λ.
+
+Every step the command is limited to the Panda's |τ| ≤ τ_max and |Δτ| ≤ 1 Nm per 1 ms step
+(1000 Nm/s), and the steps where each limit acted are counted. A command that is not finite is
+never sent: the previous one is held and counted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import eigenpy
+import numpy as np
+import pinocchio as pin
+
+from ..compiled import ControllerGains, FloatArray
+from ..panda_limits import CONTROL_PERIOD_S, MAX_TORQUE_RATE_NM_S, TAU_MAX_NM
+from ..robot.panda import PinocchioPanda
+
+__all__ = ["ControllerInput", "ControllerState", "ImpedanceController", "LimitCounters", "shaping"]
+
+LAMBDA_DAMPING = 1e-3  # [1/kg]: added to J M⁻¹ Jᵀ before inverting (damped inverse)
+
+
+def shaping(d: float, delta: float) -> float:
+    """ρ_frc of eq. (16) for the deviation d beyond x_d along the force direction [m]."""
+    if d <= 0.0:
+        return 1.0
+    if d >= delta:
+        return 0.0
+    return 0.5 * (1.0 - math.cos(math.pi * (d / delta - 1.0)))
+
+
+@dataclass(slots=True)
+class LimitCounters:
+    """Steps in which a limit changed the command, per joint, and overall."""
+
+    torque_clipped_steps: int = 0
+    torque_rate_clipped_steps: int = 0
+    nonfinite_steps: int = 0
+    torque_clipped_per_joint: FloatArray = field(default_factory=lambda: np.zeros(7))
+    torque_rate_clipped_per_joint: FloatArray = field(default_factory=lambda: np.zeros(7))
+    max_torque_ratio: float = 0.0  # max over steps and joints of |τ| / τ_max (after limits)
+
+
+@dataclass(slots=True)
+class ControllerInput:
+    """What the controller reads each step (preallocated; the caller writes into it)."""
+
+    q: FloatArray = field(default_factory=lambda: np.zeros(7))  # [rad]
+    dq: FloatArray = field(default_factory=lambda: np.zeros(7))  # [rad/s]
+    x_d: FloatArray = field(default_factory=lambda: np.zeros(3))  # desired tip position [m]
+    R_d: FloatArray = field(default_factory=lambda: np.eye(3))  # desired tip orientation
+    v_d: FloatArray = field(default_factory=lambda: np.zeros(6))  # desired twist [m/s, rad/s]
+    a_d: FloatArray = field(default_factory=lambda: np.zeros(6))  # desired acceleration
+    f_d: FloatArray = field(default_factory=lambda: np.zeros(6))  # desired wrench [N, Nm]
+    f_ext: FloatArray = field(
+        default_factory=lambda: np.zeros(6)
+    )  # measured wrench on the workpiece
+    q_posture: FloatArray = field(default_factory=lambda: np.zeros(7))  # null-space target [rad]
+    feedforward: bool = True  # include f_d itself in f_frc (the seed's Fig. 5 drops it)
+
+
+@dataclass(slots=True)
+class ControllerState:
+    """What the last step computed, for logging and transitions (written in place)."""
+
+    x: FloatArray = field(default_factory=lambda: np.zeros(3))  # tip position [m]
+    R: FloatArray = field(default_factory=lambda: np.eye(3))  # tip orientation
+    twist: FloatArray = field(default_factory=lambda: np.zeros(6))  # tip twist [m/s, rad/s]
+    error: FloatArray = field(default_factory=lambda: np.zeros(6))  # x̃ [m, rad]
+    rho: float = 1.0  # ρ_frc
+    force_error: float = 0.0  # f̃ along n [N]
+    tau: FloatArray = field(default_factory=lambda: np.zeros(7))  # command [Nm]
+
+
+class ImpedanceController:
+    """The force/impedance law, one ``step`` per 1 ms control period."""
+
+    def __init__(
+        self,
+        robot: PinocchioPanda,
+        gains: ControllerGains,
+        *,
+        dt: float = CONTROL_PERIOD_S,
+        compensate_gravity: bool = True,
+        tau_max: tuple[float, ...] = TAU_MAX_NM,
+        max_torque_step: float = MAX_TORQUE_RATE_NM_S * CONTROL_PERIOD_S,
+    ) -> None:
+        self.robot = robot
+        self.dt = dt
+        self.compensate_gravity = compensate_gravity
+        self.tau_max = np.asarray(tau_max, float)
+        self.max_torque_step = max_torque_step
+        self.counters = LimitCounters()
+        self.state = ControllerState()
+        self._tau_prev = np.zeros(7)
+        self._have_prev = False
+        self._integral = 0.0
+        self._prev_force_error = 0.0
+        self._J_prev = np.zeros((6, 7))
+        self._dJ = np.zeros((6, 7))
+        self._Jdqd = np.zeros(6)
+        self._first = True
+        self._eye6 = np.eye(6)
+        self._damp6 = LAMBDA_DAMPING * np.eye(6)
+        self._MinvJT = np.zeros((7, 6))
+        self._lam_inv = np.zeros((6, 6))
+        self._llt = eigenpy.LLT(np.eye(6))
+        self._llt7 = eigenpy.LLT(np.eye(7))
+        self._derr = np.zeros(6)
+        self._D = np.zeros(6)
+        self._f = np.zeros(6)
+        self._tmp6 = np.zeros(6)
+        self._tmp6b = np.zeros(6)
+        self._tau = np.zeros(7)
+        self._tau_ns = np.zeros(7)
+        self._abs7 = np.zeros(7)
+        self._diff7 = np.zeros(7)
+        self.set_gains(gains)
+
+    def set_gains(self, gains: ControllerGains) -> None:
+        """Switch gains (e.g. at a primitive change); the force integral is kept."""
+        self.gains = gains
+        self._K = np.asarray(gains.stiffness, float).copy()
+        self._D_fixed = None if gains.damping is None else np.asarray(gains.damping, float).copy()
+        self._zeta = gains.damping_ratio
+        self._two_zeta = 2.0 * (gains.damping_ratio or 0.0)
+        self._k_ns = gains.nullspace_stiffness
+        self._d_ns = 2.0 * math.sqrt(gains.nullspace_stiffness)
+
+    def reset(self, tau: FloatArray | None = None) -> None:
+        """Forget the force integral and, optionally, set the command the rate limit starts from."""
+        self._integral = 0.0
+        self._prev_force_error = 0.0
+        self._first = True
+        if tau is not None:
+            self._tau_prev[:] = tau
+            self._have_prev = True
+
+    def reset_force_integral(self) -> None:
+        self._integral = 0.0
+
+    # ------------------------------------------------------------------ the step
+
+    def step(self, inp: ControllerInput) -> FloatArray:
+        """Compute and limit the joint torque command [Nm]. The returned array belongs to the
+        controller and is overwritten by the next step.
+
+        Written for speed: one pinocchio pass (computeAllTerms: M, C q̇ + g, the joint
+        Jacobians), M⁻¹ from pinocchio, Λ through a kept Eigen LLT factorisation, and fused
+        numpy expressions on preallocated buffers.
+        """
+        model, data, fid = self.robot.model, self.robot.data, self.robot.tip_frame
+        q, dq = inp.q, inp.dq
+        pin.computeAllTerms(model, data, q, dq)
+        pin.updateFramePlacement(model, data, fid)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)  # (6, 7), fresh
+        oMf = data.oMf[fid]
+        st = self.state
+        st.x = oMf.translation  # fresh arrays from pinocchio: kept, not copied
+        st.R = oMf.rotation
+        np.dot(J, dq, out=st.twist)
+        # J̇ q̇ by a backward difference of J over one step (J changes smoothly with q)
+        if self._first:
+            self._first = False
+            self._Jdqd[:] = 0.0
+        else:
+            np.subtract(J, self._J_prev, out=self._dJ)
+            np.dot(self._dJ, dq, out=self._Jdqd)
+            self._Jdqd *= 1.0 / self.dt
+        self._J_prev = J
+
+        # M_C = Λ = (J M⁻¹ Jᵀ + εI)⁻¹, the damped inverse; M⁻¹ Jᵀ by a Cholesky solve
+        self._llt7.compute(data.M)
+        self._MinvJT = self._llt7.solve(J.T)  # (7, 6)
+        np.dot(J, self._MinvJT, out=self._lam_inv)
+        self._lam_inv += self._damp6
+        self._llt.compute(self._lam_inv)
+        lam = self._llt.solve(self._eye6)
+
+        # x̃ (eq. 12) and its rate, world axes
+        err = st.error
+        np.subtract(inp.x_d, st.x, out=err[:3])
+        err[3:] = pin.log3(inp.R_d @ st.R.T)
+        derr = self._derr
+        np.subtract(inp.v_d, st.twist, out=derr)
+        # eq. (11): K x̃ + D x̃̇ + Λ (ẍ_d − J̇ q̇)
+        if self._D_fixed is not None:
+            damping = self._D_fixed
+        else:
+            np.multiply(self._K, lam.diagonal(), out=self._D)
+            np.sqrt(self._D, out=self._D)
+            self._D *= self._two_zeta
+            damping = self._D
+        # null-space posture torque τ_ns; its task-space part Λ J M⁻¹ τ_ns is removed through
+        # f, so that (I − Jᵀ J̄ᵀ) τ_ns = τ_ns − Jᵀ Λ J M⁻¹ τ_ns costs no extra Jᵀ product
+        tau_ns = self._tau_ns
+        np.subtract(inp.q_posture, q, out=tau_ns)
+        tau_ns *= self._k_ns
+        tau_ns -= self._d_ns * dq
+        np.dot(self._MinvJT.T, tau_ns, out=self._tmp6b)
+        f = self._f
+        np.subtract(inp.a_d, self._Jdqd, out=self._tmp6)
+        self._tmp6 -= self._tmp6b
+        np.dot(lam, self._tmp6, out=f)
+        f += self._K * err
+        f += damping * derr
+
+        # eqs. (13)–(16): force control along n = f_d / |f_d|, shaped by ρ_frc
+        fd = inp.f_d
+        fx, fy, fz = fd[0], fd[1], fd[2]
+        fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
+        g = self.gains
+        if fmag > 1e-9:
+            nx, ny, nz = fx / fmag, fy / fmag, fz / fmag
+            d = -(nx * err[0] + ny * err[1] + nz * err[2])
+            rho = shaping(d, g.delta_frc)
+            fe = inp.f_ext
+            ferr = fmag - (nx * fe[0] + ny * fe[1] + nz * fe[2])
+            if rho > 0.5:  # frozen while fading out (anti-windup across a contact loss)
+                integral = self._integral + g.ki * ferr * self.dt
+                lim = g.integral_limit
+                self._integral = lim if integral > lim else -lim if integral < -lim else integral
+            dferr = (ferr - self._prev_force_error) / self.dt
+            self._prev_force_error = ferr
+            ff = fmag if inp.feedforward else 0.0
+            mag = rho * (ff + g.kp * ferr + self._integral + g.kd * dferr)
+            f[0] += mag * nx
+            f[1] += mag * ny
+            f[2] += mag * nz
+            if inp.feedforward:
+                f[3] += rho * fd[3]
+                f[4] += rho * fd[4]
+                f[5] += rho * fd[5]
+            st.rho, st.force_error = rho, ferr
+        else:
+            self._integral = 0.0
+            self._prev_force_error = 0.0
+            if inp.feedforward:
+                f[3:] += fd[3:]
+            st.rho, st.force_error = 1.0, 0.0
+
+        tau = self._tau
+        np.dot(J.T, f, out=tau)
+        tau += tau_ns
+        tau += data.nle  # C q̇ + g
+        if not self.compensate_gravity:
+            tau -= data.g
+        return self._limit(tau)
+
+    def _limit(self, tau: FloatArray) -> FloatArray:
+        c = self.counters
+        out = self.state.tau
+        np.abs(tau, out=self._abs7)
+        if not self._abs7.max() < math.inf:  # NaN or inf anywhere
+            c.nonfinite_steps += 1
+            out[:] = self._tau_prev if self._have_prev else 0.0
+            return out
+        if self._have_prev:
+            diff = self._diff7
+            np.subtract(tau, self._tau_prev, out=diff)
+            np.abs(diff, out=self._abs7)
+            if self._abs7.max() > self.max_torque_step:
+                c.torque_rate_clipped_steps += 1
+                c.torque_rate_clipped_per_joint += self._abs7 > self.max_torque_step
+                np.clip(diff, -self.max_torque_step, self.max_torque_step, out=diff)
+                np.add(self._tau_prev, diff, out=tau)
+            np.abs(tau, out=self._abs7)
+        self._abs7 /= self.tau_max
+        ratio = float(self._abs7.max())
+        if ratio > 1.0:
+            c.torque_clipped_steps += 1
+            c.torque_clipped_per_joint += self._abs7 > 1.0
+            np.clip(tau, -self.tau_max, self.tau_max, out=out)
+            ratio = 1.0
+        else:
+            out[:] = tau
+        if ratio > c.max_torque_ratio:
+            c.max_torque_ratio = ratio
+        self._tau_prev[:] = out
+        self._have_prev = True
+        return out

@@ -1,0 +1,119 @@
+"""The force profile of a primitive: eq. (8) f = Ω (x_zf − x), switched by contact (eq. 9).
+
+f_d is the wrench the tool exerts on the workpiece, world frame, [N] and [Nm]. A primitive's
+profile is either none (pure impedance), a constant wrench in the task or tool frame, or the
+virtual stiffness model of eq. (8) in the task frame: f_d = Ω (x_zf − x_d) with Ω diagonal. Eq.
+(9) switches it: f_d applies only in contact, and is zero otherwise; whether the tool is in
+contact is decided by the caller (the blending, from the measured wrench, eq. 20).
+
+Fitting Ω and x_zf. The seed suggests learning Ω by reinforcement learning. We fit it instead by
+regularised linear least squares on the recorded contact samples, axis by axis: eq. (8) is linear
+in (Ω, Ω x_zf), so the fit is closed-form, needs only the demonstration itself (no trials on the
+robot), and is deterministic; the small ridge term keeps Ω near zero where the force does not
+depend on the position, which is how a constant pressing force shows itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..compiled import FloatArray, ForceProfile
+from ..motion.trajectory import quat_to_matrix
+
+__all__ = ["ForceFit", "PrimitiveForce", "fit_virtual_stiffness"]
+
+
+class PrimitiveForce:
+    """Evaluates f_d every step into a preallocated (6,) array."""
+
+    def __init__(self, profile: ForceProfile) -> None:
+        self.profile = profile
+        self._wrench_world = np.zeros(6)
+        self._task_rot = np.eye(3)
+        self._task_pos = np.zeros(3)
+        self._omega = np.asarray(profile.stiffness, float)
+        self._xzf = np.asarray(profile.zero_force_position, float)
+        self._tmp = np.zeros(3)
+
+    @property
+    def active(self) -> bool:
+        return self.profile.active
+
+    def activate(self, task_position: FloatArray, task_quaternion: FloatArray) -> None:
+        """Fix the task frame's pose (world) for this activation."""
+        self._task_rot[:] = quat_to_matrix(np.asarray(task_quaternion, float))
+        self._task_pos[:] = task_position
+        w = self.profile.wrench
+        if self.profile.mode == "wrench" and self.profile.frame == "task":
+            self._wrench_world[:3] = self._task_rot @ w[:3]
+            self._wrench_world[3:] = self._task_rot @ w[3:]
+
+    def evaluate(
+        self, x_d: FloatArray, tool_rot: FloatArray, in_contact: bool, out: FloatArray
+    ) -> None:
+        """f_d at the desired position x_d (world) into ``out`` (6,); zero without contact."""
+        mode = self.profile.mode
+        if mode == "none" or not in_contact:
+            out[:] = 0.0
+            return
+        if mode == "wrench":
+            if self.profile.frame == "task":
+                out[:] = self._wrench_world
+            else:
+                w = self.profile.wrench
+                np.dot(tool_rot, w[:3], out=out[:3])
+                np.dot(tool_rot, w[3:], out=out[3:])
+            return
+        # eq. (8) in task coordinates: Ω ∘ (x_zf − R_tᵀ (x_d − p_t)), then back to the world
+        np.subtract(x_d, self._task_pos, out=self._tmp)
+        local = self._task_rot.T @ self._tmp
+        np.subtract(self._xzf, local, out=self._tmp)
+        self._tmp *= self._omega
+        np.dot(self._task_rot, self._tmp, out=out[:3])
+        out[3:] = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class ForceFit:
+    """Result of fitting eq. (8) per axis: Ω [N/m], x_zf [m], the constant force where Ω ≈ 0,
+    and the RMS residual [N]."""
+
+    stiffness: FloatArray  # (3,)
+    zero_force_position: FloatArray  # (3,)
+    mean_force: FloatArray  # (3,)
+    rmse: FloatArray  # (3,)
+
+
+def fit_virtual_stiffness(
+    x: FloatArray, f: FloatArray, ridge: float = 1e-3, min_stiffness: float = 1.0
+) -> ForceFit:
+    """Fit f = Ω (x_zf − x) per axis to contact samples x (T, 3) [m] and f (T, 3) [N].
+
+    Linear least squares on f = a − Ω x with a = Ω x_zf, ridge-regularised on Ω (``ridge`` is
+    relative to the data's spread). Ω is kept non-negative (a stiffness); where it comes out
+    below ``min_stiffness`` [N/m] the axis is a constant force, reported in ``mean_force``, and
+    x_zf is the axis' mean position.
+    """
+    x = np.asarray(x, float)
+    f = np.asarray(f, float)
+    if x.shape != f.shape or x.ndim != 2 or x.shape[1] != 3 or len(x) < 3:
+        raise ValueError("need at least 3 samples of x (T, 3) and f (T, 3)")
+    omega, xzf, mean, rmse = np.zeros(3), np.zeros(3), f.mean(axis=0), np.zeros(3)
+    for k in range(3):
+        xc = x[:, k] - x[:, k].mean()
+        fc = f[:, k] - f[:, k].mean()
+        var = float(xc @ xc)
+        reg = ridge * var + 1e-12
+        slope = float(xc @ fc) / (var + reg)  # d f / d x = −Ω
+        om = max(-slope, 0.0)
+        if om < min_stiffness:
+            om = 0.0
+            xzf[k] = x[:, k].mean()
+            rmse[k] = float(np.sqrt(np.mean(fc**2)))
+        else:
+            xzf[k] = x[:, k].mean() + f[:, k].mean() / om
+            rmse[k] = float(np.sqrt(np.mean((f[:, k] - om * (xzf[k] - x[:, k])) ** 2)))
+        omega[k] = om
+    return ForceFit(omega, xzf, mean, rmse)

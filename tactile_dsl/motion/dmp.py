@@ -1,0 +1,551 @@
+"""Discrete dynamic movement primitives: eqs. (3)–(7) of the seed, and Ude et al.'s (2014)
+unit-quaternion DMP for orientation, on one shared phase.
+
+Notation and units (Ijspeert et al. 2013; the seed):
+
+- transformation system, eqs. (3)–(4): λ ż = α_z (β_z (g − x) − z) + γ(s),  λ ẋ = z;
+- canonical system, eq. (5): λ ṡ = −α_s s, s(0) = 1, so s(t) = exp(−α_s t / λ) exactly;
+- forcing term, eqs. (6)–(7): γ(s) = Σ ω_i ψ_i(s) / Σ ψ_i(s) · s · (g − x0),
+  ψ_i(s) = exp(−(s − c_i)² / (2 δ_i²)), centres c_i equally spaced in time;
+- orientation (Ude et al. 2014): λ η̇ = α_z (β_z 2 log(g ∗ q̄) − η) + D_o Σ ω_i ψ_i / Σ ψ_i · s,
+  λ q̇ = ½ η ∗ q, with D_o = diag(2 log(g ∗ q̄0)); η = λ ω, ω the angular velocity [rad/s] in
+  the frame the quaternions are expressed in. Position and orientation share the phase s, so
+  they never drift apart and finish together.
+
+λ is the duration [s]; x, g, x0 in [m] (or any unit for the 1-D DMP); quaternions (w, x, y, z).
+Defaults are the literature's: α_z = 25, β_z = α_z / 4 (critical damping), α_s = 4.6 (the phase
+decays to 1% over λ), N = 25.
+
+Eq. (6) scales the forcing term by (g − x0) (Ude's D_o for orientation), so it cannot shape an
+axis whose demonstration returns to where it started: the scale is zero there. For learned
+weights we therefore floor the scale: s_k = g_k − x0_k where |g_k − x0_k| exceeds a floor
+(1 mm, 0.01 rad), and the floor otherwise; where the floor does not act this is eq. (6) exactly.
+The minimum-jerk weights used when none are learned keep the pure eq. (6) (floor 0), which keeps
+an orientation DMP on the geodesic.
+
+Linearity makes look-ups cheap: with A(t) the unforced unit step response and B(t) the
+response to the forcing alone (zero goal), x(t) = x0 + (g − x0) A(t) + s B(t);
+:func:`unit_rollout` computes ξ = A + B (and A), once per primitive.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "DEFAULT_ALPHA_S",
+    "DEFAULT_ALPHA_Z",
+    "DEFAULT_N_BASIS",
+    "DmpConstants",
+    "DmpRollout",
+    "PositionDmp",
+    "QuaternionDmp",
+    "UnitRollout",
+    "basis_centres",
+    "basis_widths",
+    "fit_quaternion_weights",
+    "fit_weights",
+    "forcing_features",
+    "minimum_jerk",
+    "minimum_jerk_weights",
+    "phase",
+    "quat_conj",
+    "quat_exp",
+    "quat_log",
+    "quat_mul",
+    "unit_rollout",
+]
+
+FloatArray = npt.NDArray[np.float64]
+Integration = Literal["euler", "rk4"]
+
+DEFAULT_ALPHA_Z = 25.0
+DEFAULT_ALPHA_S = 4.6
+DEFAULT_N_BASIS = 25
+POSITION_SCALE_FLOOR = 1e-3  # [m], for learned weights
+ROTATION_SCALE_FLOOR = 1e-2  # [rad], for learned weights
+_RIDGE = 1e-9  # relative Tikhonov regularisation of the weight fit
+
+
+@dataclass(frozen=True, slots=True)
+class DmpConstants:
+    """The constants of eqs. (3)–(7) that are not learned."""
+
+    n_basis: int = DEFAULT_N_BASIS
+    alpha_z: float = DEFAULT_ALPHA_Z
+    beta_z: float = DEFAULT_ALPHA_Z / 4.0
+    alpha_s: float = DEFAULT_ALPHA_S
+
+    def __post_init__(self) -> None:
+        if self.n_basis < 2:
+            raise ValueError("a DMP needs at least 2 basis functions")
+        if min(self.alpha_z, self.beta_z, self.alpha_s) <= 0:
+            raise ValueError("α_z, β_z and α_s must be positive")
+
+
+# --------------------------------------------------------------------------- pure functions
+
+
+def phase(t: FloatArray | float, duration: float, alpha_s: float) -> FloatArray:
+    """s(t) of eq. (5), integrated exactly: exp(−α_s t / λ)."""
+    return np.exp(-alpha_s * np.asarray(t, dtype=float) / duration)
+
+
+def basis_centres(n: int, alpha_s: float) -> FloatArray:
+    """c_i of eq. (7): equally spaced in time over the duration, hence exponentially in s."""
+    return np.exp(-alpha_s * np.linspace(0.0, 1.0, n))
+
+
+def basis_widths(centres: FloatArray) -> FloatArray:
+    """δ_i of eq. (7): neighbouring basis functions cross near half height."""
+    gaps = np.abs(np.diff(centres))
+    return 0.55 * np.concatenate((gaps, gaps[-1:]))
+
+
+def forcing_features(s: FloatArray, constants: DmpConstants) -> FloatArray:
+    """(T, N): ψ_i(s) s / Σ_j ψ_j(s), so that γ = features @ ω · (g − x0) (eq. 6)."""
+    c = basis_centres(constants.n_basis, constants.alpha_s)
+    d = basis_widths(c)
+    psi = np.exp(-((s[:, None] - c[None, :]) ** 2) / (2.0 * d[None, :] ** 2))
+    total = psi.sum(axis=1, keepdims=True)
+    return np.asarray(psi * s[:, None] / np.maximum(total, 1e-300), dtype=np.float64)
+
+
+def _least_squares(features: FloatArray, target: FloatArray) -> FloatArray:
+    """Ridge-regularised least squares, one column of ``target`` per degree of freedom."""
+    a = features.T @ features
+    a[np.diag_indices_from(a)] += _RIDGE * max(float(np.trace(a)) / len(a), 1e-12)
+    return np.asarray(np.linalg.solve(a, features.T @ target), dtype=np.float64)
+
+
+def forcing_scale(span: FloatArray, floor: float) -> FloatArray:
+    """The per-axis scale of the forcing term: g − x0 (eq. 6), or ``floor`` where smaller."""
+    span = np.asarray(span, float)
+    return np.where(np.abs(span) >= floor, span, floor) if floor > 0 else span
+
+
+def minimum_jerk(tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The minimum-jerk profile from 0 to 1 over τ ∈ [0, 1], and its first two derivatives."""
+    t = np.clip(tau, 0.0, 1.0)
+    y = t**3 * (10 - 15 * t + 6 * t**2)
+    yd = 30 * t**2 * (1 - t) ** 2
+    ydd = 60 * t * (1 - t) * (1 - 2 * t)
+    return y, yd, ydd
+
+
+def fit_weights(
+    t: FloatArray,
+    y: FloatArray,
+    constants: DmpConstants,
+    duration: float | None = None,
+    scale_floor: float = POSITION_SCALE_FLOOR,
+) -> tuple[FloatArray, float]:
+    """Weights ω (D, N) and λ [s] of a DMP reproducing ``y`` (T, D) sampled at times ``t`` (T,).
+
+    The forcing term needed to reproduce the demonstration follows from eqs. (3)–(4),
+    γ = λ² ÿ − α_z (β_z (g − y) − λ ẏ), and is regressed on the features of eq. (6) by least
+    squares, with the forcing scale of :func:`forcing_scale`.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if y.ndim == 1:
+        y = y[:, None]
+    if len(t) < 3 or len(t) != len(y):
+        raise ValueError("a demonstration needs at least 3 samples, as many times as positions")
+    lam = float(t[-1] - t[0]) if duration is None else duration
+    if lam <= 0:
+        raise ValueError("the demonstration must have a positive duration")
+    tt = t - t[0]
+    yd = np.gradient(y, tt, axis=0)
+    ydd = np.gradient(yd, tt, axis=0)
+    x0, g = y[0], y[-1]
+    a, b = constants.alpha_z, constants.beta_z
+    gamma = lam**2 * ydd - a * (b * (g - y) - lam * yd)
+    feats = forcing_features(phase(tt, lam, constants.alpha_s), constants)
+    scale = forcing_scale(g - x0, scale_floor)
+    weights = np.zeros((y.shape[1], constants.n_basis))
+    for k in range(y.shape[1]):
+        if abs(scale[k]) > 1e-12:
+            weights[k] = _least_squares(feats, gamma[:, k] / scale[k])
+    return weights, lam
+
+
+@functools.cache
+def minimum_jerk_weights(constants: DmpConstants) -> FloatArray:
+    """Weights (N,) that make a unit DMP follow the minimum-jerk profile over its duration."""
+    tau = np.linspace(0.0, 1.0, 2001)
+    y, _, _ = minimum_jerk(tau)
+    w, _ = fit_weights(tau, y, constants, duration=1.0, scale_floor=0.0)
+    out: FloatArray = np.array(w[0], dtype=np.float64)
+    out.flags.writeable = False
+    return out
+
+
+# --------------------------------------------------------------------------- quaternions
+
+
+def quat_mul(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Hamilton product a ∗ b of (..., 4) arrays, (w, x, y, z)."""
+    aw, ax, ay, az = np.moveaxis(np.asarray(a, float), -1, 0)
+    bw, bx, by, bz = np.moveaxis(np.asarray(b, float), -1, 0)
+    return np.stack(
+        (
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ),
+        axis=-1,
+    )
+
+
+def quat_conj(q: FloatArray) -> FloatArray:
+    out: FloatArray = np.asarray(q, float) * np.array([1.0, -1.0, -1.0, -1.0])
+    return out
+
+
+def quat_log(q: FloatArray) -> FloatArray:
+    """log of unit quaternions (..., 4) -> (..., 3), half the rotation vector, the short way
+    round (q and −q are the same rotation)."""
+    q = np.asarray(q, float)
+    q = np.where(q[..., :1] < 0, -q, q)
+    v = q[..., 1:]
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = np.arctan2(n, q[..., :1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = np.where(n > 1e-12, angle / np.where(n > 1e-12, n, 1.0), 1.0)
+    return np.asarray(v * k, dtype=np.float64)
+
+
+def quat_exp(r: FloatArray) -> FloatArray:
+    """exp of (..., 3) vectors -> unit quaternions; exp(ω dt / 2) turns by ω dt."""
+    r = np.asarray(r, float)
+    n = np.linalg.norm(r, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = np.where(n > 1e-12, np.sin(n) / np.where(n > 1e-12, n, 1.0), 1.0)
+    return np.concatenate((np.cos(n), r * k), axis=-1)
+
+
+# --------------------------------------------------------------------------- rollouts
+
+
+@dataclass(frozen=True, slots=True)
+class UnitRollout:
+    """ξ(t), ξ̇(t), ξ̈(t) of a DMP from 0 to 1 (per degree of freedom), sampled every ``dt``;
+    row k is time k·dt. x(t) = x0 + (g − x0) ξ(t) for any x0, g (eq. 6 is linear in both)."""
+
+    dt: float
+    duration: float
+    y: FloatArray  # (T, D) ξ = A + B
+    yd: FloatArray  # (T, D) [1/s]
+    ydd: FloatArray  # (T, D) [1/s²]
+    a: FloatArray  # (T, 1) A, the unforced unit step response
+    ad: FloatArray  # (T, 1) [1/s]
+    add: FloatArray  # (T, 1) [1/s²]
+
+    def scaled(
+        self, span: FloatArray, scale: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """x − x0, ẋ, ẍ for x0 + span A + scale B (span, scale: (D,)), B = ξ − A."""
+        y = self.a * span + (self.y - self.a) * scale
+        yd = self.ad * span + (self.yd - self.ad) * scale
+        ydd = self.add * span + (self.ydd - self.add) * scale
+        return y, yd, ydd
+
+
+def _rhs(
+    y: FloatArray,
+    z: FloatArray,
+    s: float,
+    w: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    k: DmpConstants,
+) -> tuple[FloatArray, FloatArray]:
+    """λ·(ẏ, ż) of the unit DMP (x0 = 0, g = 1) for weights (D, N)."""
+    psi = np.exp(-((s - c) ** 2) / (2.0 * d**2))
+    f = (w @ psi) / max(float(psi.sum()), 1e-300) * s
+    return z, k.alpha_z * (k.beta_z * (1.0 - y) - z) + f
+
+
+def unit_rollout(
+    weights: FloatArray,
+    duration: float,
+    constants: DmpConstants,
+    dt: float = 1e-3,
+    integration: Integration = "euler",
+    settle: float = 0.5,
+) -> UnitRollout:
+    """Integrate eqs. (3)–(5) from x0 = 0 to g = 1 for ``weights`` (D, N) or (N,).
+
+    Integration is explicit Euler as in the seed (or classical RK4), for ``duration`` λ plus
+    ``settle``·λ, over which the DMP converges onto its goal.
+    """
+    w = np.atleast_2d(np.asarray(weights, float))
+    w = np.vstack((w, np.zeros((1, w.shape[1]))))  # last row: unforced, A(t)
+    c = basis_centres(constants.n_basis, constants.alpha_s)
+    d = basis_widths(c)
+    n = round(duration * (1.0 + settle) / dt) + 1
+    ys = np.zeros((n, w.shape[0]))
+    zs = np.zeros_like(ys)
+    y = np.zeros(w.shape[0])
+    z = np.zeros(w.shape[0])
+    h = dt / duration  # time step in units of λ
+    for i in range(n):
+        ys[i], zs[i] = y, z
+        s = math.exp(-constants.alpha_s * i * dt / duration)
+        if integration == "euler":
+            dy, dz = _rhs(y, z, s, w, c, d, constants)
+            y, z = y + h * dy, z + h * dz
+        else:
+            s_half = s * math.exp(-constants.alpha_s * 0.5 * h)
+            s_next = s * math.exp(-constants.alpha_s * h)
+            k1y, k1z = _rhs(y, z, s, w, c, d, constants)
+            k2y, k2z = _rhs(y + 0.5 * h * k1y, z + 0.5 * h * k1z, s_half, w, c, d, constants)
+            k3y, k3z = _rhs(y + 0.5 * h * k2y, z + 0.5 * h * k2z, s_half, w, c, d, constants)
+            k4y, k4z = _rhs(y + h * k3y, z + h * k3z, s_next, w, c, d, constants)
+            y = y + h / 6.0 * (k1y + 2 * k2y + 2 * k3y + k4y)
+            z = z + h / 6.0 * (k1z + 2 * k2z + 2 * k3z + k4z)
+    yd = zs / duration
+    ydd = np.gradient(yd, dt, axis=0)
+    parts = (ys[:, :-1], yd[:, :-1], ydd[:, :-1], ys[:, -1:], yd[:, -1:], ydd[:, -1:])
+    out = tuple(np.ascontiguousarray(p) for p in parts)
+    for a in out:
+        a.flags.writeable = False
+    return UnitRollout(dt, duration, *out)
+
+
+@dataclass(frozen=True, slots=True)
+class DmpRollout:
+    """A sampled trajectory: row k is time k·dt."""
+
+    dt: float
+    x: FloatArray  # (T, D) positions, or (T, 4) quaternions
+    xd: FloatArray  # (T, D) velocities, or (T, 3) angular velocities [rad/s]
+    xdd: FloatArray  # (T, D) accelerations, or (T, 3) angular accelerations
+
+
+class PositionDmp:
+    """A D-dimensional discrete DMP (eqs. 3–7); D = 3 for a position, 1 for a scalar."""
+
+    def __init__(
+        self,
+        weights: FloatArray,
+        duration: float,
+        constants: DmpConstants = DmpConstants(),
+        scale_floor: float = POSITION_SCALE_FLOOR,
+    ) -> None:
+        w = np.atleast_2d(np.asarray(weights, float))
+        if w.shape[1] != constants.n_basis:
+            raise ValueError(
+                f"weights have {w.shape[1]} columns, the DMP has N = {constants.n_basis}"
+            )
+        if duration <= 0:
+            raise ValueError("duration must be positive")
+        self.weights = w
+        self.duration = duration
+        self.constants = constants
+        self.scale_floor = scale_floor
+
+    @classmethod
+    def fit(
+        cls, t: FloatArray, x: FloatArray, constants: DmpConstants = DmpConstants()
+    ) -> PositionDmp:
+        """Least-squares fit to a demonstration x (T, D) at times t (T,); λ is its duration."""
+        w, lam = fit_weights(t, x, constants)
+        return cls(w, lam, constants)
+
+    @classmethod
+    def minimum_jerk(
+        cls, dim: int, duration: float, constants: DmpConstants = DmpConstants()
+    ) -> PositionDmp:
+        """A DMP that follows the minimum-jerk profile over ``duration``."""
+        return cls(np.tile(minimum_jerk_weights(constants), (dim, 1)), duration, constants, 0.0)
+
+    def with_duration(self, duration: float) -> PositionDmp:
+        """Temporal scaling: the same shape over another duration λ."""
+        return PositionDmp(self.weights, duration, self.constants, self.scale_floor)
+
+    def unit(
+        self, dt: float = 1e-3, integration: Integration = "euler", settle: float = 0.5
+    ) -> UnitRollout:
+        return unit_rollout(self.weights, self.duration, self.constants, dt, integration, settle)
+
+    def rollout(
+        self,
+        x0: FloatArray,
+        g: FloatArray,
+        dt: float = 1e-3,
+        integration: Integration = "euler",
+        settle: float = 0.5,
+    ) -> DmpRollout:
+        u = self.unit(dt, integration, settle)
+        span = np.asarray(g, float) - np.asarray(x0, float)
+        y, yd, ydd = u.scaled(span, forcing_scale(span, self.scale_floor))
+        return DmpRollout(dt, np.asarray(x0, float) + y, yd, ydd)
+
+    def start(self, x0: FloatArray, g: FloatArray) -> DmpState:
+        """Online integration, one step at a time, with a goal that may change on the way."""
+        return DmpState(self, np.asarray(x0, float), np.asarray(g, float))
+
+
+class DmpState:
+    """The state of an online DMP (x, z, s); ``set_goal`` changes g while it runs."""
+
+    def __init__(self, dmp: PositionDmp, x0: FloatArray, g: FloatArray) -> None:
+        self.dmp = dmp
+        self.x0 = x0.copy()
+        self.g = g.copy()
+        self.x = x0.copy()
+        self.z = np.zeros_like(x0)
+        self.t = 0.0
+        c = basis_centres(dmp.constants.n_basis, dmp.constants.alpha_s)
+        self._c, self._d = c, basis_widths(c)
+
+    def set_goal(self, g: FloatArray) -> None:
+        self.g = np.asarray(g, float).copy()
+
+    @property
+    def xd(self) -> FloatArray:
+        return self.z / self.dmp.duration
+
+    def step(self, dt: float) -> FloatArray:
+        k, lam = self.dmp.constants, self.dmp.duration
+        s = math.exp(-k.alpha_s * self.t / lam)
+        psi = np.exp(-((s - self._c) ** 2) / (2.0 * self._d**2))
+        scale = forcing_scale(self.g - self.x0, self.dmp.scale_floor)
+        f = (self.dmp.weights @ psi) / max(float(psi.sum()), 1e-300) * s * scale
+        dz = (k.alpha_z * (k.beta_z * (self.g - self.x) - self.z) + f) / lam
+        self.x = self.x + dt * self.z / lam
+        self.z = self.z + dt * dz
+        self.t += dt
+        return self.x
+
+
+def fit_quaternion_weights(
+    t: FloatArray,
+    q: FloatArray,
+    constants: DmpConstants,
+    duration: float | None = None,
+    scale_floor: float = ROTATION_SCALE_FLOOR,
+) -> tuple[FloatArray, float]:
+    """Weights (3, N) and λ of a quaternion DMP reproducing q (T, 4) at times t (T,)."""
+    t = np.asarray(t, float)
+    q = np.asarray(q, float)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    # make the sequence continuous (q and −q are the same rotation)
+    signs = np.cumprod(np.where(np.sum(q[1:] * q[:-1], axis=1) < 0, -1.0, 1.0))
+    q[1:] *= signs[:, None]
+    lam = float(t[-1] - t[0]) if duration is None else duration
+    tt = t - t[0]
+    # ω from the relative rotation of neighbouring samples, centred differences
+    rel = quat_mul(q[1:], quat_conj(q[:-1]))
+    omega_mid = 2.0 * quat_log(rel) / np.diff(tt)[:, None]
+    omega = np.vstack((omega_mid[:1], 0.5 * (omega_mid[1:] + omega_mid[:-1]), omega_mid[-1:]))
+    eta = lam * omega
+    eta_dot = np.gradient(eta, tt, axis=0)
+    g = q[-1]
+    err = 2.0 * quat_log(quat_mul(g[None, :], quat_conj(q)))
+    target = lam * eta_dot - constants.alpha_z * (constants.beta_z * err - eta)
+    scale = forcing_scale(2.0 * quat_log(quat_mul(g, quat_conj(q[0]))), scale_floor)
+    feats = forcing_features(phase(tt, lam, constants.alpha_s), constants)
+    weights = np.zeros((3, constants.n_basis))
+    for k in range(3):
+        if abs(scale[k]) > 1e-12:
+            weights[k] = _least_squares(feats, target[:, k] / scale[k])
+    return weights, lam
+
+
+class QuaternionDmp:
+    """Ude et al.'s (2014) unit-quaternion DMP: it lives on SO(3), keeps unit norm, and goes the
+    short way round. Angular velocities are in the frame the quaternions are expressed in."""
+
+    def __init__(
+        self,
+        weights: FloatArray,
+        duration: float,
+        constants: DmpConstants = DmpConstants(),
+        scale_floor: float = ROTATION_SCALE_FLOOR,
+    ) -> None:
+        w = np.asarray(weights, float)
+        if w.shape != (3, constants.n_basis):
+            raise ValueError(f"weights must be (3, {constants.n_basis}), got {w.shape}")
+        if duration <= 0:
+            raise ValueError("duration must be positive")
+        self.weights = w
+        self.duration = duration
+        self.constants = constants
+        self.scale_floor = scale_floor
+
+    @classmethod
+    def fit(
+        cls, t: FloatArray, q: FloatArray, constants: DmpConstants = DmpConstants()
+    ) -> QuaternionDmp:
+        w, lam = fit_quaternion_weights(t, q, constants)
+        return cls(w, lam, constants)
+
+    @classmethod
+    def minimum_jerk(
+        cls, duration: float, constants: DmpConstants = DmpConstants()
+    ) -> QuaternionDmp:
+        return cls(np.tile(minimum_jerk_weights(constants), (3, 1)), duration, constants, 0.0)
+
+    def with_duration(self, duration: float) -> QuaternionDmp:
+        return QuaternionDmp(self.weights, duration, self.constants, self.scale_floor)
+
+    def rollout(
+        self,
+        q0: FloatArray,
+        g: FloatArray,
+        dt: float = 1e-3,
+        integration: Integration = "euler",
+        settle: float = 0.5,
+    ) -> DmpRollout:
+        """Integrate from q0 to g; Euler as in the seed, or RK4 on the Lie algebra (the stages'
+        angular velocities combined as in RK4, each applied through the exponential map)."""
+        k, lam = self.constants, self.duration
+        c = basis_centres(k.n_basis, k.alpha_s)
+        d = basis_widths(c)
+        q0 = np.asarray(q0, float) / np.linalg.norm(q0)
+        g = np.asarray(g, float) / np.linalg.norm(g)
+        scale = forcing_scale(2.0 * quat_log(quat_mul(g, quat_conj(q0))), self.scale_floor)
+        n = round(lam * (1.0 + settle) / dt) + 1
+        qs = np.zeros((n, 4))
+        omegas = np.zeros((n, 3))
+        q = q0.copy()
+        eta = np.zeros(3)
+
+        def deta(q_: FloatArray, eta_: FloatArray, s: float) -> FloatArray:
+            psi = np.exp(-((s - c) ** 2) / (2.0 * d**2))
+            f = scale * (self.weights @ psi) / max(float(psi.sum()), 1e-300) * s
+            err = 2.0 * quat_log(quat_mul(g, quat_conj(q_)))
+            return np.asarray((k.alpha_z * (k.beta_z * err - eta_) + f) / lam, dtype=np.float64)
+
+        for i in range(n):
+            qs[i], omegas[i] = q, eta / lam
+            s = math.exp(-k.alpha_s * i * dt / lam)
+            if integration == "euler":
+                e1 = deta(q, eta, s)
+                q = quat_mul(quat_exp(0.5 * dt * eta / lam), q)
+                eta = eta + dt * e1
+            else:
+                s_half = s * math.exp(-k.alpha_s * 0.5 * dt / lam)
+                s_next = s * math.exp(-k.alpha_s * dt / lam)
+                w1, e1 = eta / lam, deta(q, eta, s)
+                q2, eta2 = quat_mul(quat_exp(0.25 * dt * w1), q), eta + 0.5 * dt * e1
+                w2, e2 = eta2 / lam, deta(q2, eta2, s_half)
+                q3, eta3 = quat_mul(quat_exp(0.25 * dt * w2), q), eta + 0.5 * dt * e2
+                w3, e3 = eta3 / lam, deta(q3, eta3, s_half)
+                q4, eta4 = quat_mul(quat_exp(0.5 * dt * w3), q), eta + dt * e3
+                w4, e4 = eta4 / lam, deta(q4, eta4, s_next)
+                q = quat_mul(quat_exp(0.5 * dt * (w1 + 2 * w2 + 2 * w3 + w4) / 6.0), q)
+                eta = eta + dt * (e1 + 2 * e2 + 2 * e3 + e4) / 6.0
+            q = q / np.linalg.norm(q)
+        alphas: FloatArray = np.asarray(np.gradient(omegas, dt, axis=0), dtype=np.float64)
+        return DmpRollout(dt, qs, omegas, alphas)

@@ -1,0 +1,48 @@
+"""One primitive's policy P{ẋ_d, f_d} (eq. 17): its DMP motion (eqs. 3–7) and its force
+profile (eqs. 8–9), evaluated every control step straight into the controller's input."""
+
+from __future__ import annotations
+
+from ..compiled import CompiledPrimitive, FloatArray
+from ..control.impedance import ControllerInput
+from ..force.profile import PrimitiveForce
+from ..motion.trajectory import CONTROL_DT, PrimitiveMotion
+
+__all__ = ["PrimitivePolicy"]
+
+
+class PrimitivePolicy:
+    """Tables built once per primitive; ``activate`` at each start, ``command`` every step."""
+
+    def __init__(self, primitive: CompiledPrimitive, dt: float = CONTROL_DT) -> None:
+        self.primitive = primitive
+        self.motion = PrimitiveMotion(primitive.motion, dt)
+        self.force = PrimitiveForce(primitive.force)
+
+    @property
+    def duration(self) -> float:
+        return self.primitive.motion.duration
+
+    def activate(
+        self,
+        x0_position: FloatArray,
+        x0_quaternion: FloatArray,
+        task_position: FloatArray,
+        task_quaternion: FloatArray,
+        goal_position: FloatArray | None = None,
+    ) -> None:
+        """Start the primitive from x0 (world); ``goal_position`` overrides g (Alg. 1 l. 10)."""
+        self.motion.activate(
+            x0_position, x0_quaternion, task_position, task_quaternion, goal_position
+        )
+        self.force.activate(task_position, task_quaternion)
+
+    def command(
+        self, t: float, tool_rotation: FloatArray, in_contact: bool, inp: ControllerInput
+    ) -> int:
+        """Write x_d, R_d, ẋ_d, ẍ_d and f_d at time ``t`` [s] since activation into ``inp``;
+        returns the table row used."""
+        k = self.motion.index(t)
+        self.motion.write(k, inp.x_d, inp.R_d, inp.v_d, inp.a_d)
+        self.force.evaluate(inp.x_d, tool_rotation, in_contact, inp.f_d)
+        return k

@@ -1,0 +1,64 @@
+"""A Panda with a tool above a table: the scene of the controller tests and ``tskill bench``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ..compiled import FloatArray, ToolModel
+from ..robot.panda import TIP_FRAME, WORLD_CONAFFINITY, WORLD_CONTYPE, mujoco_panda_spec
+from .contact import ContactSensor
+
+__all__ = ["READY_POSE", "TableScene", "table_scene"]
+
+# Joint angles with the flange pointing straight down in front of the robot [rad].
+READY_POSE = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+
+
+@dataclass
+class TableScene:
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    sensor: ContactSensor
+    tip_site: int
+    table_height: float  # z of the table's top [m]
+
+
+def table_scene(
+    tool: ToolModel,
+    *,
+    gap: float = 0.01,
+    q0: FloatArray | None = None,
+    joint_friction: float = 0.0,
+    friction: tuple[float, float, float] = (0.6, 0.01, 0.0001),
+) -> TableScene:
+    """The Panda at ``q0`` (default :data:`READY_POSE`) with its tool tip ``gap`` [m] above a
+    table; ``joint_friction`` [Nm] adds dry friction to every joint of the plant only."""
+    q0 = READY_POSE if q0 is None else np.asarray(q0, float)
+    spec = mujoco_panda_spec(tool)
+    for joint in spec.joints:
+        joint.frictionloss = joint_friction
+        # stiff friction rows, or MuJoCo's dry friction creeps below breakaway (SIM_NOTES)
+        joint.solref_friction = [0.002, 1.0]
+        joint.solimp_friction = [0.9999, 0.9999, 0.001, 0.5, 2.0]
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[:7] = q0
+    mujoco.mj_forward(model, data)
+    tip = data.site_xpos[model.site(TIP_FRAME).id].copy()
+    top = float(tip[2] - gap)
+    table = spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX)
+    table.size = [0.3, 0.3, 0.02]
+    table.pos = [tip[0], tip[1], top - 0.02]
+    table.contype, table.conaffinity = WORLD_CONTYPE, WORLD_CONAFFINITY
+    table.friction = list(friction)
+    table.condim = 6
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[:7] = q0
+    mujoco.mj_forward(model, data)
+    tool_bodies = {model.body("tool").id}
+    site = model.site(TIP_FRAME).id
+    return TableScene(model, data, ContactSensor(model, tool_bodies, site), site, top)

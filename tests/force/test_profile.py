@@ -1,0 +1,56 @@
+"""Force encoding (eqs. 8–9): evaluation and the fit of Ω and x_zf."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tactile_dsl.compiler import load_skill
+from tactile_dsl.force.profile import PrimitiveForce, fit_virtual_stiffness
+
+
+def test_fit_recovers_a_known_stiffness_from_noisy_data() -> None:
+    rng = np.random.default_rng(11)
+    omega = np.array([0.0, 350.0, 1200.0])  # [N/m]
+    xzf = np.array([0.0, 0.01, -0.008])  # [m]
+    x = np.stack(
+        (
+            rng.uniform(-0.01, 0.01, 2000),
+            rng.uniform(-0.01, 0.01, 2000),
+            np.linspace(0.0, -0.004, 2000),
+        ),
+        1,
+    )
+    f = omega * (xzf - x) + rng.normal(0.0, 0.3, x.shape)  # 0.3 N sensor noise
+    f[:, 0] = 2.0 + rng.normal(0.0, 0.3, 2000)  # a constant force on x
+    fit = fit_virtual_stiffness(x, f)
+    assert fit.stiffness[0] == 0.0 and fit.mean_force[0] == pytest.approx(2.0, abs=0.05)
+    assert fit.stiffness[1] == pytest.approx(350.0, rel=0.03)
+    assert fit.stiffness[2] == pytest.approx(1200.0, rel=0.03)
+    assert fit.zero_force_position[2] == pytest.approx(-0.008, abs=2e-4)
+    assert np.all(fit.rmse[1:] < 0.35)
+
+
+def test_stiffness_profile_follows_eq8_and_is_zero_without_contact() -> None:
+    draw = load_skill("skills/cut.yaml").primitive("draw")
+    force = PrimitiveForce(draw.force)
+    force.activate(np.array([0.4, 0.0, 0.1]), np.array([1.0, 0.0, 0.0, 0.0]))
+    out = np.zeros(6)
+    force.evaluate(np.array([0.42, 0.0, 0.1]), np.eye(3), True, out)
+    np.testing.assert_allclose(out, [0, 0, 1000.0 * (-0.009 - 0.0), 0, 0, 0])
+    force.evaluate(np.array([0.42, 0.0, 0.098]), np.eye(3), True, out)
+    np.testing.assert_allclose(out[2], 1000.0 * (-0.009 + 0.002))
+    force.evaluate(np.array([0.42, 0.0, 0.098]), np.eye(3), False, out)
+    np.testing.assert_array_equal(out, 0.0)
+
+
+def test_task_frame_wrench_turns_with_the_workpiece() -> None:
+    turn = load_skill("skills/unscrew.yaml").primitive("turn")
+    force = PrimitiveForce(turn.force)
+    c, s = np.cos(0.25), np.sin(0.25)  # 30 degrees about y
+    force.activate(np.zeros(3), np.array([c, 0.0, s, 0.0]))
+    out = np.zeros(6)
+    force.evaluate(np.zeros(3), np.eye(3), True, out)
+    np.testing.assert_allclose(
+        out[:3], -5.0 * np.array([np.sin(0.5), 0.0, np.cos(0.5)]), atol=1e-12
+    )

@@ -1,0 +1,96 @@
+"""Look-up tables of a primitive's motion equal the DMPs they tabulate."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tactile_dsl.compiler import compile_skill, load_skill
+from tactile_dsl.motion.dmp import QuaternionDmp, quat_conj, quat_exp, quat_log, quat_mul
+from tactile_dsl.motion.trajectory import MotionSample, PrimitiveMotion, quat_to_matrix
+
+Q_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z along −z of the world
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    return float(2 * np.linalg.norm(quat_log(quat_mul(a, quat_conj(b)))))
+
+
+def test_goal_motion_reaches_the_goal_in_the_inclined_task_frame() -> None:
+    engage = load_skill("skills/unscrew.yaml").primitive("engage")
+    motion = PrimitiveMotion(engage.motion)
+    task_p = np.array([0.5, 0.1, 0.2])
+    task_q = quat_exp(np.array([0.0, 0.5 * math.radians(30.0), 0.0]))  # 30° about y
+    x0 = task_p + np.array([0.02, -0.01, 0.06])
+    q0 = quat_mul(task_q, quat_exp(np.array([0.05, 0.0, 0.1])))
+    q0 = quat_mul(q0, Q_DOWN)
+    motion.activate(x0, q0, task_p, task_q)
+    out = MotionSample()
+    motion.sample(0.0, out)
+    np.testing.assert_allclose(out.position, x0, atol=1e-12)
+    motion.sample(engage.motion.duration * 2.0, out)
+    goal = task_p + quat_to_matrix(task_q) @ np.array([0.0, 0.0, -0.003])
+    np.testing.assert_allclose(out.position, goal, atol=1e-5)
+    assert _angle(out.quaternion, quat_mul(task_q, Q_DOWN)) < 1e-4
+    # at the duration the minimum-jerk motion has essentially arrived
+    motion.sample(engage.motion.duration, out)
+    assert np.linalg.norm(out.position - goal) < 2e-3 * np.linalg.norm(goal - x0) + 1e-5
+
+
+def test_offset_rotation_keeps_its_winding_and_turns_about_the_task_axis() -> None:
+    text = Path("skills/unscrew.yaml").read_text()
+    turn = compile_skill(text, overrides=["params.stroke_angle=2.6"]).primitive("turn")
+    motion = PrimitiveMotion(turn.motion)
+    task_q = quat_exp(np.array([0.0, 0.5 * math.radians(15.0), 0.0]))
+    q0 = quat_mul(task_q, Q_DOWN)
+    motion.activate(np.zeros(3), q0, np.zeros(3), task_q)
+    out = MotionSample()
+    motion.sample(turn.motion.duration * 2.0, out)
+    expected = quat_mul(
+        quat_mul(task_q, quat_exp(np.array([0.0, 0.0, 1.3]))), quat_mul(quat_conj(task_q), q0)
+    )
+    assert _angle(out.quaternion, expected) < 1e-4
+    # the angular velocity is about the (inclined) task z axis, and integrates to 2.6 rad
+    motion.sample(turn.motion.duration / 2, out)
+    axis = quat_to_matrix(task_q)[:, 2]
+    w = out.velocity[3:]
+    np.testing.assert_allclose(w / np.linalg.norm(w), axis, atol=1e-9)
+    total = sum(np.linalg.norm(motion._vel[k, 3:]) for k in range(motion.n_steps)) * motion.dt
+    assert total == pytest.approx(2.6, rel=2e-3)
+
+
+def test_rotation_beyond_pi_is_not_wrapped() -> None:
+    text = (
+        Path("skills/unscrew.yaml")
+        .read_text()
+        .replace("duration: 5.0", "duration: 8.0")
+        .replace("duration: 4.0", "duration: 8.0")
+    )
+    turn = compile_skill(text, overrides=["params.stroke_angle=4.0"]).primitive("turn")
+    motion = PrimitiveMotion(turn.motion)
+    motion.activate(np.zeros(3), Q_DOWN, np.zeros(3), np.array([1.0, 0, 0, 0]))
+    total = float(np.sum(motion._vel[:, 5]) * motion.dt)
+    assert total == pytest.approx(4.0, rel=2e-3)  # turned 4 rad counter-clockwise, not −2.28
+
+
+def test_learned_orientation_weights_match_the_quaternion_dmp() -> None:
+    rng = np.random.default_rng(3)
+    text = Path("skills/unscrew.yaml").read_text()
+    w = rng.normal(0.0, 30.0, (3, 5))
+    rows = "[" + ", ".join("[" + ", ".join(f"{x:.6f}" for x in r) + "]" for r in w) + "]"
+    text = text.replace(
+        "      duration: 5.0\n",
+        "      duration: 5.0\n"
+        f"      dmp: {{basis_functions: 5, weights: {{orientation: {rows}}}}}\n",
+    )
+    turn = compile_skill(text, overrides=["params.stroke_angle=1.0"]).primitive("turn")
+    motion = PrimitiveMotion(turn.motion)
+    motion.activate(np.zeros(3), Q_DOWN, np.zeros(3), np.array([1.0, 0, 0, 0]))
+    ref = QuaternionDmp(w.round(6), 5.0, motion.constants).rollout(
+        np.array([1.0, 0, 0, 0]), quat_exp(np.array([0.0, 0.0, 0.5]))
+    )
+    for k in (0, 1000, 2500, 4000, 7000):
+        assert _angle(motion.quaternion_at(k), quat_mul(ref.x[k], Q_DOWN)) < 1e-9

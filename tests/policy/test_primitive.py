@@ -1,0 +1,26 @@
+"""A primitive's policy writes x_d, R_d, ẋ_d, ẍ_d and f_d into the controller's input."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tactile_dsl.compiler import load_skill
+from tactile_dsl.control.impedance import ControllerInput
+from tactile_dsl.motion.trajectory import quat_to_matrix
+from tactile_dsl.policy.primitive import PrimitivePolicy
+
+
+def test_command_fills_the_controller_input() -> None:
+    turn = load_skill("skills/unscrew.yaml").primitive("turn")
+    policy = PrimitivePolicy(turn)
+    x0, q0 = np.array([0.45, 0.0, 0.3]), np.array([0.0, 1.0, 0.0, 0.0])
+    policy.activate(x0, q0, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    inp = ControllerInput()
+    k = policy.command(turn.motion.duration / 2, np.eye(3), True, inp)
+    assert k == round(turn.motion.duration / 2 * 1000)
+    np.testing.assert_allclose(inp.x_d, x0)  # the turn holds its position
+    np.testing.assert_allclose(inp.R_d, quat_to_matrix(policy.motion.quaternion_at(k)))
+    assert inp.v_d[5] > 0.5  # turning counter-clockwise about z at mid-stroke [rad/s]
+    np.testing.assert_allclose(inp.f_d, [0, 0, -5.0, 0, 0, 0])
+    policy.command(1.0, np.eye(3), False, inp)  # eq. 9: no contact, no force
+    np.testing.assert_array_equal(inp.f_d, 0.0)

@@ -1,0 +1,28 @@
+"""The simulated force/torque sensing: the wrench the tool exerts on the world."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from tactile_dsl.compiler import load_skill
+from tactile_dsl.sim.table import table_scene
+
+
+def test_resting_on_the_table_the_tool_pushes_down_with_its_weight_share() -> None:
+    tool = load_skill("skills/unscrew.yaml").tool
+    scene = table_scene(tool, gap=0.0)
+    m, d = scene.model, scene.data
+    out = np.zeros(6)
+    # hold the arm with gravity compensation plus a known downward push of 4 N at the tip
+    for _ in range(1500):
+        mujoco.mj_forward(m, d)
+        jp, jr = np.zeros((3, 7)), np.zeros((3, 7))
+        mujoco.mj_jacSite(m, d, jp, jr, scene.tip_site)
+        d.ctrl[:] = d.qfrc_bias[:7] + jp.T @ np.array([0.0, 0.0, -4.0]) - 20.0 * d.qvel[:7]
+        mujoco.mj_step(m, d)
+    scene.sensor.read(d, out)
+    assert out[2] == pytest.approx(-4.0, abs=0.05)  # pushes down on the table
+    assert np.abs(out[:2]).max() < 0.1
+    assert d.ncon > 0

@@ -1,0 +1,35 @@
+"""``tskill bench`` runs and reports its figures (timings are checked in benchmarks, not here)."""
+
+from __future__ import annotations
+
+import json
+
+from tactile_dsl.cli.app import app
+from typer.testing import CliRunner
+
+from tactile_dsl.bench import run_bench
+
+KEYS = {
+    "mj_step_us",
+    "control_step_us",
+    "control_to_mj_step_ratio",
+    "control_step_p99_us",
+    "control_step_p999_us",
+}
+
+
+def test_bench_measures_a_panda_pressing_a_table() -> None:
+    r = run_bench(repeats=2, steps=200)
+    assert r.mj_step_us > 0 and r.control_step_us > 0
+    assert (
+        r.control_to_mj_step_ratio == round(r.control_step_us / r.mj_step_us, 3)
+        or abs(r.control_to_mj_step_ratio - r.control_step_us / r.mj_step_us) < 1e-2
+    )
+    assert r.control_step_p999_us >= r.control_step_p99_us > 0
+    assert 3.0 < r.contact_force_n < 8.0  # it really is pressing
+
+
+def test_bench_json_keys_are_stable() -> None:
+    result = CliRunner().invoke(app, ["bench", "--json", "--repeats", "1", "--steps", "200"])
+    assert result.exit_code == 0, result.output
+    assert set(json.loads(result.output)) >= KEYS
