@@ -14,7 +14,7 @@ import sys
 import traceback
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, ParamSpec, TypeVar
+from typing import TYPE_CHECKING, Annotated, ParamSpec, TypeVar
 
 import typer
 from rich.console import Console
@@ -26,6 +26,11 @@ from tactile_dsl.errors import TskillError
 from tactile_dsl.schema import json_schema_text
 
 from .render import policy_tree
+
+if TYPE_CHECKING:
+    from rich.table import Table
+
+    from tactile_dsl.runner import Progress
 
 EXIT_INVALID = 1
 EXIT_INTERNAL = 70  # EX_SOFTWARE
@@ -219,6 +224,204 @@ def bench(
         f"ratio control / mj_step: {result.control_to_mj_step_ratio:.2f}  "
         f"(medians of {result.repeats} repeats × {result.steps_per_repeat} steps)"
     )
+
+
+EXIT_FAILED = 3  # the skill ran but did not meet its success criterion
+
+
+class Backend(enum.StrEnum):
+    mujoco = "mujoco"
+
+
+class PlotFormat(enum.StrEnum):
+    png = "png"
+    svg = "svg"
+
+
+RunSetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="KEY=VALUE",
+        help="params.NAME=VALUE overrides a θ parameter, scene.NAME=VALUE a scene setting "
+        "(repeatable), e.g. --set params.press_force=6 --set scene.inclination_deg=15.",
+    ),
+]
+
+
+@app.command()
+@guarded
+def run(
+    file: Annotated[Path, typer.Argument(help="Skill file.", show_default=False)],
+    backend: Annotated[
+        Backend, typer.Option(help="Where to run: mujoco (simulated Panda).")
+    ] = Backend.mujoco,
+    set_: RunSetOption = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Run directory (default: runs/SKILL).")
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the perception noise (0: none).")] = 0,
+    viewer: Annotated[
+        bool, typer.Option("--viewer", help="Show MuJoCo's viewer (needs a display).")
+    ] = False,
+    json_: Annotated[
+        bool, typer.Option("--json", help="Print the summary as JSON on stdout.")
+    ] = False,
+    no_feedforward: Annotated[
+        bool, typer.Option("--no-feedforward", help="Drop the feed-forward force term (Fig. 5).")
+    ] = False,
+    disturb: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--disturb", metavar="contact-loss@T", help="Pull the workpiece away at T [s]."
+        ),
+    ] = None,
+    plot_format: Annotated[
+        PlotFormat, typer.Option("--plot-format", help="png or svg.")
+    ] = PlotFormat.png,
+) -> None:
+    """Run a skill on the simulated Panda. Exit 0 when it met its success criterion, 3 when it
+    ran but failed, 1 for invalid input."""
+    from tactile_dsl.runner import RunOptions, parse_disturbance, run_skill
+
+    times = [parse_disturbance(d) for d in disturb or []]
+    out_dir = out if out is not None else Path("runs") / file.stem
+    options = RunOptions(
+        overrides=set_ or [],
+        out_dir=out_dir,
+        seed=seed,
+        feedforward=not no_feedforward,
+        disturb_at=times,
+        viewer=viewer,
+        plot_format=plot_format.value,
+    )
+    console = Console(highlight=False, stderr=json_)
+    live_state: dict[str, Progress] = {}
+    show_live = console.is_terminal and not json_
+
+    def progress(p: Progress) -> None:
+        live_state["p"] = p
+
+    if show_live:
+        from rich.live import Live
+
+        with Live(console=console, refresh_per_second=8, transient=True) as live:
+            import threading
+
+            done = threading.Event()
+
+            def refresh() -> None:
+                while not done.wait(0.125):
+                    if "p" in live_state:
+                        live.update(_live_table(live_state["p"]))
+
+            thread = threading.Thread(target=refresh, daemon=True)
+            thread.start()
+            try:
+                result = run_skill(file, options, progress)
+            finally:
+                done.set()
+                thread.join()
+    else:
+        result = run_skill(file, options, None)
+    s = result.summary
+    if json_:
+        typer.echo(json.dumps(s, indent=2))
+    else:
+        _summary_table(console, s, out_dir)
+    if not result.success:
+        raise typer.Exit(EXIT_FAILED)
+
+
+def _live_table(p: Progress) -> Table:
+    from rich.table import Table
+
+    table = Table(show_header=True, header_style="bold")
+    for col in ("t [s]", "primitive", "μ", "contact force [N]", "progress"):
+        table.add_column(col)
+    table.add_row(
+        f"{p.t:7.2f}",
+        f"{p.kind} {p.primitive}",
+        str(p.mu),
+        f"{p.force_n:6.2f}",
+        f"{p.metric:.3g} / {p.target:g} {p.unit}",
+    )
+    return table
+
+
+def _summary_table(console: Console, s: dict[str, object], out_dir: Path) -> None:
+    from rich.table import Table
+
+    table = Table(title=f"{s['skill']} on {s['backend']} ({s['scene']})", show_header=False)
+    table.add_column(style="bold")
+    table.add_column()
+    ok = "[green]success[/green]" if s["success"] else f"[red]failed[/red]: {s['reason']}"
+    table.add_row("result", ok)
+    outcome = s["outcome"]
+    assert isinstance(outcome, dict)
+    table.add_row("outcome", ", ".join(f"{k} = {v:.4g}" for k, v in outcome.items()))
+    cf = s["contact_force_n"]
+    assert isinstance(cf, dict)
+    table.add_row(
+        "contact force",
+        f"P2 mean {cf['mean_apply']:.2f} ± {cf['std_apply']:.2f} N, max {cf['max']:.2f} N",
+    )
+    table.add_row("contact losses / recoveries", f"{s['contact_losses']} / {s['recoveries']}")
+    lim = s["limits"]
+    assert isinstance(lim, dict)
+    table.add_row(
+        "limits acted",
+        f"torque {lim['torque_clipped_steps']} steps, torque rate "
+        f"{lim['torque_rate_clipped_steps']} steps, max |τ|/τ_max {lim['max_torque_ratio']:.2f}",
+    )
+    phases = s["phases"]
+    assert isinstance(phases, list)
+    table.add_row("primitives run", str(len(phases)))
+    table.add_row(
+        "time",
+        f"{s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s "
+        f"(× {s['real_time_factor']} real time)",
+    )
+    table.add_row("run directory", f"{out_dir}/ (summary.json, recording.tsrec, plot)")
+    console.print(table)
+
+
+@app.command()
+@guarded
+def export(
+    run_dir: Annotated[
+        Path, typer.Argument(metavar="RUN", help="Run directory or recording file.")
+    ],
+    csv: Annotated[Path, typer.Option("--csv", help="CSV file to write.")],
+) -> None:
+    """Write a run's recording as CSV (t, pose, wrench, f_d, primitive, μ, ρ, task state)."""
+    from tactile_dsl.recording import read_recording, write_csv
+
+    try:
+        n = write_csv(read_recording(run_dir), csv)
+    except OSError as exc:
+        raise TskillError(f"{csv}: cannot write: {exc.strerror or exc}") from None
+    typer.echo(f"wrote {n} rows to {csv}", err=True)
+
+
+@app.command()
+@guarded
+def plot(
+    run_dir: Annotated[
+        Path, typer.Argument(metavar="RUN", help="Run directory or recording file.")
+    ],
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Image file (.png or .svg).")
+    ] = None,
+    format_: Annotated[PlotFormat, typer.Option("--format", help="png or svg.")] = PlotFormat.png,
+) -> None:
+    """Redraw a run's plot (the layout of the seed's Figs. 4–7)."""
+    from tactile_dsl.plot import plot_run
+    from tactile_dsl.recording import resolve_recording_path
+
+    target = output or resolve_recording_path(run_dir).parent / f"plot.{format_.value}"
+    plot_run(run_dir, target)
+    typer.echo(f"wrote {target}", err=True)
 
 
 def main() -> None:

@@ -27,7 +27,7 @@ params:                           # θ, the parameter server (Alg. 1, eq. 19)
     unit: rad
     description: Rotation per stroke about the screw axis, counter-clockwise seen from above.
   contact_depth:
-    value: -0.003
+    value: -0.004
     unit: m
     description: P1 aims this far below the head, so it always comes into contact.
   turns_to_remove:
@@ -48,8 +48,8 @@ primitives:
     motion:
       goal:
         position: [0.0, 0.0, $contact_depth]
-        orientation: [0.0, 1.0, 0.0, 0.0]   # tool z along -z of the screw frame
-      duration: 2.5
+        orientation: [0.0, 0.825336, -0.564642, 0.0]   # tool z along -z, turned 1.2 rad clockwise
+      duration: 4.0
     transitions:
       - {when: force_above, threshold: 2.0}
       - {when: timeout, after: 8.0, then: fail}

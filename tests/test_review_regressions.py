@@ -165,7 +165,9 @@ def test_merge_positions_point_at_the_explicit_key() -> None:
 
 def test_union_tags_stay_out_of_locations() -> None:
     found = problems(
-        edit(UNSCREW, "orientation: [0.0, 1.0, 0.0, 0.0]", "orientation: [0.0, 1.0, 0.0]")
+        edit(
+            UNSCREW, "orientation: [0.0, 0.825336, -0.564642, 0.0]", "orientation: [0.0, 1.0, 0.0]"
+        )
     )
     assert (
         len(found) == 1 and ": primitives.0.motion.goal.orientation: expected 4 numbers" in found[0]

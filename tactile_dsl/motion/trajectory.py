@@ -110,6 +110,7 @@ class PrimitiveMotion:
         self._acc = np.zeros((n, 6))
         self._quat = np.zeros((n, 4))
         self._rot = np.zeros((n, 3, 3))
+        self._tool_turn = np.zeros(n)
         self.goal_position = np.zeros(3)
         self.goal_quaternion = np.array([1.0, 0, 0, 0])
         self.start_position = np.zeros(3)
@@ -175,6 +176,9 @@ class PrimitiveMotion:
         right = quat_mul(quat_conj(frame_q), q0)
         self._quat[:] = quat_mul(quat_mul(left, p), np.broadcast_to(right, p.shape))
         self._rot[:] = _quats_to_matrices(self._quat)
+        # the commanded turn about the tool's own axis, for the null-space posture of joint 7
+        turn = 2.0 * quat_log(quat_mul(self._quat, np.broadcast_to(quat_conj(q0), p.shape)))
+        self._tool_turn[:] = turn @ quat_to_matrix(q0)[:, 2]
         self._vel[:, 3:] = wp @ frame_rot.T
         self._acc[:, 3:] = ap @ frame_rot.T
         self.start_position[:] = x0
@@ -210,6 +214,10 @@ class PrimitiveMotion:
         rotation[:] = self._rot[k]
         velocity[:] = self._vel[k]
         acceleration[:] = self._acc[k]
+
+    def tool_turn_at(self, k: int) -> float:
+        """Rotation about the start tool axis commanded by row ``k`` [rad] (joint 7's share)."""
+        return float(self._tool_turn[k])
 
     def quaternion_at(self, k: int) -> FloatArray:
         row: FloatArray = self._quat[k]

@@ -19,7 +19,7 @@ import importlib.metadata
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import mujoco
 import numpy as np
@@ -152,12 +152,17 @@ def mujoco_panda_spec(
     tip_radius: float = 0.004,
     shaft_radius: float = 0.012,
     tip_condim: int = 6,
+    tip_shape: Literal["flat", "sphere", "blade"] = "flat",
+    blade_half_length: float = 0.008,
+    tip_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001),
 ) -> mujoco.MjSpec:
     """The Panda holding ``tool`` as an :class:`mujoco.MjSpec`, ready for a scene to add to.
 
-    The tool is a shaft from the flange towards the tip and a small cylinder whose flat end is
-    the tip (``condim`` 6, so that torsional and rolling friction act there: a screwdriver
-    turns a screw through it). Its inertial properties are the tool's, not the geoms'.
+    The tool is a shaft from the flange towards the tip and a tip geom (``condim`` 6, so that
+    torsional and rolling friction act there: a screwdriver turns a screw through it): a small
+    cylinder whose flat end is the tip (a bit), a sphere centred on the tip (a hook's nose), or a
+    capsule along the tip frame's x axis through the tip (a blade's edge). The tool's inertial
+    properties are the skill's, not the geoms'.
     """
     spec = mujoco.MjSpec.from_string(panda_urdf_text())
     spec.compiler.fusestatic = False  # keep the flange and the tool as bodies of their own
@@ -182,10 +187,20 @@ def mujoco_panda_spec(
             (0.01 * direction, tip - (0.01 + 2 * tip_half + shaft_radius) * direction)
         )
         shaft.size = [shaft_radius, 0, 0]
-    end = body.add_geom(name="tool_tip_geom", type=mujoco.mjtGeom.mjGEOM_CYLINDER)
-    end.fromto = np.concatenate((tip - 2 * tip_half * direction, tip))
+    if tip_shape == "flat":
+        end = body.add_geom(name="tool_tip_geom", type=mujoco.mjtGeom.mjGEOM_CYLINDER)
+        end.fromto = np.concatenate((tip - 2 * tip_half * direction, tip))
+    elif tip_shape == "sphere":
+        end = body.add_geom(name="tool_tip_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE)
+        end.pos = tip
+    else:
+        edge = _quat_to_rot(np.asarray(tool.tip_orientation, float))[:, 0] * blade_half_length
+        end = body.add_geom(name="tool_tip_geom", type=mujoco.mjtGeom.mjGEOM_CAPSULE)
+        end.fromto = np.concatenate((tip - edge, tip + edge))
     end.size = [tip_radius, 0, 0]
     end.condim = tip_condim
+    end.friction = list(tip_friction)
+    end.priority = 1  # the tip's friction applies in its contacts (the scene scales it)
     for geom in (g for g in spec.geoms if g.name.startswith("tool")):
         geom.contype, geom.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFFINITY
         geom.density = 0.0

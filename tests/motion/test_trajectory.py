@@ -32,9 +32,10 @@ def test_goal_motion_reaches_the_goal_in_the_inclined_task_frame() -> None:
     motion.sample(0.0, out)
     np.testing.assert_allclose(out.position, x0, atol=1e-12)
     motion.sample(engage.motion.duration * 2.0, out)
-    goal = task_p + quat_to_matrix(task_q) @ np.array([0.0, 0.0, -0.003])
+    assert engage.motion.position is not None and engage.motion.orientation is not None
+    goal = task_p + quat_to_matrix(task_q) @ engage.motion.position
     np.testing.assert_allclose(out.position, goal, atol=1e-5)
-    assert _angle(out.quaternion, quat_mul(task_q, Q_DOWN)) < 1e-4
+    assert _angle(out.quaternion, quat_mul(task_q, engage.motion.orientation)) < 1e-4
     # at the duration the minimum-jerk motion has essentially arrived
     motion.sample(engage.motion.duration, out)
     assert np.linalg.norm(out.position - goal) < 2e-3 * np.linalg.norm(goal - x0) + 1e-5

@@ -1,0 +1,85 @@
+"""The run plot, laid out as the seed's Figs. 4–7: x(1), x(2), x(3) and the force against time,
+the primitives shaded and labelled, contact losses marked."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import TskillError
+from .recording import read_recording
+
+__all__ = ["plot_run"]
+
+_COLOURS = {"establish_contact": "#cfe2f3", "apply_force": "#f4cccc", "break_contact": "#d9ead3"}
+_SYMBOL = {"establish_contact": "P1", "apply_force": "P2", "break_contact": "P3"}
+
+
+def plot_run(run: str | Path, out: Path) -> Path:
+    """Draw the recording of ``run`` into ``out`` (.png or .svg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fmt = out.suffix.lstrip(".").lower()
+    if fmt not in ("png", "svg"):
+        raise TskillError(f"{out}: the plot is written as .png or .svg")
+    rec = read_recording(run)
+    if len(rec.data) < 2:
+        raise TskillError(f"{rec.path}: the recording has fewer than two rows")
+    t = rec.column("t")
+    kinds = rec.header.get("kinds", [])
+    ids = rec.primitive_ids
+    prim = rec.column("primitive").astype(int)
+    force = np.linalg.norm(rec.data[:, [rec.columns.index(c) for c in ("fx", "fy", "fz")]], axis=1)
+    fd = np.linalg.norm(
+        rec.data[:, [rec.columns.index(c) for c in ("fd_x", "fd_y", "fd_z")]], axis=1
+    )
+    fig, axes = plt.subplots(4, 1, figsize=(9, 8), sharex=True)
+    rows = (("x", "x(1) [m]"), ("y", "x(2) [m]"), ("z", "x(3) [m]"))
+    for ax, (col, label) in zip(axes[:3], rows, strict=True):
+        ax.plot(t, rec.column(col), color="k", lw=1.0, label="x")
+        ax.plot(t, rec.column(f"xd_{col}"), color="C0", lw=0.8, ls="--", label="x_d")
+        ax.set_ylabel(label)
+    axes[3].plot(t, force, color="k", lw=0.8, label="|f_ext|")
+    axes[3].plot(t, fd, color="C3", lw=0.8, ls="--", label="|f_d|")
+    axes[3].set_ylabel("Force [N]")
+    axes[3].set_xlabel("t [s]")
+    axes[0].legend(loc="upper right", fontsize=7)
+    axes[3].legend(loc="upper right", fontsize=7)
+    # shade the primitives
+    changes = np.flatnonzero(np.diff(prim)) + 1
+    starts = np.concatenate(([0], changes))
+    ends = np.concatenate((changes, [len(prim)]))
+    for a, b in zip(starts, ends, strict=True):
+        kind = kinds[prim[a]] if prim[a] < len(kinds) else ""
+        for ax in axes:
+            ax.axvspan(t[a], t[min(b, len(t) - 1)], color=_COLOURS.get(kind, "#eeeeee"), lw=0)
+        if t[min(b, len(t) - 1)] - t[a] > 0.04 * (t[-1] - t[0]):
+            name = ids[prim[a]] if prim[a] < len(ids) else str(prim[a])
+            axes[0].text(
+                0.5 * (t[a] + t[min(b, len(t) - 1)]),
+                1.02,
+                f"{_SYMBOL.get(kind, '')}\n{name}",
+                transform=axes[0].get_xaxis_transform(),
+                ha="center",
+                va="bottom",
+                fontsize=6,
+            )
+    # contact losses: the steps where μ drops to 0
+    mu = rec.column("mu")
+    for i in np.flatnonzero((mu[1:] < 0.5) & (mu[:-1] > 0.5)) + 1:
+        for ax in axes:
+            ax.axvline(t[i], color="C3", lw=1.0, ls=":")
+    fig.suptitle(
+        f"{rec.header.get('skill', '')} ({rec.header.get('scene', '')}): motion in the task "
+        "frame and contact force",
+        fontsize=10,
+        y=0.995,
+    )
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    fig.savefig(out, format=fmt, dpi=110)
+    plt.close(fig)
+    return out

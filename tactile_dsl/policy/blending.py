@@ -1,0 +1,274 @@
+"""The blending strategy of the seed's Alg. 1 and eqs. (17)–(20): which primitive runs, and how
+x0 and g are updated as the skill goes.
+
+ξ^c = Σ_m μ_m P{ẋ_d, f_d}_m (eq. 17): one primitive is active at a time; when its transition
+fires, μ records the outcome (1: it succeeded, 0: it is repeated) and the next one starts.
+
+- P1 (establish contact) runs until arrived (g = x_r) or until its contact force threshold is
+  met; then μ = 1 and x0 ← x_r for the next primitive (Alg. 1 line 8, eq. 20 first case).
+- P2 (apply force) runs until the motion and force profile is achieved (μ = 1, x0 ← x_r, line
+  11). On contact loss (eq. 20 second case: f_extᵀ x̃ > 0, the tool moving on along the force
+  direction as the contact force vanishes; detected as the force staying below a threshold for a
+  debounce time) μ = 0, g ← the last pose in contact (g = x_r | f_ext ≠ 0), and P1 repeats
+  (line 10). The force controller has faded out through ρ_frc (eq. 16) by then.
+- P3 (break contact) runs until arrived (line 13).
+- A repeated block runs again until the success criterion holds, at most ``max_count`` times.
+
+Every primitive starts from the measured pose (x0 ← x_r); the controller's torque-rate limit
+keeps switching from jumping. The blending owns nothing numeric: the tables and the force law
+are the primitives' policies (:class:`~tactile_dsl.policy.primitive.PrimitivePolicy`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..compiled import (
+    ArrivedCondition,
+    CompiledPrimitive,
+    CompiledSkill,
+    CompiledTransition,
+    CompletedCondition,
+    ContactLostCondition,
+    FloatArray,
+    ForceAboveCondition,
+    PrimitiveKind,
+    SuccessCondition,
+    Target,
+    TimeoutCondition,
+)
+from ..control.impedance import ControllerInput, ImpedanceController
+from ..motion.dmp import quat_conj, quat_log, quat_mul
+from ..motion.trajectory import quat_to_matrix
+from .primitive import PrimitivePolicy
+
+__all__ = ["Blender", "PhaseRecord"]
+
+CONTACT_FORCE_N = 1.0  # a pose counts as "in contact" above this force, for g = x_r | f_ext ≠ 0
+
+
+@dataclass
+class PhaseRecord:
+    """One activation of a primitive, for the run's summary."""
+
+    id: str
+    kind: str
+    start_s: float
+    end_s: float = math.nan
+    attempt: int = 1
+    outcome: str = ""  # the transition that ended it: 'arrived', 'contact_lost', ...
+    mu: int = 1
+
+
+@dataclass
+class Blender:
+    """Runs a compiled skill's primitives against a controller, one ``step`` per control period."""
+
+    skill: CompiledSkill
+    controller: ImpedanceController
+    task_position: FloatArray
+    task_quaternion: FloatArray
+    feedforward: bool = True
+    policies: list[PrimitivePolicy] = field(init=False)
+    index: int = field(init=False, default=0)
+    status: Literal["running", "success", "failed"] = field(init=False, default="running")
+    reason: str = field(init=False, default="")
+    mu: int = field(init=False, default=1)
+    blocks_done: int = field(init=False, default=0)
+    attempts: list[int] = field(init=False)
+    phases: list[PhaseRecord] = field(init=False, default_factory=list)
+    contact_losses: list[float] = field(init=False, default_factory=list)
+    recoveries: int = field(init=False, default=0)
+
+    def __post_init__(self) -> None:
+        self.policies = [PrimitivePolicy(p) for p in self.skill.primitives]
+        self.attempts = [0] * len(self.skill.primitives)
+        self._t0 = 0.0
+        self._below_since: float | None = None
+        self._last_contact = np.zeros(3)
+        self._have_contact = False
+        self._recovering = False
+        self._q7_start = 0.0
+        self._task_rot = quat_to_matrix(self.task_quaternion)
+
+    # ------------------------------------------------------------------ starting primitives
+
+    def start(self, t: float, x: FloatArray, quat: FloatArray, q: FloatArray) -> None:
+        self._activate(0, t, x, quat, q, None)
+
+    def _activate(
+        self,
+        i: int,
+        t: float,
+        x: FloatArray,
+        quat: FloatArray,
+        q: FloatArray,
+        goal: FloatArray | None,
+    ) -> None:
+        p = self.skill.primitives[i]
+        self.index = i
+        self._t0 = t
+        self._below_since = None
+        self.attempts[i] += 1
+        self.policies[i].activate(x, quat, self.task_position, self.task_quaternion, goal)
+        self.controller.set_gains(p.gains)
+        self.controller.reset_force_integral()
+        self._q7_start = float(q[6])
+        self.phases.append(PhaseRecord(p.id, p.kind.value, t, attempt=self.attempts[i]))
+
+    @property
+    def primitive(self) -> CompiledPrimitive:
+        return self.skill.primitives[self.index]
+
+    # ------------------------------------------------------------------ the step
+
+    def step(
+        self,
+        t: float,
+        x: FloatArray,
+        quat: FloatArray,
+        rot: FloatArray,
+        q: FloatArray,
+        wrench: FloatArray,
+        metric: float,
+        inp: ControllerInput,
+    ) -> bool:
+        """Check the transitions at time ``t`` [s] with the measured tip pose (world), joint
+        angles, contact wrench (world, what the tool exerts) and task metric; then write the
+        active primitive's command into ``inp``. Returns False once the skill has ended."""
+        force = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
+        if force > CONTACT_FORCE_N:
+            self._last_contact[:] = x
+            self._have_contact = True
+        p = self.primitive
+        tau = t - self._t0
+        for tr in p.transitions:
+            if self._holds(tr, p, tau, t, x, quat, wrench, force, metric):
+                self._take(tr, t, x, quat, q, metric)
+                if self.status != "running":
+                    return False
+                p = self.primitive
+                tau = 0.0
+                break
+        pol = self.policies[self.index]
+        k = pol.command(tau, rot, True, inp)
+        inp.feedforward = self.feedforward
+        inp.q_posture[6] = self._q7_start + pol.motion.tool_turn_at(k)
+        return True
+
+    def _holds(
+        self,
+        tr: CompiledTransition,
+        p: CompiledPrimitive,
+        tau: float,
+        t: float,
+        x: FloatArray,
+        quat: FloatArray,
+        wrench: FloatArray,
+        force: float,
+        metric: float,
+    ) -> bool:
+        c = tr.condition
+        if isinstance(c, TimeoutCondition):
+            return tau >= c.after
+        if isinstance(c, SuccessCondition):
+            return metric >= self.skill.success.at_least
+        if isinstance(c, CompletedCondition):
+            if tau < p.motion.duration:
+                return False
+            if c.force_tolerance is None:
+                return True
+            fd = self.controller.state.force_error
+            return abs(fd) <= c.force_tolerance
+        if isinstance(c, ArrivedCondition):
+            m = self.policies[self.index].motion
+            if float(np.linalg.norm(x - m.goal_position)) > c.position_tolerance:
+                return False
+            rel = quat_mul(quat, quat_conj(m.goal_quaternion))
+            return 2.0 * float(np.linalg.norm(quat_log(rel))) <= c.orientation_tolerance
+        if isinstance(c, ForceAboveCondition):
+            if c.axis is None:
+                return force > c.threshold
+            return float((self._task_rot @ c.axis) @ wrench[:3]) > c.threshold
+        if isinstance(c, ContactLostCondition):
+            if force >= c.force_below:
+                self._below_since = None
+                return False
+            if self._below_since is None:
+                self._below_since = t
+            return t - self._below_since >= c.min_duration
+        return False
+
+    def _take(
+        self,
+        tr: CompiledTransition,
+        t: float,
+        x: FloatArray,
+        quat: FloatArray,
+        q: FloatArray,
+        metric: float,
+    ) -> None:
+        rec = self.phases[-1]
+        rec.end_s, rec.outcome, rec.mu = t, tr.name, tr.mu
+        self.mu = tr.mu
+        if tr.reset_goal_to_contact:
+            self.contact_losses.append(t)
+            self._recovering = True
+        elif self._recovering and self.primitive.kind is PrimitiveKind.ESTABLISH_CONTACT:
+            self._recovering = False
+            self.recoveries += 1
+        target = self._resolve(tr.target, metric)
+        if target.kind == "fail":
+            self.status = "failed"
+            self.reason = self.reason or f"{self.primitive.id}: {tr.name}"
+            return
+        if target.kind == "end":
+            ok = metric >= self.skill.success.at_least
+            self.status = "success" if ok else "failed"
+            if not ok:
+                self.reason = (
+                    f"all primitives ran, but {self.skill.success.metric} = {metric:.4g} "
+                    f"{self.skill.success.unit} < {self.skill.success.at_least:g}"
+                )
+            return
+        goal = (
+            self._last_contact.copy() if tr.reset_goal_to_contact and self._have_contact else None
+        )
+        self._activate(target.index, t, x, quat, q, goal)
+
+    def _resolve(self, target: Target, metric: float) -> Target:
+        if target.kind != "repeat":
+            return target
+        r = self.skill.repeat
+        assert r is not None
+        self.blocks_done += 1
+        after = (
+            Target("primitive", r.last + 1)
+            if r.last + 1 < len(self.skill.primitives)
+            else Target("end")
+        )
+        if metric >= self.skill.success.at_least:
+            return after
+        if self.blocks_done < r.max_count:
+            return Target("primitive", r.first)
+        self.reason = (
+            f"the repeated block ran {r.max_count} times and {self.skill.success.metric} reached "
+            f"only {metric:.4g} {self.skill.success.unit}"
+        )
+        return Target("fail")
+
+    def fail(self, t: float, reason: str) -> None:
+        """End the skill from outside (a limit, the skill's timeout)."""
+        if self.phases:
+            self.phases[-1].end_s = t
+            self.phases[-1].outcome = "aborted"
+        self.status = "failed"
+        self.reason = reason
+
+    def finish_phase(self, t: float) -> None:
+        if self.phases and math.isnan(self.phases[-1].end_s):
+            self.phases[-1].end_s = t

@@ -1,0 +1,167 @@
+"""The run recording: every control step, streamed to disk so that nothing is lost.
+
+Format (``recording.tsrec``): one line of JSON (the header: columns, units, the skill, the task
+frame, primitive ids), then rows of little-endian float64, one per control step, appended in
+chunks and flushed at least every ``flush_every`` steps (100 ms of a 1 kHz run). A process killed
+mid-run leaves a file whose complete rows all read back; a torn last row is ignored.
+
+Poses, twists and wrenches are in the task frame (the skill's frame), quaternions (w, x, y, z).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from .compiled import FloatArray
+from .errors import TskillError
+
+__all__ = ["BASE_COLUMNS", "CSV_COLUMNS", "Recording", "RecordingWriter", "read_recording"]
+
+FORMAT = "tskill-recording/1"
+RECORDING_NAME = "recording.tsrec"
+
+BASE_COLUMNS: tuple[str, ...] = (
+    "t",
+    "x", "y", "z", "qw", "qx", "qy", "qz",
+    "vx", "vy", "vz", "wx", "wy", "wz",
+    "fx", "fy", "fz", "mx", "my", "mz",
+    "fd_x", "fd_y", "fd_z", "fd_mx", "fd_my", "fd_mz",
+    "xd_x", "xd_y", "xd_z",
+    "tau1", "tau2", "tau3", "tau4", "tau5", "tau6", "tau7",
+    "primitive", "mu", "rho",
+)  # fmt: skip
+CSV_COLUMNS: tuple[str, ...] = (
+    "t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "mx", "my", "mz",
+    "fd_x", "fd_y", "fd_z", "primitive", "mu", "rho",
+)  # fmt: skip
+UNITS = {
+    "t": "s", "x": "m", "y": "m", "z": "m", "vx": "m/s", "vy": "m/s", "vz": "m/s",
+    "wx": "rad/s", "wy": "rad/s", "wz": "rad/s", "fx": "N", "fy": "N", "fz": "N",
+    "mx": "Nm", "my": "Nm", "mz": "Nm", "fd_x": "N", "fd_y": "N", "fd_z": "N",
+    "fd_mx": "Nm", "fd_my": "Nm", "fd_mz": "Nm", "xd_x": "m", "xd_y": "m", "xd_z": "m",
+    "primitive": "index", "mu": "-", "rho": "-",
+}  # fmt: skip
+
+
+class RecordingWriter:
+    """Appends rows; ``row`` is a preallocated buffer the caller fills, then ``commit``s."""
+
+    def __init__(
+        self, path: Path, header: dict[str, Any], columns: Sequence[str], flush_every: int = 100
+    ) -> None:
+        self.path = path
+        self.columns = tuple(columns)
+        self.row = np.zeros(len(self.columns))
+        self._buf = np.zeros((flush_every, len(self.columns)))
+        self._n = 0
+        self.rows_written = 0
+        head = {
+            "format": FORMAT,
+            "columns": list(self.columns),
+            "units": {c: UNITS.get(c, "") for c in self.columns},
+            **header,
+        }
+        self._file: IO[bytes] | None = open(path, "wb")  # noqa: SIM115 (closed in close())
+        self._file.write(json.dumps(head).encode("utf-8") + b"\n")
+        self._file.flush()
+
+    def commit(self) -> None:
+        self._buf[self._n] = self.row
+        self._n += 1
+        if self._n == len(self._buf):
+            self.flush()
+
+    def flush(self) -> None:
+        if self._file is None or self._n == 0:
+            return
+        self._file.write(self._buf[: self._n].astype("<f8").tobytes())
+        self._file.flush()
+        self.rows_written += self._n
+        self._n = 0
+
+    def close(self) -> None:
+        self.flush()
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+@dataclass(frozen=True)
+class Recording:
+    path: Path
+    header: dict[str, Any]
+    data: FloatArray  # (rows, columns)
+
+    @property
+    def columns(self) -> list[str]:
+        return list(self.header["columns"])
+
+    def column(self, name: str) -> FloatArray:
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise TskillError(f"{self.path}: no column '{name}' in the recording") from None
+
+    @property
+    def primitive_ids(self) -> list[str]:
+        return list(self.header.get("primitives", []))
+
+
+def resolve_recording_path(run: str | Path) -> Path:
+    p = Path(run)
+    if p.is_dir():
+        p = p / RECORDING_NAME
+    if not p.exists():
+        raise TskillError(
+            f"{run}: no recording there (expected {RECORDING_NAME} in a run directory)"
+        )
+    return p
+
+
+def read_recording(run: str | Path) -> Recording:
+    """Read a recording (a run directory or the file), up to its last complete row."""
+    path = resolve_recording_path(run)
+    raw = path.read_bytes()
+    end = raw.find(b"\n")
+    if end < 0:
+        raise TskillError(f"{path}: not a tskill recording (no header)")
+    try:
+        header = json.loads(raw[:end])
+    except json.JSONDecodeError:
+        raise TskillError(f"{path}: not a tskill recording (bad header)") from None
+    if header.get("format") != FORMAT:
+        raise TskillError(f"{path}: unknown recording format {header.get('format')!r}")
+    ncol = len(header["columns"])
+    body = raw[end + 1 :]
+    rows = len(body) // (8 * ncol)
+    data = np.frombuffer(body[: rows * 8 * ncol], dtype="<f8").reshape(rows, ncol)
+    return Recording(path, header, data.astype(np.float64))
+
+
+def write_csv(recording: Recording, out: Path) -> int:
+    """The CSV of ``tskill export``: :data:`CSV_COLUMNS` plus the task-state columns."""
+    extra = [c for c in recording.columns if c.startswith("task.")]
+    cols = [*CSV_COLUMNS, *extra]
+    idx = [recording.columns.index(c) for c in cols]
+    names = [c.removeprefix("task.") for c in cols]
+    ids = recording.primitive_ids
+    with open(out, "w", encoding="utf-8", newline="") as f:
+        f.write(",".join(names) + "\n")
+        prim = recording.columns.index("primitive")
+        for row in recording.data:
+            cells = []
+            for c, i in zip(cols, idx, strict=True):
+                if i == prim and ids:
+                    cells.append(ids[int(row[i])])
+                elif c in ("mu",):
+                    cells.append(str(int(row[i])))
+                else:
+                    cells.append(repr(float(row[i])))
+            f.write(",".join(cells) + "\n")
+    return len(recording.data)

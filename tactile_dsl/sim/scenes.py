@@ -1,0 +1,428 @@
+"""The task scenes of the seed's three skills, built in code with MjSpec around the Panda.
+
+Each workpiece hangs from a mocap body whose pose is the skill's task frame, tilted about the
+world y axis by ``inclination_deg``: the scene reports that pose to the policy, as perception
+would, and moving the mocap body pulls the workpiece away (``--disturb contact-loss@T``).
+
+- ``unscrew``: a screw whose rotation (hinge) is coupled to its rise (slide) by the thread pitch,
+  through a joint equality (hinge = 2π/pitch · slide, the orientation SIM_NOTES found stiff),
+  held by breakaway friction on the hinge. The bit drives it only through torsional friction at
+  its flat tip, so without axial force it slips (cam-out). The screw is out after
+  ``turns_required`` turns.
+- ``lever``: a heat-cost-allocator-like housing whose lid is hinged at its back edge and held by
+  a snap fit: a detent torque that holds it shut up to ``snap_angle_deg`` and then gives. The
+  lid overhangs the housing's front face, leaving a gap where the lever's nose enters.
+- ``cut``: a material block on a depth slide whose dry friction is the material's threshold force
+  and whose damping sets the cutting speed: the depth grows only while the blade presses harder
+  than ``material_threshold_n``. Along the cut the material drags on the blade with a force that
+  grows with the depth.
+
+Settings (``--set scene.NAME=VALUE``) carry their unit in their name; :data:`SCENE_SETTINGS`
+lists them with their defaults and meaning.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from ..compiled import FloatArray, ToolModel
+from ..errors import TskillError, did_you_mean
+from ..motion.dmp import quat_exp, quat_mul
+from ..motion.trajectory import quat_to_matrix
+from ..robot.ik import solve_ik
+from ..robot.panda import (
+    TIP_FRAME,
+    WORLD_CONAFFINITY,
+    WORLD_CONTYPE,
+    build_pinocchio,
+    mujoco_panda_spec,
+)
+from .contact import ContactSensor
+from .table import READY_POSE
+
+__all__ = ["SCENE_SETTINGS", "Scene", "SceneSetting", "build_scene"]
+
+WORKPIECE_ORIGIN = np.array([0.5, 0.0, 0.2])  # task frame origin before inclination [m]
+Q_TOOL_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z along the task frame's −z
+
+
+@dataclass(frozen=True, slots=True)
+class SceneSetting:
+    name: str
+    default: float
+    description: str
+
+
+_COMMON = (
+    SceneSetting("inclination_deg", 0.0, "tilt of the workpiece about the world y axis [deg]"),
+    SceneSetting("friction_scale", 1.0, "multiplies the tool–workpiece friction [-]"),
+)
+SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = {
+    "unscrew": (
+        *_COMMON,
+        SceneSetting("pitch_mm", 0.5, "thread pitch: rise per turn [mm]"),
+        SceneSetting("turns_required", 3.0, "turns until the screw is out of its thread [turns]"),
+        SceneSetting("breakaway_torque_nm", 0.02, "dry friction holding the screw [Nm]"),
+        SceneSetting("torsional_friction_m", 0.01, "bit–head torsional friction coefficient [m]"),
+    ),
+    "lever": (
+        *_COMMON,
+        SceneSetting("snap_torque_nm", 0.2, "torque the snap fit holds the lid shut with [Nm]"),
+        SceneSetting("snap_angle_deg", 4.0, "opening angle at which the snap fit gives [deg]"),
+        SceneSetting("hinge_friction_nm", 0.01, "dry friction of the lid's hinge [Nm]"),
+    ),
+    "cut": (
+        *_COMMON,
+        SceneSetting(
+            "material_threshold_n", 5.0, "normal force above which the blade sinks in [N]"
+        ),
+        SceneSetting("material_damping_ns_m", 1100.0, "resistance to sinking in [N s/m]"),
+        SceneSetting("drag_n_per_mm", 1.5, "drag along the cut per mm of depth [N/mm]"),
+    ),
+}
+
+
+def resolve_settings(scene: str, settings: Mapping[str, float]) -> dict[str, float]:
+    """Defaults overlaid with ``settings``; unknown names raise with the valid ones."""
+    known = {s.name: s.default for s in SCENE_SETTINGS[scene]}
+    for name in settings:
+        if name not in known:
+            raise TskillError(
+                f"scene.{name}: the {scene} scene has no setting '{name}'; "
+                f"{did_you_mean(name, known)}"
+            )
+    return {**known, **settings}
+
+
+@dataclass
+class Scene:
+    """A built scene: the MuJoCo model and data, sensing, the task frame and the task state."""
+
+    name: str
+    settings: dict[str, float]
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    sensor: ContactSensor
+    tip_site: int
+    task_position: FloatArray  # (3,) world [m]
+    task_quaternion: FloatArray  # (4,) world, (w, x, y, z)
+    start_q: FloatArray  # (7,) joint angles of the start pose [rad]
+    mocap_id: int
+    _metric_fns: dict[str, Any] = field(default_factory=dict)
+    _disturb: tuple[float, float, float] | None = None  # (start, duration, distance [m])
+    applied_wrench: FloatArray = field(default_factory=lambda: np.zeros(6))  # on the tool, world
+
+    def metrics(self) -> dict[str, float]:
+        """The task state, in SI: screw_turns [turns], lid_angle [rad], cut_depth [m]."""
+        return {name: float(fn(self.data)) for name, fn in self._metric_fns.items()}
+
+    def schedule_disturbance(
+        self, t: float, duration: float = 0.3, distance: float = 0.008
+    ) -> None:
+        """Pull the workpiece away from the tool by ``distance`` [m] along the task frame's −z for
+        ``duration`` [s] from time ``t`` [s], easing out and back in over 50 ms."""
+        self._disturb = (t, duration, distance)
+
+    def before_step(self, t: float) -> None:
+        """Scene physics outside MuJoCo's own (the snap-fit detent, the cut's drag) and the
+        disturbance; call once before each mj_step at sim time ``t``."""
+        self.applied_wrench[:] = 0.0
+        self._apply(t)
+        if self._disturb is not None:
+            t0, dur, dist = self._disturb
+            ramp = 0.05
+            if t0 <= t <= t0 + dur + 2 * ramp:
+                u = min(1.0, (t - t0) / ramp, (t0 + dur + 2 * ramp - t) / ramp)
+                offset = -dist * max(0.0, u) * quat_to_matrix(self.task_quaternion)[:, 2]
+                self.data.mocap_pos[self.mocap_id] = self.task_position + offset
+            elif t > t0 + dur + 2 * ramp:
+                self.data.mocap_pos[self.mocap_id] = self.task_position
+
+    def _apply(self, t: float) -> None:  # overridden by scenes with extra physics
+        pass
+
+
+def _task_pose(settings: Mapping[str, float]) -> tuple[FloatArray, FloatArray]:
+    incl = math.radians(settings["inclination_deg"])
+    q = quat_exp(np.array([0.0, 0.5 * incl, 0.0]))
+    return WORKPIECE_ORIGIN.copy(), q
+
+
+def _world_geom(body: Any, **kw: Any) -> Any:
+    g = body.add_geom(**kw)
+    g.contype, g.conaffinity = WORLD_CONTYPE, WORLD_CONAFFINITY
+    return g
+
+
+def _stiff_friction(joint: Any) -> None:
+    # below breakaway a frictionloss joint creeps with MuJoCo's default settings (SIM_NOTES)
+    joint.solref_friction = [0.002, 1.0]
+    joint.solimp_friction = [0.9999, 0.9999, 0.001, 0.5, 2.0]
+
+
+def build_scene(name: str, tool: ToolModel, settings: Mapping[str, float] | None = None) -> Scene:
+    """Build scene ``name`` for ``tool`` with ``settings`` overriding the defaults."""
+    if name not in SCENE_SETTINGS:
+        raise TskillError(f"unknown scene '{name}'; {did_you_mean(name, SCENE_SETTINGS)}")
+    s = resolve_settings(name, settings or {})
+    if not 0.0 <= s["inclination_deg"] <= 45.0:
+        raise TskillError("scene.inclination_deg: must lie between 0 and 45 degrees")
+    if s["friction_scale"] <= 0:
+        raise TskillError("scene.friction_scale: must be positive")
+    builder = {"unscrew": _unscrew, "lever": _lever, "cut": _cut}[name]
+    return builder(tool, s)
+
+
+def _finish(
+    name: str,
+    spec: mujoco.MjSpec,
+    tool: ToolModel,
+    s: dict[str, float],
+    task_p: FloatArray,
+    task_q: FloatArray,
+    start_local: FloatArray,
+    start_rot_local: FloatArray,
+    posture: FloatArray,
+) -> tuple[mujoco.MjModel, Scene]:
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    rt = quat_to_matrix(task_q)
+    robot = build_pinocchio(tool)
+    q = solve_ik(robot, task_p + rt @ start_local, rt @ start_rot_local, posture, posture=posture)
+    data.qpos[:7] = q
+    mujoco.mj_forward(model, data)
+    site = model.site(TIP_FRAME).id
+    scene = Scene(
+        name,
+        s,
+        model,
+        data,
+        ContactSensor(model, {model.body("tool").id}, site),
+        site,
+        task_p,
+        task_q,
+        q,
+        int(model.body("workpiece").mocapid[0]),
+    )
+    return model, scene
+
+
+def _workpiece(spec: mujoco.MjSpec, task_p: FloatArray, task_q: FloatArray) -> Any:
+    wp = spec.worldbody.add_body(name="workpiece", mocap=True)
+    wp.pos = task_p
+    wp.quat = task_q
+    return wp
+
+
+def _unscrew(tool: ToolModel, s: dict[str, float]) -> Scene:
+    spec = mujoco_panda_spec(
+        tool,
+        tip_shape="flat",
+        tip_radius=0.0035,
+        tip_friction=(
+            1.0 * s["friction_scale"],
+            s["torsional_friction_m"] * s["friction_scale"],
+            1e-4,
+        ),
+    )
+    task_p, task_q = _task_pose(s)
+    wp = _workpiece(spec, task_p, task_q)
+    pitch = s["pitch_mm"] * 1e-3
+    # the fixture: a plate with the screw hole, its top 1 mm below the head's
+    _world_geom(
+        wp,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.04, 0.04, 0.005],
+        pos=[0, 0, -0.006],
+        rgba=[0.6, 0.6, 0.65, 1],
+    )
+    screw = wp.add_body(name="screw")
+    slide = screw.add_joint(name="screw_rise", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+    slide.range = [-0.0005, pitch * s["turns_required"] + 0.002]
+    hinge = screw.add_joint(name="screw_turn", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
+    hinge.frictionloss = s["breakaway_torque_nm"]
+    hinge.armature = 1e-5
+    _stiff_friction(hinge)
+    slide.armature = 1e-3
+    screw.mass = 0.005
+    screw.inertia = [2e-7, 2e-7, 2e-7]
+    screw.explicitinertial = True
+    head = _world_geom(
+        screw,
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[0.0045, 0.0015, 0],
+        pos=[0, 0, -0.0015],
+        rgba=[0.8, 0.7, 0.2, 1],
+        condim=6,
+        name="screw_head",
+    )
+    head.friction = [1.0, 0.01, 1e-4]
+    # a stiff, nearly hard contact: the default one lets the bit sink 1 mm into the head and
+    # creep round it well below the torsional friction limit. The tip has the higher priority,
+    # so its parameters are the contact's.
+    tip = spec.geom("tool_tip_geom")
+    tip.solref = [0.004, 1.0]
+    tip.solimp = [0.99, 0.999, 0.0005, 0.5, 2.0]
+    eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1="screw_turn", name2="screw_rise")
+    eq.data[:5] = [0.0, 2.0 * math.pi / pitch, 0.0, 0.0, 0.0]
+    # the bit starts turned 1.2 rad clockwise about the screw axis, so that joint 7 (±2.9 rad)
+    # has room for a counter-clockwise stroke of 2.6 rad
+    start_rot = quat_to_matrix(quat_mul(quat_exp(np.array([0.0, 0.0, -0.6])), Q_TOOL_DOWN))
+    model, scene = _finish(
+        "unscrew",
+        spec,
+        tool,
+        s,
+        task_p,
+        task_q,
+        np.array([0.0, 0.0, 0.04]),
+        start_rot,
+        READY_POSE.copy(),
+    )
+    jid = model.joint("screw_turn").qposadr[0]
+    scene._metric_fns["screw_turns"] = lambda d: d.qpos[jid] / (2.0 * math.pi)
+    return scene
+
+
+class _LeverScene(Scene):
+    snap_torque: float = 0.0
+    snap_angle: float = 0.0
+    lid_qpos: int = 0
+    lid_dof: int = 0
+
+    def _apply(self, t: float) -> None:
+        # the snap fit's detent: holds the lid shut with up to snap_torque, fading to nothing
+        # over the first snap_angle of opening (opening is a negative hinge angle)
+        angle = -self.data.qpos[self.lid_qpos]
+        hold = self.snap_torque * max(0.0, 1.0 - angle / self.snap_angle) if angle > 0 else 0.0
+        self.data.qfrc_applied[self.lid_dof] = hold
+
+
+def _lever(tool: ToolModel, s: dict[str, float]) -> Scene:
+    spec = mujoco_panda_spec(
+        tool,
+        tip_shape="sphere",
+        tip_radius=0.003,
+        tip_friction=(0.3 * s["friction_scale"], 0.001, 1e-5),
+    )
+    task_p, task_q = _task_pose(s)
+    wp = _workpiece(spec, task_p, task_q)
+    # housing below the lid; its front face at x = 0.058 leaves an 8 mm overhang of the lid
+    _world_geom(
+        wp,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.034, 0.04, 0.015],
+        pos=[0.024, 0, -0.019],
+        rgba=[0.9, 0.9, 0.9, 1],
+        name="housing",
+    )
+    lid = wp.add_body(name="lid")
+    hinge = lid.add_joint(name="lid_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
+    hinge.range = [-math.radians(80), 0.0]
+    hinge.frictionloss = s["hinge_friction_nm"]
+    hinge.damping = [0.002, 0.0, 0.0]  # MuJoCo 4: a 3-vector, [d, 0, 0] for plain damping
+    hinge.armature = 1e-5
+    _stiff_friction(hinge)
+    _world_geom(
+        lid,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.033, 0.035, 0.002],
+        pos=[0.033, 0, -0.002],
+        rgba=[0.3, 0.5, 0.8, 1],
+        mass=0.02,
+        name="lid_plate",
+        friction=[0.3, 0.001, 1e-5],
+    )
+    start = np.array([0.062 + 0.03, 0.0, -0.007 + 0.03])  # 42 mm out along the tool's axis
+    tilt = quat_mul(quat_exp(np.array([0.0, -0.5 * math.radians(45.0), 0.0])), Q_TOOL_DOWN)
+    posture = READY_POSE.copy()
+    model, scene = _finish(
+        "lever", spec, tool, s, task_p, task_q, start, quat_to_matrix(tilt), posture
+    )
+    lever = _LeverScene(**{f: getattr(scene, f) for f in Scene.__dataclass_fields__})
+    lever.snap_torque = s["snap_torque_nm"]
+    lever.snap_angle = math.radians(s["snap_angle_deg"])
+    lever.lid_qpos = int(model.joint("lid_hinge").qposadr[0])
+    lever.lid_dof = int(model.joint("lid_hinge").dofadr[0])
+    qa = lever.lid_qpos
+    lever._metric_fns["lid_angle"] = lambda d: -d.qpos[qa]
+    return lever
+
+
+class _CutScene(Scene):
+    drag_per_m: float = 0.0
+    depth_qpos: int = 0
+    tool_body: int = 0
+
+    def _apply(self, t: float) -> None:
+        # drag along the cut (task x) growing with the depth, against the blade's motion
+        depth = -self.data.qpos[self.depth_qpos]
+        if depth <= 0.0:
+            return
+        rt = quat_to_matrix(self.task_quaternion)
+        v = np.zeros(6)
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.sensor.site_id, v, 0
+        )
+        vx = float(rt[:, 0] @ v[3:])
+        drag = -self.drag_per_m * depth * math.tanh(vx / 0.002)
+        force = drag * rt[:, 0]
+        self.data.xfrc_applied[self.tool_body, :3] = -force  # on the tool, opposing its motion
+        self.applied_wrench[:3] = force  # what the tool exerts on the material
+
+
+def _cut(tool: ToolModel, s: dict[str, float]) -> Scene:
+    spec = mujoco_panda_spec(
+        tool,
+        tip_shape="blade",
+        tip_radius=0.001,
+        blade_half_length=0.008,
+        tip_friction=(0.2 * s["friction_scale"], 0.001, 1e-5),
+    )
+    task_p, task_q = _task_pose(s)
+    wp = _workpiece(spec, task_p, task_q)
+    block = wp.add_body(name="material")
+    depth = block.add_joint(name="cut_depth", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+    depth.range = [-0.02, 0.0]
+    depth.frictionloss = s["material_threshold_n"]
+    depth.damping = [s["material_damping_ns_m"], 0.0, 0.0]
+    depth.armature = 0.05
+    _stiff_friction(depth)
+    block.mass = 0.2
+    block.inertia = [1e-4, 1e-4, 1e-4]
+    block.explicitinertial = True
+    block.gravcomp = 1.0  # the block rests on its slide; only the blade pushes it in
+    _world_geom(
+        block,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.06, 0.02, 0.01],
+        pos=[0.03, 0, -0.01],
+        rgba=[0.7, 0.5, 0.3, 1],
+        name="material_top",
+        friction=[0.2, 0.001, 1e-5],
+    )
+    blade_down = Q_TOOL_DOWN
+    model, scene = _finish(
+        "cut",
+        spec,
+        tool,
+        s,
+        task_p,
+        task_q,
+        np.array([0.0, 0.0, 0.03]),
+        quat_to_matrix(blade_down),
+        READY_POSE.copy(),
+    )
+    cut = _CutScene(**{f: getattr(scene, f) for f in Scene.__dataclass_fields__})
+    cut.drag_per_m = s["drag_n_per_mm"] * 1e3
+    cut.depth_qpos = int(model.joint("cut_depth").qposadr[0])
+    cut.tool_body = int(model.body("tool").id)
+    qa = cut.depth_qpos
+    cut._metric_fns["cut_depth"] = lambda d: -d.qpos[qa]
+    return cut
