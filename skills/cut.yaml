@@ -19,9 +19,9 @@ task_frame:
     z out of the material.
 
 params:
-  cut_length: [0.05, 0.0, 0.0]      # one pass along the cut [m]
+  cut_length: [0.05, 0.0, -0.003]   # one pass along the cut, following the groove down [m]
   press_stiffness: [0.0, 0.0, 1000.0]   # Ω of eq. 8 [N/m]
-  zero_force_point: [0.0, 0.0, -0.009]  # x_zf of eq. 8 [m]: 9 N at the surface
+  zero_force_point: [0.0, 0.0, -0.0058] # x_zf of eq. 8 [m]: 5.8 N at the surface, 8.8 N 3 mm in
   depth: 0.003                      # depth to cut [m]
 
 gains:

@@ -21,9 +21,9 @@ task_frame:
     y along the hinge, z out of the housing.
 
 params:
-  gap_entry: [0.064, 0.0, -0.002]   # hook tip under the front edge [m]
-  arc_mid: [0.061, 0.0, 0.019]      # on the arc about the hinge, lid at about 20 deg [m]
-  arc_end: [0.050, 0.0, 0.039]      # lid at about 40 deg [m]
+  gap_entry: [0.062, 0.0, -0.0075]  # the nose under the lid's overhang, clear of it [m]
+  arc_mid: [0.0606, 0.0, 0.0146]    # on the arc about the hinge, lid at about 20 deg [m]
+  arc_end: [0.0520, 0.0, 0.0345]    # lid at about 40 deg [m]
   lift_force: 6.0                   # force the hook lifts the lid with [N]
 
 gains:
@@ -35,15 +35,14 @@ gains:
 primitives:
   - id: insert
     kind: establish_contact
-    description: Put the hook into the gap under the lid's front edge.
+    description: Align the lever's nose in the gap under the lid's front edge.
     motion:
       goal:
         position: $gap_entry
-        orientation: [0.0, 1.0, 0.0, 0.0]   # tool pointing down
+        orientation: [0.382683, 0.0, -0.92388, 0.0]   # pointing down and in, 45° from the front
       duration: 3.0
     transitions:
       - {when: arrived, position_tolerance: 0.002, orientation_tolerance: 0.05}
-      - {when: force_above, threshold: 3.0}
 
   - id: pry
     kind: apply_force

@@ -86,6 +86,8 @@ class DmpParams:
     integration: Literal["euler", "rk4"]
     weights_position: FloatArray | None  # (3, N) or None: minimum-jerk shape
     weights_orientation: FloatArray | None  # (3, N) or None: minimum-jerk shape
+    scale_position: FloatArray | None = None  # (3,) fixed forcing scales [m], NaN: eq. 6
+    scale_orientation: FloatArray | None = None  # (3,) fixed forcing scales [rad], NaN: eq. 6
 
 
 @dataclass(frozen=True, slots=True)

@@ -547,6 +547,12 @@ class _Compiler:
             weights_orientation=self._weights(
                 d, "orientation", (*loc, "dmp", "weights", "orientation")
             ),
+            scale_position=self._scales(
+                d, "position_scale", (*loc, "dmp", "weights", "position_scale")
+            ),
+            scale_orientation=self._scales(
+                d, "orientation_scale", (*loc, "dmp", "weights", "orientation_scale")
+            ),
         )
         position: FloatArray | None = None
         orientation: FloatArray | None = None
@@ -611,6 +617,18 @@ class _Compiler:
             frame=frame,
             dmp=dmp,
         )
+
+    def _scales(self, d: lang.DmpSettings, which: str, loc: Loc) -> FloatArray | None:
+        values = None if d.weights is None else getattr(d.weights, which)
+        if values is None:
+            return None
+        if len(values) != 3:
+            self.error(loc, f"expected 3 entries (a number or null per axis), got {len(values)}")
+            return None
+        if any(v is not None and not v > 0 for v in values):
+            self.error(loc, "a fixed scale must be a positive number (or null for eq. 6)")
+            return None
+        return frozen_array([math.nan if v is None else v for v in values])
 
     def _weights(self, d: lang.DmpSettings, which: str, loc: Loc) -> FloatArray | None:
         rows = None if d.weights is None else getattr(d.weights, which)

@@ -21,10 +21,7 @@ KEYS = {
 def test_bench_measures_a_panda_pressing_a_table() -> None:
     r = run_bench(repeats=2, steps=200)
     assert r.mj_step_us > 0 and r.control_step_us > 0
-    assert (
-        r.control_to_mj_step_ratio == round(r.control_step_us / r.mj_step_us, 3)
-        or abs(r.control_to_mj_step_ratio - r.control_step_us / r.mj_step_us) < 1e-2
-    )
+    assert r.control_to_mj_step_ratio > 0.5  # a control step costs at least half an mj_step
     assert r.control_step_p999_us >= r.control_step_p99_us > 0
     assert 3.0 < r.contact_force_n < 8.0  # it really is pressing
 

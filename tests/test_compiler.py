@@ -224,10 +224,10 @@ def test_stiffness_force_model_is_checked_at_the_goal() -> None:
             1,
         )
     )
-    # at arc_mid z = 0.019: 2000 * (0.05 - 0.019) = 62 N
+    # at arc_mid z = 0.0146: 2000 * (0.05 - 0.0146) = 70.8 N
     found = errors(text)
     assert found == [
-        "primitives.1.force.stiffness: at the goal the model asks for 62 N (eq. 8), not below "
+        "primitives.1.force.stiffness: at the goal the model asks for 70.8 N (eq. 8), not below "
         "limits.max_contact_force (18 N)"
     ]
 

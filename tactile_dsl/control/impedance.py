@@ -4,14 +4,16 @@
 [v; ω]:
 
 - eq. (11), impedance: τ_imp = Jᵀ (K_C x̃ + D_C x̃̇ + M_C ẍ_d + C_C ẋ_d) with x̃ = x_d − x (eq. 12).
-  The robot's own M_C ẍ + C_C ẋ sit on the other side of eq. (1); with the joint-space Coriolis
-  term C q̇ compensated and μ = −Λ J̇ q̇, the closed loop is M_C x̃̈ + (C_C + D_C) x̃̇ + K_C x̃ =
-  −f_ext. M_C = Λ = (J M⁻¹ Jᵀ)⁻¹, computed as a damped inverse so it stays finite at
-  singularities. D_C from a damping ratio ζ: D_i = 2 ζ √(K_i Λ_ii), axis by axis.
+  The robot's own M_C ẍ + C_C ẋ sit on the other side of eq. (1): commanding Λ (ẍ_d − J̇ q̇)
+  with the joint-space Coriolis term C q̇ compensated, the closed loop is, to first order,
+  M_C x̃̈ + D_C x̃̇ + K_C x̃ = −f_ext. M_C = Λ = (J M⁻¹ Jᵀ)⁻¹, computed as a damped inverse so it
+  stays finite at singularities, where the inertial feed-forward is also faded out. D_C from a
+  damping ratio ζ: D_i = 2 ζ √(K_i Λ_ii), axis by axis (Λ treated as diagonal).
 - eqs. (13)–(15), force: f_frc = f_d + k_p f̃ + k_i ∫ f̃ dt + k_d f̃̇, f̃ = f_d − f_ext, along the
   unit direction n of the desired force (the seed's task z axis), shaped by ρ_frc and applied
-  as τ_frc = Jᵀ ρ_frc f_frc. The integral is clamped (anti-windup) and frozen while ρ_frc < 1.
-  Here f_ext is the measured wrench the tool exerts on the workpiece, the same sign as f_d.
+  as τ_frc = Jᵀ ρ_frc f_frc. The integral is clamped (anti-windup) and frozen while ρ_frc ≤ ½;
+  the derivative acts on the filtered measurement, not the setpoint. Here f_ext is the measured
+  wrench the tool exerts on the workpiece, the same sign as f_d.
 - eq. (16), shaping: with d = −nᵀ x̃ the deviation beyond x_d along the force direction,
   ρ_frc = 1 for d ≤ 0 (f_dᵀ x̃ > 0), ½ (1 − cos(π (d/δ_frc − 1))) for 0 ≤ d ≤ δ_frc, 0 beyond:
   continuous at both ends (1 at d = 0, 0 at d = δ_frc).
@@ -22,7 +24,8 @@
 
 Every step the command is limited to the Panda's |τ| ≤ τ_max and |Δτ| ≤ 1 Nm per 1 ms step
 (1000 Nm/s), and the steps where each limit acted are counted. A command that is not finite is
-never sent: the previous one is held and counted.
+never sent: the previous one is held and counted, and a sensor sample that is not finite
+touches no state (the caller aborts after a few in a row).
 """
 
 from __future__ import annotations
@@ -40,7 +43,10 @@ from ..robot.panda import PinocchioPanda
 
 __all__ = ["ControllerInput", "ControllerState", "ImpedanceController", "LimitCounters", "shaping"]
 
-LAMBDA_DAMPING = 1e-3  # [1/kg]: added to J M⁻¹ Jᵀ before inverting (damped inverse)
+LAMBDA_DAMPING = 1e-3  # added to J M⁻¹ Jᵀ before inverting (damped inverse) [1/kg, 1/(kg m²)]
+LAMBDA_MAX_TRANSLATION = 30.0  # [kg]: above this apparent mass the inertial feed-forward fades
+LAMBDA_MAX_ROTATION = 3.0  # [kg m²]: the same for rotation
+DERIVATIVE_FILTER_S = 0.005  # time constant of the force derivative's low-pass filter [s]
 
 
 def shaping(d: float, delta: float) -> float:
@@ -91,6 +97,7 @@ class ControllerState:
     twist: FloatArray = field(default_factory=lambda: np.zeros(6))  # tip twist [m/s, rad/s]
     error: FloatArray = field(default_factory=lambda: np.zeros(6))  # x̃ [m, rad]
     rho: float = 1.0  # ρ_frc
+    inertia_fade: float = 1.0  # 1, or less near a singularity (see LAMBDA_MAX_*)
     force_error: float = 0.0  # f̃ along n [N]
     tau: FloatArray = field(default_factory=lambda: np.zeros(7))  # command [Nm]
 
@@ -116,9 +123,13 @@ class ImpedanceController:
         self.counters = LimitCounters()
         self.state = ControllerState()
         self._tau_prev = np.zeros(7)
-        self._have_prev = False
+        # on hardware (gravity left to the robot) the first command is limited against zero;
+        # in simulation the caller sets the starting command with reset(τ_hold)
+        self._have_prev = not compensate_gravity
         self._integral = 0.0
-        self._prev_force_error = 0.0
+        self._filtered: float | None = None  # low-pass filtered force along n [N]
+        self._alpha_d = dt / (dt + DERIVATIVE_FILTER_S)
+        self.consecutive_nonfinite = 0
         self._J_prev = np.zeros((6, 7))
         self._dJ = np.zeros((6, 7))
         self._Jdqd = np.zeros(6)
@@ -134,6 +145,9 @@ class ImpedanceController:
         self._f = np.zeros(6)
         self._tmp6 = np.zeros(6)
         self._tmp6b = np.zeros(6)
+        self._tmp7 = np.zeros(7)
+        self._R_err = np.zeros((3, 3))
+        self._lam_cap = np.array([LAMBDA_MAX_TRANSLATION] * 3 + [LAMBDA_MAX_ROTATION] * 3)
         self._tau = np.zeros(7)
         self._tau_ns = np.zeros(7)
         self._abs7 = np.zeros(7)
@@ -153,14 +167,16 @@ class ImpedanceController:
     def reset(self, tau: FloatArray | None = None) -> None:
         """Forget the force integral and, optionally, set the command the rate limit starts from."""
         self._integral = 0.0
-        self._prev_force_error = 0.0
+        self._filtered = None
         self._first = True
         if tau is not None:
             self._tau_prev[:] = tau
             self._have_prev = True
 
     def reset_force_integral(self) -> None:
+        """At the start of a primitive: a new force phase, with its own integral and filter."""
         self._integral = 0.0
+        self._filtered = None
 
     # ------------------------------------------------------------------ the step
 
@@ -169,18 +185,28 @@ class ImpedanceController:
         controller and is overwritten by the next step.
 
         Written for speed: one pinocchio pass (computeAllTerms: M, C q̇ + g, the joint
-        Jacobians), M⁻¹ from pinocchio, Λ through a kept Eigen LLT factorisation, and fused
-        numpy expressions on preallocated buffers.
+        Jacobians), M⁻¹ Jᵀ and Λ through kept Eigen LLT factorisations, and numpy expressions
+        on preallocated buffers.
         """
+        c = self.counters
+        q, dq, fe = inp.q, inp.dq, inp.f_ext
+        # a sensor sample that is not finite must not reach any state (integral, J history)
+        if not math.isfinite(float(q.sum()) + float(dq.sum()) + float(fe.sum())):
+            c.nonfinite_steps += 1
+            self.consecutive_nonfinite += 1
+            self._first = True  # the J history is broken
+            out = self.state.tau
+            out[:] = self._tau_prev if self._have_prev else 0.0
+            return out
+        self.consecutive_nonfinite = 0
         model, data, fid = self.robot.model, self.robot.data, self.robot.tip_frame
-        q, dq = inp.q, inp.dq
         pin.computeAllTerms(model, data, q, dq)
         pin.updateFramePlacement(model, data, fid)
         J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)  # (6, 7), fresh
         oMf = data.oMf[fid]
         st = self.state
-        st.x = oMf.translation  # fresh arrays from pinocchio: kept, not copied
-        st.R = oMf.rotation
+        st.x[:] = oMf.translation
+        st.R[:] = oMf.rotation
         np.dot(J, dq, out=st.twist)
         # J̇ q̇ by a backward difference of J over one step (J changes smoothly with q)
         if self._first:
@@ -190,7 +216,7 @@ class ImpedanceController:
             np.subtract(J, self._J_prev, out=self._dJ)
             np.dot(self._dJ, dq, out=self._Jdqd)
             self._Jdqd *= 1.0 / self.dt
-        self._J_prev = J
+        self._J_prev = J  # getFrameJacobian returns a new array each step: kept, not copied
 
         # M_C = Λ = (J M⁻¹ Jᵀ + εI)⁻¹, the damped inverse; M⁻¹ Jᵀ by a Cholesky solve
         self._llt7.compute(data.M)
@@ -199,18 +225,30 @@ class ImpedanceController:
         self._lam_inv += self._damp6
         self._llt.compute(self._lam_inv)
         lam = self._llt.solve(self._eye6)
+        lam_diag = lam.diagonal()
+        # near a singularity Λ grows without bound along the lost direction; the feed-forward
+        # Λ (ẍ_d − J̇ q̇) and the null-space coupling are faded out there, so that the
+        # difference-estimated J̇ q̇ cannot dominate the command
+        fade = min(
+            1.0,
+            LAMBDA_MAX_TRANSLATION / max(lam_diag[0], lam_diag[1], lam_diag[2]),
+            LAMBDA_MAX_ROTATION / max(lam_diag[3], lam_diag[4], lam_diag[5]),
+        )
+        st.inertia_fade = fade
 
         # x̃ (eq. 12) and its rate, world axes
         err = st.error
         np.subtract(inp.x_d, st.x, out=err[:3])
-        err[3:] = pin.log3(inp.R_d @ st.R.T)
+        np.dot(inp.R_d, st.R.T, out=self._R_err)
+        err[3:] = pin.log3(self._R_err)
         derr = self._derr
         np.subtract(inp.v_d, st.twist, out=derr)
         # eq. (11): K x̃ + D x̃̇ + Λ (ẍ_d − J̇ q̇)
         if self._D_fixed is not None:
             damping = self._D_fixed
         else:
-            np.multiply(self._K, lam.diagonal(), out=self._D)
+            np.minimum(lam_diag, self._lam_cap, out=self._D)
+            self._D *= self._K
             np.sqrt(self._D, out=self._D)
             self._D *= self._two_zeta
             damping = self._D
@@ -219,34 +257,43 @@ class ImpedanceController:
         tau_ns = self._tau_ns
         np.subtract(inp.q_posture, q, out=tau_ns)
         tau_ns *= self._k_ns
-        tau_ns -= self._d_ns * dq
+        np.multiply(dq, self._d_ns, out=self._tmp7)
+        tau_ns -= self._tmp7
         np.dot(self._MinvJT.T, tau_ns, out=self._tmp6b)
         f = self._f
         np.subtract(inp.a_d, self._Jdqd, out=self._tmp6)
+        self._tmp6 *= fade
         self._tmp6 -= self._tmp6b
         np.dot(lam, self._tmp6, out=f)
-        f += self._K * err
-        f += damping * derr
+        np.multiply(self._K, err, out=self._tmp6)
+        f += self._tmp6
+        np.multiply(damping, derr, out=self._tmp6)
+        f += self._tmp6
 
         # eqs. (13)–(16): force control along n = f_d / |f_d|, shaped by ρ_frc
         fd = inp.f_d
-        fx, fy, fz = fd[0], fd[1], fd[2]
+        fx, fy, fz = float(fd[0]), float(fd[1]), float(fd[2])
         fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
         g = self.gains
         if fmag > 1e-9:
             nx, ny, nz = fx / fmag, fy / fmag, fz / fmag
-            d = -(nx * err[0] + ny * err[1] + nz * err[2])
+            d = -(nx * float(err[0]) + ny * float(err[1]) + nz * float(err[2]))
             rho = shaping(d, g.delta_frc)
-            fe = inp.f_ext
-            ferr = fmag - (nx * fe[0] + ny * fe[1] + nz * fe[2])
+            measured = nx * float(fe[0]) + ny * float(fe[1]) + nz * float(fe[2])
+            ferr = fmag - measured
             if rho > 0.5:  # frozen while fading out (anti-windup across a contact loss)
                 integral = self._integral + g.ki * ferr * self.dt
                 lim = g.integral_limit
                 self._integral = lim if integral > lim else -lim if integral < -lim else integral
-            dferr = (ferr - self._prev_force_error) / self.dt
-            self._prev_force_error = ferr
+            # the derivative acts on the low-pass filtered measurement, not on the setpoint
+            # (no kick when f_d switches on), from the first sample of this force phase
+            if self._filtered is None:
+                self._filtered = measured
+            prev = self._filtered
+            self._filtered = prev + self._alpha_d * (measured - prev)
+            dmeas = (self._filtered - prev) / self.dt
             ff = fmag if inp.feedforward else 0.0
-            mag = rho * (ff + g.kp * ferr + self._integral + g.kd * dferr)
+            mag = rho * (ff + g.kp * ferr + self._integral - g.kd * dmeas)
             f[0] += mag * nx
             f[1] += mag * ny
             f[2] += mag * nz
@@ -257,7 +304,7 @@ class ImpedanceController:
             st.rho, st.force_error = rho, ferr
         else:
             self._integral = 0.0
-            self._prev_force_error = 0.0
+            self._filtered = None
             if inp.feedforward:
                 f[3:] += fd[3:]
             st.rho, st.force_error = 1.0, 0.0
@@ -273,21 +320,25 @@ class ImpedanceController:
     def _limit(self, tau: FloatArray) -> FloatArray:
         c = self.counters
         out = self.state.tau
-        np.abs(tau, out=self._abs7)
-        if not self._abs7.max() < math.inf:  # NaN or inf anywhere
-            c.nonfinite_steps += 1
-            out[:] = self._tau_prev if self._have_prev else 0.0
-            return out
+        step = self.max_torque_step
         if self._have_prev:
             diff = self._diff7
             np.subtract(tau, self._tau_prev, out=diff)
             np.abs(diff, out=self._abs7)
-            if self._abs7.max() > self.max_torque_step:
-                c.torque_rate_clipped_steps += 1
-                c.torque_rate_clipped_per_joint += self._abs7 > self.max_torque_step
-                np.clip(diff, -self.max_torque_step, self.max_torque_step, out=diff)
-                np.add(self._tau_prev, diff, out=tau)
+            largest = self._abs7.max()
+        else:
             np.abs(tau, out=self._abs7)
+            largest = 0.0 if self._abs7.max() < math.inf else math.nan
+        if not largest < math.inf:  # NaN or inf anywhere: never sent
+            c.nonfinite_steps += 1
+            out[:] = self._tau_prev if self._have_prev else 0.0
+            return out
+        if largest > step:
+            c.torque_rate_clipped_steps += 1
+            c.torque_rate_clipped_per_joint += self._abs7 > step
+            np.clip(diff, -step, step, out=diff)
+            np.add(self._tau_prev, diff, out=tau)
+        np.abs(tau, out=self._abs7)
         self._abs7 /= self.tau_max
         ratio = float(self._abs7.max())
         if ratio > 1.0:

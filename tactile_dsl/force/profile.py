@@ -15,6 +15,7 @@ depend on the position, which is how a constant pressing force shows itself.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,31 +88,38 @@ class ForceFit:
 
 
 def fit_virtual_stiffness(
-    x: FloatArray, f: FloatArray, ridge: float = 1e-3, min_stiffness: float = 1.0
+    x: FloatArray,
+    f: FloatArray,
+    ridge_span: float = 1e-4,
+    min_stiffness: float = 1.0,
+    significance: float = 3.0,
 ) -> ForceFit:
     """Fit f = Ω (x_zf − x) per axis to contact samples x (T, 3) [m] and f (T, 3) [N].
 
-    Linear least squares on f = a − Ω x with a = Ω x_zf, ridge-regularised on Ω (``ridge`` is
-    relative to the data's spread). Ω is kept non-negative (a stiffness); where it comes out
-    below ``min_stiffness`` [N/m] the axis is a constant force, reported in ``mean_force``, and
-    x_zf is the axis' mean position.
+    Linear least squares on f = a − Ω x with a = Ω x_zf, ridge-regularised towards Ω = 0 as if
+    the positions had spread ``ridge_span`` [m] more: where the position barely moves, the force
+    says nothing about a stiffness. Ω is kept non-negative and only where it is significant
+    (more than ``significance`` standard errors and ``min_stiffness`` [N/m]); elsewhere the axis
+    is a constant force, reported in ``mean_force``, with x_zf at the axis' mean position.
     """
     x = np.asarray(x, float)
     f = np.asarray(f, float)
     if x.shape != f.shape or x.ndim != 2 or x.shape[1] != 3 or len(x) < 3:
         raise ValueError("need at least 3 samples of x (T, 3) and f (T, 3)")
+    n = len(x)
     omega, xzf, mean, rmse = np.zeros(3), np.zeros(3), f.mean(axis=0), np.zeros(3)
     for k in range(3):
         xc = x[:, k] - x[:, k].mean()
         fc = f[:, k] - f[:, k].mean()
-        var = float(xc @ xc)
-        reg = ridge * var + 1e-12
-        slope = float(xc @ fc) / (var + reg)  # d f / d x = −Ω
-        om = max(-slope, 0.0)
-        if om < min_stiffness:
-            om = 0.0
+        sxx = float(xc @ xc)
+        slope = float(xc @ fc) / (sxx + n * ridge_span**2)  # d f / d x = −Ω
+        resid = fc - slope * xc
+        stderr = math.sqrt(float(resid @ resid) / max(n - 2, 1) / max(sxx, 1e-300))
+        om = -slope
+        if om < min_stiffness or om < significance * stderr:
             xzf[k] = x[:, k].mean()
             rmse[k] = float(np.sqrt(np.mean(fc**2)))
+            om = 0.0
         else:
             xzf[k] = x[:, k].mean() + f[:, k].mean() / om
             rmse[k] = float(np.sqrt(np.mean((f[:, k] - om * (xzf[k] - x[:, k])) ** 2)))

@@ -17,11 +17,12 @@ Defaults are the literature's: α_z = 25, β_z = α_z / 4 (critical damping), α
 decays to 1% over λ), N = 25.
 
 Eq. (6) scales the forcing term by (g − x0) (Ude's D_o for orientation), so it cannot shape an
-axis whose demonstration returns to where it started: the scale is zero there. For learned
-weights we therefore floor the scale: s_k = g_k − x0_k where |g_k − x0_k| exceeds a floor
-(1 mm, 0.01 rad), and the floor otherwise; where the floor does not act this is eq. (6) exactly.
-The minimum-jerk weights used when none are learned keep the pure eq. (6) (floor 0), which keeps
-an orientation DMP on the geodesic.
+axis whose demonstration returns to where it started: the scale is zero there. A fit therefore
+marks such axes (demonstrated span below 1 mm, or 0.01 rad): their forcing is scaled by that
+fixed constant instead, so the demonstrated shape is replayed as it was, whatever g − x0 is at
+run time. The choice is made once, at the fit, and stored with the weights; nothing switches
+while a skill runs. Every other axis is eq. (6) exactly, and so is the minimum-jerk profile used
+when no weights are learned (which keeps an orientation DMP on the geodesic).
 
 Linearity makes look-ups cheap: with A(t) the unforced unit step response and B(t) the
 response to the forcing alone (zero goal), x(t) = x0 + (g − x0) A(t) + s B(t);
@@ -124,10 +125,21 @@ def _least_squares(features: FloatArray, target: FloatArray) -> FloatArray:
     return np.asarray(np.linalg.solve(a, features.T @ target), dtype=np.float64)
 
 
-def forcing_scale(span: FloatArray, floor: float) -> FloatArray:
-    """The per-axis scale of the forcing term: g − x0 (eq. 6), or ``floor`` where smaller."""
+def forcing_scale(span: FloatArray, fixed: FloatArray | None) -> FloatArray:
+    """The per-axis scale of the forcing term: g − x0 (eq. 6), or the axis' fixed scale where
+    the fit gave it one (``fixed`` is NaN elsewhere, or None for pure eq. 6)."""
     span = np.asarray(span, float)
-    return np.where(np.abs(span) >= floor, span, floor) if floor > 0 else span
+    if fixed is None:
+        return span
+    return np.where(np.isnan(fixed), span, fixed)
+
+
+def fixed_scales(span: FloatArray, floor: float) -> FloatArray:
+    """For a fit: NaN (eq. 6) where |span| ≥ ``floor``, the floor itself where smaller."""
+    span = np.asarray(span, float)
+    return (
+        np.where(np.abs(span) >= floor, np.nan, floor) if floor > 0 else np.full_like(span, np.nan)
+    )
 
 
 def minimum_jerk(tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -145,8 +157,9 @@ def fit_weights(
     constants: DmpConstants,
     duration: float | None = None,
     scale_floor: float = POSITION_SCALE_FLOOR,
-) -> tuple[FloatArray, float]:
-    """Weights ω (D, N) and λ [s] of a DMP reproducing ``y`` (T, D) sampled at times ``t`` (T,).
+) -> tuple[FloatArray, float, FloatArray]:
+    """Weights ω (D, N), λ [s] and the fixed scales (D,) (NaN: eq. 6) of a DMP reproducing
+    ``y`` (T, D) sampled at times ``t`` (T,).
 
     The forcing term needed to reproduce the demonstration follows from eqs. (3)–(4),
     γ = λ² ÿ − α_z (β_z (g − y) − λ ẏ), and is regressed on the features of eq. (6) by least
@@ -168,12 +181,13 @@ def fit_weights(
     a, b = constants.alpha_z, constants.beta_z
     gamma = lam**2 * ydd - a * (b * (g - y) - lam * yd)
     feats = forcing_features(phase(tt, lam, constants.alpha_s), constants)
-    scale = forcing_scale(g - x0, scale_floor)
+    fixed = fixed_scales(g - x0, scale_floor)
+    scale = forcing_scale(g - x0, fixed)
     weights = np.zeros((y.shape[1], constants.n_basis))
     for k in range(y.shape[1]):
         if abs(scale[k]) > 1e-12:
             weights[k] = _least_squares(feats, gamma[:, k] / scale[k])
-    return weights, lam
+    return weights, lam, fixed
 
 
 @functools.cache
@@ -181,7 +195,7 @@ def minimum_jerk_weights(constants: DmpConstants) -> FloatArray:
     """Weights (N,) that make a unit DMP follow the minimum-jerk profile over its duration."""
     tau = np.linspace(0.0, 1.0, 2001)
     y, _, _ = minimum_jerk(tau)
-    w, _ = fit_weights(tau, y, constants, duration=1.0, scale_floor=0.0)
+    w, _, _ = fit_weights(tau, y, constants, duration=1.0, scale_floor=0.0)
     out: FloatArray = np.array(w[0], dtype=np.float64)
     out.flags.writeable = False
     return out
@@ -339,7 +353,7 @@ class PositionDmp:
         weights: FloatArray,
         duration: float,
         constants: DmpConstants = DmpConstants(),
-        scale_floor: float = POSITION_SCALE_FLOOR,
+        fixed_scale: FloatArray | None = None,
     ) -> None:
         w = np.atleast_2d(np.asarray(weights, float))
         if w.shape[1] != constants.n_basis:
@@ -351,26 +365,26 @@ class PositionDmp:
         self.weights = w
         self.duration = duration
         self.constants = constants
-        self.scale_floor = scale_floor
+        self.fixed_scale = fixed_scale
 
     @classmethod
     def fit(
         cls, t: FloatArray, x: FloatArray, constants: DmpConstants = DmpConstants()
     ) -> PositionDmp:
         """Least-squares fit to a demonstration x (T, D) at times t (T,); λ is its duration."""
-        w, lam = fit_weights(t, x, constants)
-        return cls(w, lam, constants)
+        w, lam, fixed = fit_weights(t, x, constants)
+        return cls(w, lam, constants, fixed)
 
     @classmethod
     def minimum_jerk(
         cls, dim: int, duration: float, constants: DmpConstants = DmpConstants()
     ) -> PositionDmp:
         """A DMP that follows the minimum-jerk profile over ``duration``."""
-        return cls(np.tile(minimum_jerk_weights(constants), (dim, 1)), duration, constants, 0.0)
+        return cls(np.tile(minimum_jerk_weights(constants), (dim, 1)), duration, constants)
 
     def with_duration(self, duration: float) -> PositionDmp:
         """Temporal scaling: the same shape over another duration λ."""
-        return PositionDmp(self.weights, duration, self.constants, self.scale_floor)
+        return PositionDmp(self.weights, duration, self.constants, self.fixed_scale)
 
     def unit(
         self, dt: float = 1e-3, integration: Integration = "euler", settle: float = 0.5
@@ -387,7 +401,7 @@ class PositionDmp:
     ) -> DmpRollout:
         u = self.unit(dt, integration, settle)
         span = np.asarray(g, float) - np.asarray(x0, float)
-        y, yd, ydd = u.scaled(span, forcing_scale(span, self.scale_floor))
+        y, yd, ydd = u.scaled(span, forcing_scale(span, self.fixed_scale))
         return DmpRollout(dt, np.asarray(x0, float) + y, yd, ydd)
 
     def start(self, x0: FloatArray, g: FloatArray) -> DmpState:
@@ -419,7 +433,7 @@ class DmpState:
         k, lam = self.dmp.constants, self.dmp.duration
         s = math.exp(-k.alpha_s * self.t / lam)
         psi = np.exp(-((s - self._c) ** 2) / (2.0 * self._d**2))
-        scale = forcing_scale(self.g - self.x0, self.dmp.scale_floor)
+        scale = forcing_scale(self.g - self.x0, self.dmp.fixed_scale)
         f = (self.dmp.weights @ psi) / max(float(psi.sum()), 1e-300) * s * scale
         dz = (k.alpha_z * (k.beta_z * (self.g - self.x) - self.z) + f) / lam
         self.x = self.x + dt * self.z / lam
@@ -434,8 +448,9 @@ def fit_quaternion_weights(
     constants: DmpConstants,
     duration: float | None = None,
     scale_floor: float = ROTATION_SCALE_FLOOR,
-) -> tuple[FloatArray, float]:
-    """Weights (3, N) and λ of a quaternion DMP reproducing q (T, 4) at times t (T,)."""
+) -> tuple[FloatArray, float, FloatArray]:
+    """Weights (3, N), λ and fixed scales (3,) of a quaternion DMP reproducing q (T, 4) at
+    times t (T,)."""
     t = np.asarray(t, float)
     q = np.asarray(q, float)
     q = q / np.linalg.norm(q, axis=1, keepdims=True)
@@ -453,13 +468,15 @@ def fit_quaternion_weights(
     g = q[-1]
     err = 2.0 * quat_log(quat_mul(g[None, :], quat_conj(q)))
     target = lam * eta_dot - constants.alpha_z * (constants.beta_z * err - eta)
-    scale = forcing_scale(2.0 * quat_log(quat_mul(g, quat_conj(q[0]))), scale_floor)
+    span = 2.0 * quat_log(quat_mul(g, quat_conj(q[0])))
+    fixed = fixed_scales(span, scale_floor)
+    scale = forcing_scale(span, fixed)
     feats = forcing_features(phase(tt, lam, constants.alpha_s), constants)
     weights = np.zeros((3, constants.n_basis))
     for k in range(3):
         if abs(scale[k]) > 1e-12:
             weights[k] = _least_squares(feats, target[:, k] / scale[k])
-    return weights, lam
+    return weights, lam, fixed
 
 
 class QuaternionDmp:
@@ -471,7 +488,7 @@ class QuaternionDmp:
         weights: FloatArray,
         duration: float,
         constants: DmpConstants = DmpConstants(),
-        scale_floor: float = ROTATION_SCALE_FLOOR,
+        fixed_scale: FloatArray | None = None,
     ) -> None:
         w = np.asarray(weights, float)
         if w.shape != (3, constants.n_basis):
@@ -481,23 +498,23 @@ class QuaternionDmp:
         self.weights = w
         self.duration = duration
         self.constants = constants
-        self.scale_floor = scale_floor
+        self.fixed_scale = fixed_scale
 
     @classmethod
     def fit(
         cls, t: FloatArray, q: FloatArray, constants: DmpConstants = DmpConstants()
     ) -> QuaternionDmp:
-        w, lam = fit_quaternion_weights(t, q, constants)
-        return cls(w, lam, constants)
+        w, lam, fixed = fit_quaternion_weights(t, q, constants)
+        return cls(w, lam, constants, fixed)
 
     @classmethod
     def minimum_jerk(
         cls, duration: float, constants: DmpConstants = DmpConstants()
     ) -> QuaternionDmp:
-        return cls(np.tile(minimum_jerk_weights(constants), (3, 1)), duration, constants, 0.0)
+        return cls(np.tile(minimum_jerk_weights(constants), (3, 1)), duration, constants)
 
     def with_duration(self, duration: float) -> QuaternionDmp:
-        return QuaternionDmp(self.weights, duration, self.constants, self.scale_floor)
+        return QuaternionDmp(self.weights, duration, self.constants, self.fixed_scale)
 
     def rollout(
         self,
@@ -514,7 +531,7 @@ class QuaternionDmp:
         d = basis_widths(c)
         q0 = np.asarray(q0, float) / np.linalg.norm(q0)
         g = np.asarray(g, float) / np.linalg.norm(g)
-        scale = forcing_scale(2.0 * quat_log(quat_mul(g, quat_conj(q0))), self.scale_floor)
+        scale = forcing_scale(2.0 * quat_log(quat_mul(g, quat_conj(q0))), self.fixed_scale)
         n = round(lam * (1.0 + settle) / dt) + 1
         qs = np.zeros((n, 4))
         omegas = np.zeros((n, 3))

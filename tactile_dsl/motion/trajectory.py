@@ -22,7 +22,6 @@ import numpy as np
 
 from ..compiled import FloatArray, MotionPolicy
 from .dmp import (
-    POSITION_SCALE_FLOOR,
     DmpConstants,
     QuaternionDmp,
     forcing_scale,
@@ -88,7 +87,7 @@ class PrimitiveMotion:
         self.duration = policy.duration
         mj = minimum_jerk_weights(self.constants)
         w_pos = d.weights_position if d.weights_position is not None else np.tile(mj, (3, 1))
-        self._pos_floor = POSITION_SCALE_FLOOR if d.weights_position is not None else 0.0
+        self._pos_fixed = d.scale_position
         self._unit_pos = unit_rollout(
             w_pos, self.duration, self.constants, dt, d.integration, SETTLE
         )
@@ -127,7 +126,9 @@ class PrimitiveMotion:
             p = quat_exp(0.5 * xi * r[None, :])
             return p, self._unit_rot.yd * r[None, :], self._unit_rot.ydd * r[None, :]
         assert self._w_rot is not None
-        dmp = QuaternionDmp(self._w_rot, self.duration, self.constants)
+        dmp = QuaternionDmp(
+            self._w_rot, self.duration, self.constants, self.policy.dmp.scale_orientation
+        )
         roll = dmp.rollout(
             np.array([1.0, 0, 0, 0]), delta, self.dt, self.policy.dmp.integration, SETTLE
         )
@@ -167,7 +168,7 @@ class PrimitiveMotion:
         if goal_position is not None:
             g = np.asarray(goal_position, float).copy()
         span_f = frame_rot.T @ (g - x0)  # (3,) in F's axes
-        y, yd, ydd = self._unit_pos.scaled(span_f, forcing_scale(span_f, self._pos_floor))
+        y, yd, ydd = self._unit_pos.scaled(span_f, forcing_scale(span_f, self._pos_fixed))
         self._pos[:] = x0 + y @ frame_rot.T
         self._vel[:, :3] = yd @ frame_rot.T
         self._acc[:, :3] = ydd @ frame_rot.T

@@ -49,6 +49,7 @@ from .primitive import PrimitivePolicy
 __all__ = ["Blender", "PhaseRecord"]
 
 CONTACT_FORCE_N = 1.0  # a pose counts as "in contact" above this force, for g = x_r | f_ext ≠ 0
+MAX_LOSSES_IN_A_ROW = 5  # contact lost this often without a P2 completing: the skill fails
 
 
 @dataclass
@@ -89,9 +90,11 @@ class Blender:
         self.attempts = [0] * len(self.skill.primitives)
         self._t0 = 0.0
         self._below_since: float | None = None
+        self._had_contact = False
         self._last_contact = np.zeros(3)
         self._have_contact = False
         self._recovering = False
+        self._losses_in_a_row = 0
         self._q7_start = 0.0
         self._task_rot = quat_to_matrix(self.task_quaternion)
 
@@ -113,6 +116,7 @@ class Blender:
         self.index = i
         self._t0 = t
         self._below_since = None
+        self._had_contact = False
         self.attempts[i] += 1
         self.policies[i].activate(x, quat, self.task_position, self.task_quaternion, goal)
         self.controller.set_gains(p.gains)
@@ -197,6 +201,9 @@ class Blender:
         if isinstance(c, ContactLostCondition):
             if force >= c.force_below:
                 self._below_since = None
+                self._had_contact = True
+                return False
+            if not self._had_contact:  # a contact never made in this activation is not lost
                 return False
             if self._below_since is None:
                 self._below_since = t
@@ -218,6 +225,16 @@ class Blender:
         if tr.reset_goal_to_contact:
             self.contact_losses.append(t)
             self._recovering = True
+            self._losses_in_a_row += 1
+            if self._losses_in_a_row >= MAX_LOSSES_IN_A_ROW:
+                self.status = "failed"
+                self.reason = (
+                    f"{self.primitive.id}: contact lost {self._losses_in_a_row} times in a row; "
+                    "re-establishing it did not hold"
+                )
+                return
+        elif self.primitive.kind is PrimitiveKind.APPLY_FORCE:
+            self._losses_in_a_row = 0
         elif self._recovering and self.primitive.kind is PrimitiveKind.ESTABLISH_CONTACT:
             self._recovering = False
             self.recoveries += 1

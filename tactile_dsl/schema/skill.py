@@ -189,14 +189,24 @@ class PoseOffset(StrictModel):
 
 class DmpWeights(StrictModel):
     """Learned forcing-term weights ω_i of eq. 6, one row per degree of freedom. The forcing
-    term is scaled per axis by g − x0 (eq. 6), or by 1 mm (0.01 rad) where |g − x0| is smaller,
-    so that an axis that returns to its start can still be shaped."""
+    term of an axis is scaled by g − x0 (eq. 6), or by a fixed scale written beside the weights
+    for an axis the demonstration did not displace (so that its shape is still replayed)."""
 
     position: list[list[float]] | None = Field(
         None, description="3 rows (x, y, z) of N weights each [m-scaled, dimensionless]."
     )
     orientation: list[list[float]] | None = Field(
         None, description="3 rows (rotation-vector components) of N weights each [-]."
+    )
+    position_scale: list[float | None] | None = Field(
+        None,
+        description="Per axis, a fixed forcing-term scale [m] instead of g − x0 (eq. 6), or "
+        "null for eq. 6. Written by `tskill teach` for axes that return to their start.",
+    )
+    orientation_scale: list[float | None] | None = Field(
+        None,
+        description="Per rotation axis, a fixed forcing-term scale [rad] instead of eq. 6's, "
+        "or null.",
     )
 
 

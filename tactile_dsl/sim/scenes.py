@@ -148,10 +148,16 @@ class Scene:
         pass
 
 
-def _task_pose(settings: Mapping[str, float]) -> tuple[FloatArray, FloatArray]:
+def _task_pose(
+    settings: Mapping[str, float], yaw: float = 0.0, reach: float = 0.0
+) -> tuple[FloatArray, FloatArray]:
+    """The workpiece turned by ``yaw`` about the vertical, then tilted about the world y axis,
+    ``reach`` [m] further from the robot than :data:`WORKPIECE_ORIGIN`."""
     incl = math.radians(settings["inclination_deg"])
-    q = quat_exp(np.array([0.0, 0.5 * incl, 0.0]))
-    return WORKPIECE_ORIGIN.copy(), q
+    q = quat_mul(
+        quat_exp(np.array([0.0, 0.5 * incl, 0.0])), quat_exp(np.array([0.0, 0.0, 0.5 * yaw]))
+    )
+    return WORKPIECE_ORIGIN + np.array([reach, 0.0, 0.0]), q
 
 
 def _world_geom(body: Any, **kw: Any) -> Any:
@@ -194,7 +200,7 @@ def _finish(
     data = mujoco.MjData(model)
     rt = quat_to_matrix(task_q)
     robot = build_pinocchio(tool)
-    q = solve_ik(robot, task_p + rt @ start_local, rt @ start_rot_local, posture, posture=posture)
+    q = _start_configuration(robot, task_p + rt @ start_local, rt @ start_rot_local, posture)
     data.qpos[:7] = q
     mujoco.mj_forward(model, data)
     site = model.site(TIP_FRAME).id
@@ -211,6 +217,26 @@ def _finish(
         int(model.body("workpiece").mocapid[0]),
     )
     return model, scene
+
+
+def _start_configuration(
+    robot: Any, position: FloatArray, rotation: FloatArray, posture: FloatArray
+) -> FloatArray:
+    """IK from a few seeds that differ in joint 7 (the tool's yaw); the solution whose joint 7
+    sits nearest the middle of its range wins, leaving room to turn either way."""
+    best: FloatArray | None = None
+    for dq7 in (0.0, -math.pi / 2, math.pi / 2, -math.pi, math.pi):
+        seed = posture.copy()
+        seed[6] = posture[6] + dq7
+        try:
+            q = solve_ik(robot, position, rotation, seed, posture=seed)
+        except TskillError:
+            continue
+        if best is None or abs(q[6]) < abs(best[6]):
+            best = q
+    if best is None:
+        raise TskillError("the scene's start pose is out of the Panda's reach")
+    return best
 
 
 def _workpiece(spec: mujoco.MjSpec, task_p: FloatArray, task_q: FloatArray) -> Any:
@@ -311,7 +337,7 @@ def _lever(tool: ToolModel, s: dict[str, float]) -> Scene:
         tip_radius=0.003,
         tip_friction=(0.3 * s["friction_scale"], 0.001, 1e-5),
     )
-    task_p, task_q = _task_pose(s)
+    task_p, task_q = _task_pose(s, yaw=math.pi, reach=0.12)  # the housing's front faces the robot
     wp = _workpiece(spec, task_p, task_q)
     # housing below the lid; its front face at x = 0.058 leaves an 8 mm overhang of the lid
     _world_geom(
@@ -339,8 +365,14 @@ def _lever(tool: ToolModel, s: dict[str, float]) -> Scene:
         name="lid_plate",
         friction=[0.3, 0.001, 1e-5],
     )
-    start = np.array([0.062 + 0.03, 0.0, -0.007 + 0.03])  # 42 mm out along the tool's axis
-    tilt = quat_mul(quat_exp(np.array([0.0, -0.5 * math.radians(45.0), 0.0])), Q_TOOL_DOWN)
+    start = np.array([0.062 + 0.03, 0.0, -0.0075])  # 30 mm in front of the gap, at its height
+    # the lever comes in from the front and above, 45° down along the task x axis
+    # (and rolled half a turn about its own axis, which the round nose does not mind, to keep
+    # joint 7 away from its limit)
+    tilt = quat_mul(
+        quat_mul(quat_exp(np.array([0.0, 0.5 * math.radians(45.0), 0.0])), Q_TOOL_DOWN),
+        np.array([0.0, 0.0, 0.0, 1.0]),
+    )
     posture = READY_POSE.copy()
     model, scene = _finish(
         "lever", spec, tool, s, task_p, task_q, start, quat_to_matrix(tilt), posture
@@ -363,9 +395,12 @@ class _CutScene(Scene):
     def _apply(self, t: float) -> None:
         # drag along the cut (task x) growing with the depth, against the blade's motion
         depth = -self.data.qpos[self.depth_qpos]
-        if depth <= 0.0:
-            return
         rt = quat_to_matrix(self.task_quaternion)
+        edge = rt.T @ (self.data.site_xpos[self.sensor.site_id] - self.task_position)
+        # only while the blade's edge (a 1 mm capsule) is in the groove
+        if depth <= 0.0 or edge[2] > -depth + 0.0015:
+            self.data.xfrc_applied[self.tool_body, :3] = 0.0
+            return
         v = np.zeros(6)
         mujoco.mj_objectVelocity(
             self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.sensor.site_id, v, 0

@@ -180,3 +180,145 @@ def test_output_torque_respects_both_limits_for_any_state_and_gains(
         assert np.all(np.abs(tau - prev) <= 1.0 + 1e-12)
         prev = tau.copy()
         inp.dq[:] *= 0.5
+
+
+def _at_rest(**gains: object) -> tuple[ImpedanceController, ControllerInput]:
+    ctl = _controller(**gains)
+    inp = ControllerInput()
+    inp.q[:] = READY_POSE
+    inp.q_posture[:] = READY_POSE
+    x, rot = _fk(READY_POSE)
+    inp.x_d[:], inp.R_d[:] = x, rot
+    return ctl, inp
+
+
+def test_rho_fades_only_beyond_the_desired_pose_along_the_force() -> None:
+    ctl, inp = _at_rest(delta_frc=0.01)
+    inp.f_d[2] = -5.0  # pressing down
+    x, _ = _fk(READY_POSE)
+    inp.x_d[:] = x + [0, 0, -0.003]  # x_d inside the surface: the tool is held back, ρ = 1
+    ctl.step(inp)
+    assert ctl.state.rho == 1.0
+    inp.x_d[:] = x + [0, 0, 0.005]  # the tool is 5 mm beyond x_d along f_d: fading
+    ctl.step(inp)
+    assert ctl.state.rho == pytest.approx(shaping(0.005, 0.01), abs=1e-6)
+    assert 0.0 < ctl.state.rho < 1.0
+
+
+def test_integral_is_clamped_and_frozen_while_fading() -> None:
+    ctl, inp = _at_rest(ki=100.0, integral_limit=2.0)
+    inp.f_d[2] = -5.0
+    for _ in range(200):  # 5 N missing for 0.2 s: k_i ∫ = 100 N without the clamp
+        ctl.step(inp)
+    assert ctl._integral == pytest.approx(2.0)
+    x, _ = _fk(READY_POSE)
+    inp.x_d[:] = x + [0, 0, 0.009]  # far beyond x_d: ρ < ½, the integral must not move
+    ctl.reset_force_integral()
+    for _ in range(50):
+        ctl.step(inp)
+    assert ctl.state.rho < 0.5 and ctl._integral == 0.0
+
+
+def test_force_derivative_damps_a_rising_measurement_without_a_kick() -> None:
+    ctl, inp = _at_rest(kd=0.01, kp=0.0, ki=0.0)
+    inp.f_d[2] = -5.0
+    inp.f_ext[2] = -5.0
+    first = ctl.step(inp).copy()
+    assert np.all(np.isfinite(first))
+    base = ctl._f.copy()
+    np.testing.assert_allclose(base[2], ctl._f[2])
+    # f_d on from zero: the first step has no derivative kick (the filter starts at the sample)
+    ctl2, inp2 = _at_rest(kd=0.01, kp=0.0, ki=0.0)
+    inp2.f_d[2] = -5.0
+    ctl2.step(inp2)
+    assert abs(ctl2._f[2] + 5.0 * ctl2.state.rho) < 1.0
+    # the measured force rising along f_d lowers the command (derivative on the measurement)
+    inp2.f_ext[2] = -2.0
+    ctl2.step(inp2)
+    inp2.f_ext[2] = -4.0
+    f_before = ctl2._f[2]
+    ctl2.step(inp2)
+    assert ctl2._f[2] > f_before  # less push down (f along −z grows less negative)
+
+
+def test_gravity_is_left_out_for_hardware() -> None:
+    sim, inp = _at_rest()
+    hw = ImpedanceController(build_pinocchio(SKILL.tool), GAINS, compensate_gravity=False)
+    sim.reset(np.zeros(7))
+    hw.reset(np.zeros(7))
+    sim.max_torque_step = hw.max_torque_step = 1e9  # compare the laws, not the rate limit
+    a, b = sim.step(inp).copy(), hw.step(inp).copy()
+    g = pin.computeGeneralizedGravity(ROBOT.model, ROBOT.data, READY_POSE)
+    np.testing.assert_allclose(a - b, g, atol=1e-9)
+
+
+def test_first_hardware_command_is_rate_limited_from_zero() -> None:
+    hw = ImpedanceController(build_pinocchio(SKILL.tool), GAINS, compensate_gravity=False)
+    _, inp = _at_rest()
+    x, _ = _fk(READY_POSE)
+    inp.x_d[:] = x + [0.05, 0, 0]
+    tau = hw.step(inp)
+    assert np.abs(tau).max() <= 1.0 + 1e-12
+
+
+def test_desired_torque_is_fed_forward() -> None:
+    ctl, inp = _at_rest()
+    ctl.reset(np.zeros(7))
+    ctl.max_torque_step = 1e9
+    base = ctl.step(inp).copy()
+    inp.f_d[5] = 0.5  # 0.5 Nm about z
+    with_torque = ctl.step(inp).copy()
+    pin.computeJointJacobians(ROBOT.model, ROBOT.data, READY_POSE)
+    J = pin.getFrameJacobian(ROBOT.model, ROBOT.data, ROBOT.tip_frame, pin.LOCAL_WORLD_ALIGNED)
+    np.testing.assert_allclose(with_torque - base, J.T @ [0, 0, 0, 0, 0, 0.5], atol=1e-6)
+
+
+def test_one_bad_sensor_sample_does_not_poison_the_controller() -> None:
+    ctl, inp = _at_rest()
+    inp.f_d[2] = -5.0
+    ctl.step(inp)
+    inp.f_ext[2] = math.nan
+    ctl.step(inp)
+    inp.f_ext[2] = 0.0
+    for _ in range(20):
+        tau = ctl.step(inp)
+    assert np.all(np.isfinite(tau)) and math.isfinite(ctl._integral)
+    assert ctl.counters.nonfinite_steps == 1 and ctl.consecutive_nonfinite == 0
+
+
+def _drive_out_of_reach(monkeypatch: pytest.MonkeyPatch | None) -> tuple[np.ndarray, int]:
+    import mujoco
+
+    import tactile_dsl.control.impedance as impedance
+    from tactile_dsl.robot.panda import mujoco_panda_spec
+
+    if monkeypatch is not None:  # the law without the fade, as a control experiment
+        monkeypatch.setattr(impedance, "LAMBDA_MAX_TRANSLATION", 1e12)
+        monkeypatch.setattr(impedance, "LAMBDA_MAX_ROTATION", 1e12)
+    m = mujoco_panda_spec(SKILL.tool).compile()
+    d = mujoco.MjData(m)
+    d.qpos[:7] = READY_POSE
+    mujoco.mj_forward(m, d)
+    ctl, inp = _at_rest()
+    ctl.reset(d.qfrc_bias[:7].copy())
+    x0, _ = _fk(READY_POSE)
+    swing = np.zeros(7)
+    for k in range(2000):
+        inp.q[:], inp.dq[:] = d.qpos[:7], d.qvel[:7]
+        inp.x_d[:] = x0 + min(1.0, k / 1000) * np.array([0.6, 0.0, 0.4])  # out of reach
+        d.ctrl[:] = ctl.step(inp)
+        mujoco.mj_step(m, d)
+        swing = np.maximum(swing, np.abs(d.qpos[:7] - READY_POSE))
+    return swing, ctl.counters.torque_clipped_steps
+
+
+def test_driving_into_the_elbow_singularity_does_not_flail(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Dragging the tip out of reach stretches the elbow, where the apparent mass Λ grows
+    without bound; the faded inertial feed-forward keeps Λ J̇ q̇ from dominating the command."""
+    swing, clipped = _drive_out_of_reach(None)
+    assert swing[0] < 0.2 and swing[2] < 0.2, (
+        f"joints 1 and 3 swung {swing[0]:.2f}, {swing[2]:.2f} rad"
+    )
+    assert clipped < 300
+    swing_raw, clipped_raw = _drive_out_of_reach(monkeypatch)
+    assert max(swing_raw[0], swing_raw[2]) > 1.0 and clipped_raw > clipped  # the defect, shown

@@ -36,10 +36,12 @@ def test_stiffness_profile_follows_eq8_and_is_zero_without_contact() -> None:
     force = PrimitiveForce(draw.force)
     force.activate(np.array([0.4, 0.0, 0.1]), np.array([1.0, 0.0, 0.0, 0.0]))
     out = np.zeros(6)
+    omega, xzf = draw.force.stiffness[2], draw.force.zero_force_position[2]
+    assert omega > 0 and xzf < 0
     force.evaluate(np.array([0.42, 0.0, 0.1]), np.eye(3), True, out)
-    np.testing.assert_allclose(out, [0, 0, 1000.0 * (-0.009 - 0.0), 0, 0, 0])
+    np.testing.assert_allclose(out, [0, 0, omega * (xzf - 0.0), 0, 0, 0])
     force.evaluate(np.array([0.42, 0.0, 0.098]), np.eye(3), True, out)
-    np.testing.assert_allclose(out[2], 1000.0 * (-0.009 + 0.002))
+    np.testing.assert_allclose(out[2], omega * (xzf + 0.002))
     force.evaluate(np.array([0.42, 0.0, 0.098]), np.eye(3), False, out)
     np.testing.assert_array_equal(out, 0.0)
 
@@ -54,3 +56,30 @@ def test_task_frame_wrench_turns_with_the_workpiece() -> None:
     np.testing.assert_allclose(
         out[:3], -5.0 * np.array([np.sin(0.5), 0.0, np.cos(0.5)]), atol=1e-12
     )
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_a_constant_press_with_jitter_is_not_a_stiffness(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    x = rng.normal(0.0, 20e-6, (3000, 3))  # 20 µm of position jitter while pressing
+    f = np.array([0.0, 0.0, -5.0]) + rng.normal(0.0, 0.3, (3000, 3))
+    fit = fit_virtual_stiffness(x, f)
+    np.testing.assert_array_equal(fit.stiffness, 0.0)
+    assert fit.mean_force[2] == pytest.approx(-5.0, abs=0.05)
+
+
+def test_tool_frame_wrench_rotates_with_the_tool() -> None:
+    import dataclasses
+
+    from tactile_dsl.compiled import frozen_array
+
+    turn = load_skill("skills/unscrew.yaml").primitive("turn")
+    profile = dataclasses.replace(
+        turn.force, frame="tool", wrench=frozen_array([0, 0, 5.0, 0, 0, 0.1])
+    )
+    force = PrimitiveForce(profile)
+    force.activate(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    rot = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])  # tool z along world −y
+    out = np.zeros(6)
+    force.evaluate(np.zeros(3), rot, True, out)
+    np.testing.assert_allclose(out, [0, -5.0, 0, 0, -0.1, 0], atol=1e-12)

@@ -124,3 +124,31 @@ def test_position_and_orientation_finish_together() -> None:
     p_progress = pos.x[:, 0] / 0.1
     r_progress = np.array([_angle_between(q, np.array([1.0, 0, 0, 0])) for q in rot.x]) / 2.4
     np.testing.assert_allclose(p_progress, r_progress, atol=2e-3)
+
+
+def test_an_axis_that_returns_to_its_start_keeps_its_shape_continuously() -> None:
+    t = np.linspace(0.0, 2.0, 2001)
+    tau, _, _ = minimum_jerk(t / 2.0)
+    bump = 0.02 * np.sin(np.pi * t / 2.0) ** 2
+    x = np.stack((0.1 * tau, bump, np.zeros_like(t)), 1)
+    dmp = PositionDmp.fit(t, x)
+    assert dmp.fixed_scale is not None and np.isnan(dmp.fixed_scale[0]) and dmp.fixed_scale[1] > 0
+    heights = []
+    for g_y in (-0.0012, -0.0009, 0.0, 0.0009, 0.0012):  # goals either side of the start
+        roll = dmp.rollout(x[0], np.array([0.1, g_y, 0.0]))
+        heights.append(float(roll.x[:2001, 1].max() - max(0.0, g_y)))
+    np.testing.assert_allclose(heights, 0.02, atol=2e-3)  # the 2 cm bump, whatever the goal
+
+
+def test_rk4_quaternion_rollout_converges_faster_than_euler() -> None:
+    rng = np.random.default_rng(5)
+    w = rng.normal(0.0, 40.0, (3, 10))
+    dmp = QuaternionDmp(w, 1.0, DmpConstants(n_basis=10), np.full(3, np.nan))
+    q0, g = np.array([1.0, 0, 0, 0]), quat_exp(np.array([0.3, -0.2, 0.5]))
+    fine = dmp.rollout(q0, g, dt=1e-4, integration="rk4").x[::100]
+    coarse_rk4 = dmp.rollout(q0, g, dt=1e-2, integration="rk4").x
+    coarse_euler = dmp.rollout(q0, g, dt=1e-2, integration="euler").x
+    n = min(len(fine), len(coarse_rk4))
+    err_rk4 = max(_angle_between(a, b) for a, b in zip(fine[:n], coarse_rk4[:n], strict=True))
+    err_euler = max(_angle_between(a, b) for a, b in zip(fine[:n], coarse_euler[:n], strict=True))
+    assert err_rk4 < 0.1 * err_euler

@@ -95,3 +95,47 @@ def test_learned_orientation_weights_match_the_quaternion_dmp() -> None:
     )
     for k in (0, 1000, 2500, 4000, 7000):
         assert _angle(motion.quaternion_at(k), quat_mul(ref.x[k], Q_DOWN)) < 1e-9
+
+
+def test_tool_frame_offset_moves_along_the_tool_axes() -> None:
+    text = (
+        Path("skills/unscrew.yaml")
+        .read_text()
+        .replace(
+            "        translation: [0.0, 0.0, 0.01]\n"
+            "        rotation: {axis: [0, 0, 1], angle: -$stroke_angle}\n"
+            "        frame: task",
+            "        translation: [0.01, 0.0, -0.02]\n        frame: tool",
+        )
+    )
+    release = compile_skill(text).primitive("release")
+    motion = PrimitiveMotion(release.motion)
+    q0 = quat_mul(quat_exp(np.array([0.0, 0.0, 0.4])), Q_DOWN)  # tool turned about the vertical
+    x0 = np.array([0.5, 0.0, 0.3])
+    motion.activate(x0, q0, np.zeros(3), np.array([1.0, 0, 0, 0]))
+    out = MotionSample()
+    motion.sample(10.0, out)
+    np.testing.assert_allclose(
+        out.position, x0 + quat_to_matrix(q0) @ [0.01, 0.0, -0.02], atol=1e-6
+    )
+
+
+def test_tables_are_consistent_with_their_derivatives() -> None:
+    """Velocities and accelerations are the time derivatives of the poses, world frame."""
+    turn = load_skill("skills/unscrew.yaml").primitive("turn")
+    motion = PrimitiveMotion(turn.motion)
+    task_q = quat_exp(np.array([0.0, 0.5 * math.radians(20.0), 0.0]))
+    motion.activate(np.array([0.4, 0.1, 0.2]), quat_mul(task_q, Q_DOWN), np.zeros(3), task_q)
+    dt = motion.dt
+    q = motion._quat
+    # Euler integration: the velocity of row k carries the pose from row k to row k + 1
+    omega_fd = 2.0 * quat_log(quat_mul(q[1:], quat_conj(q[:-1]))) / dt
+    np.testing.assert_allclose(motion._vel[:-1, 3:], omega_fd, atol=2e-6)
+    x_fd = (motion._pos[1:] - motion._pos[:-1]) / dt
+    np.testing.assert_allclose(motion._vel[:-1, :3], x_fd, atol=1e-9)
+    alpha_fd = (motion._vel[2:, 3:] - motion._vel[:-2, 3:]) / (2 * dt)
+    np.testing.assert_allclose(motion._acc[1:-1, 3:], alpha_fd, atol=5e-3)
+    tool_z = quat_to_matrix(quat_mul(task_q, Q_DOWN))[:, 2]
+    assert motion.tool_turn_at(motion.n_steps - 1) == pytest.approx(
+        float(turn.motion.rotation @ (quat_to_matrix(task_q).T @ tool_z)) * 1.0, rel=1e-3
+    )
