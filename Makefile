@@ -15,11 +15,11 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## The main job: validate the shipped skills and show the compiled unscrew policy.
+## The main job: run the unscrew skill on the simulated Panda, headless; the run record
+## (summary.json, plot.png, recording.tsrec) lands in runs/unscrew/.
 demo: $(STAMP)
 	$(BIN)/tskill validate skills/*.yaml
-	$(BIN)/tskill show skills/unscrew.yaml
-	$(BIN)/tskill show skills/unscrew.yaml --format mermaid
+	$(BIN)/tskill run skills/unscrew.yaml --out runs/unscrew
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -224,6 +224,10 @@ def bench(
         f"ratio control / mj_step: {result.control_to_mj_step_ratio:.2f}  "
         f"(medians of {result.repeats} repeats × {result.steps_per_repeat} steps)"
     )
+    console.print(
+        f"closed loop (sensing + policy + control + mj_step): {result.closed_loop_step_us:.2f} µs, "
+        f"ratio to mj_step {result.closed_loop_to_mj_step_ratio:.2f}"
+    )
 
 
 EXIT_FAILED = 3  # the skill ran but did not meet its success criterion

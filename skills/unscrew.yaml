@@ -22,14 +22,22 @@ params:                           # θ, the parameter server (Alg. 1, eq. 19)
     value: 5.0
     unit: N
     description: Axial force the bit presses the screw with while turning (f_d).
-  stroke_angle:
-    value: 2.6
-    unit: rad
-    description: Rotation per stroke about the screw axis, counter-clockwise seen from above.
+  bit_turned:
+    value: [0.0, 0.825336, 0.564642, 0.0]
+    description: The bit at the end of a stroke, 2.4 rad counter-clockwise (seen from above) from
+      bit_orientation about the screw axis (w, x, y, z).
   contact_depth:
     value: -0.004
     unit: m
     description: P1 aims this far below the head, so it always comes into contact.
+  bit_orientation:
+    value: [0.0, 0.825336, -0.564642, 0.0]
+    description: The bit pointing down the screw axis, turned 1.2 rad clockwise so that joint 7
+      has room for a counter-clockwise stroke (w, x, y, z).
+  hover_height:
+    value: 0.012
+    unit: m
+    description: Height above the head the bit lifts to between strokes.
   turns_to_remove:
     value: 3.0
     unit: turns
@@ -48,7 +56,7 @@ primitives:
     motion:
       goal:
         position: [0.0, 0.0, $contact_depth]
-        orientation: [0.0, 0.825336, -0.564642, 0.0]   # tool z along -z, turned 1.2 rad clockwise
+        orientation: $bit_orientation
       duration: 4.0
     transitions:
       - {when: force_above, threshold: 2.0}
@@ -56,11 +64,11 @@ primitives:
 
   - id: turn
     kind: apply_force
-    description: Turn the screw out while pressing it with f_d.
+    description: Turn the screw out while pressing it with f_d, to the end of the stroke (an
+      absolute orientation, so a stroke interrupted by a contact loss finishes only what is left).
     motion:
-      offset:
-        rotation: {axis: [0, 0, 1], angle: $stroke_angle}
-        frame: task
+      goal:
+        orientation: $bit_turned
       duration: 5.0
     force:
       wrench: [0, 0, -$press_force, 0, 0, 0]   # the bit pushes into the screw
@@ -72,12 +80,11 @@ primitives:
 
   - id: release
     kind: break_contact
-    description: Lift the bit off the head and turn back for the next stroke.
+    description: Lift the bit off the head and turn it back to its start for the next stroke.
     motion:
-      offset:
-        translation: [0.0, 0.0, 0.01]
-        rotation: {axis: [0, 0, 1], angle: -$stroke_angle}
-        frame: task
+      goal:
+        position: [0.0, 0.0, $hover_height]
+        orientation: $bit_orientation
       duration: 4.0
 
 repeat:

@@ -1,4 +1,5 @@
-"""``tskill bench``: the cost of one control step against one bare ``mj_step``, in one run.
+"""``tskill bench``: the cost of one control step, and of one step of the closed loop (contact
+sensing, policy look-up, control law, ``mj_step``), against one bare ``mj_step``, in one run.
 
 The scene is the Panda holding the unscrew skill's screwdriver, pressing a table with the
 ``turn`` primitive's 5 N (its policy running: DMP look-up, force profile, force/impedance law).
@@ -38,6 +39,8 @@ class BenchResult:
     control_to_mj_step_ratio: float
     control_step_p99_us: float  # over every timed control step [µs]
     control_step_p999_us: float
+    closed_loop_step_us: float  # sensing + policy + control + mj_step, median over repeats [µs]
+    closed_loop_to_mj_step_ratio: float
     contact_force_n: float  # the pressing force at the frozen state [N], a sanity check
     repeats: int
     steps_per_repeat: int
@@ -86,6 +89,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
 
     mj_means: list[float] = []
     ctl_means: list[float] = []
+    loop_means: list[float] = []
     samples = np.zeros(repeats * steps, dtype=np.int64)
     perf = time.perf_counter_ns
     was_enabled = gc.isenabled()
@@ -105,11 +109,23 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
                 ctl.step(inp)
                 samples[base + i] = perf() - t0
             ctl_means.append((perf() - start) / steps / 1e3)
+            # the closed loop: read the contact wrench, look the policy up, control, step
+            mujoco.mj_setState(m, d, state, kind)
+            start = perf()
+            for i in range(steps):
+                inp.q[:] = d.qpos[:7]
+                inp.dq[:] = d.qvel[:7]
+                scene.sensor.read(d, inp.f_ext)
+                policy.command(t_freeze + i * 1e-3, ctl.state.R, True, inp)
+                d.ctrl[:] = ctl.step(inp)
+                mujoco.mj_step(m, d)
+            loop_means.append((perf() - start) / steps / 1e3)
     finally:
         if was_enabled:
             gc.enable()
     mj = statistics.median(mj_means)
     cs = statistics.median(ctl_means)
+    cl = statistics.median(loop_means)
     us = samples / 1e3
     return BenchResult(
         mj_step_us=round(mj, 3),
@@ -117,6 +133,8 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
         control_to_mj_step_ratio=round(cs / mj, 3),
         control_step_p99_us=round(float(np.percentile(us, 99)), 3),
         control_step_p999_us=round(float(np.percentile(us, 99.9)), 3),
+        closed_loop_step_us=round(cl, 3),
+        closed_loop_to_mj_step_ratio=round(cl / mj, 3),
         contact_force_n=round(force, 3),
         repeats=repeats,
         steps_per_repeat=steps,

@@ -165,6 +165,7 @@ class _Run:
         skill, scene, ctl, blender = self.skill, self.scene, self.ctl, self.blender
         m, d = scene.model, scene.data
         task_cols = [f"task.{k}" for k in scene.metrics()]
+        viewer = _open_viewer(m, d) if self.options.viewer else None  # before any file is opened
         writer = None
         out = self.options.out_dir
         if out is not None:
@@ -201,7 +202,6 @@ class _Run:
         ctl.reset(d.qfrc_bias[:7].copy())  # the rate limit starts from holding the arm
         forces_apply: list[float] = []
         max_force = 0.0
-        viewer = _open_viewer(m, d) if self.options.viewer else None
         n_max = int(lim.timeout / DT)
         over = 0
         wall0 = time.perf_counter()

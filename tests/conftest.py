@@ -18,6 +18,11 @@ def in_repo(monkeypatch: pytest.MonkeyPatch) -> Path:
     return ROOT
 
 
+TURNING = ROOT / "tests" / "fixtures" / "turning.yaml"  # unscrew with offset (relative) turns
+
+
 @pytest.fixture
 def unscrew_text() -> str:
-    return (ROOT / "skills" / "unscrew.yaml").read_text(encoding="utf-8")
+    """The unscrew skill written with relative turns (the shipped one turns to absolute goals);
+    the compiler's checks are exercised on it."""
+    return TURNING.read_text(encoding="utf-8")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -72,14 +73,18 @@ def test_unscrew_resolves_theta_and_matches_the_seed() -> None:
     turn = policy.primitive("turn")
     assert turn.force.mode == "wrench"
     np.testing.assert_allclose(turn.force.wrench, [0, 0, -5.0, 0, 0, 0])  # the seed's ≈ 5 N
-    # a rotation of stroke_angle about the screw axis, as a rotation vector [rad]
-    r = turn.motion.rotation
-    assert r is not None and turn.motion.orientation is None
-    np.testing.assert_allclose(r, [0, 0, 2.6], atol=1e-12)
-    release = policy.primitive("release")
+    # each stroke turns the bit from bit_orientation to bit_turned: 2.4 rad about the screw axis
+    engage, release = policy.primitive("engage"), policy.primitive("release")
+    assert turn.motion.mode == "goal" and turn.motion.orientation is not None
+    assert engage.motion.orientation is not None and release.motion.orientation is not None
+    np.testing.assert_allclose(engage.motion.orientation, release.motion.orientation)
+    from tactile_dsl.motion.dmp import quat_conj, quat_mul
+
+    rel = quat_mul(turn.motion.orientation, quat_conj(engage.motion.orientation))
+    np.testing.assert_allclose(rel[1:3], 0.0, atol=1e-6)  # about the task z axis only
+    assert 2 * math.atan2(rel[3], rel[0]) == pytest.approx(2.4, abs=1e-4)  # counter-clockwise
     assert release.transitions[0].target.kind == "repeat"
     assert policy.repeat is not None and policy.repeat.max_count == 12
-    engage = policy.primitive("engage")
     assert isinstance(engage.transitions[0].condition, ForceAboveCondition)
     assert policy.success.metric == "screw_turns" and policy.success.at_least == 3.0
 

@@ -12,9 +12,10 @@ from tactile_dsl.describe import policy_to_dict
 from tactile_dsl.errors import SkillFileError
 from tactile_dsl.source import parse_source_text
 
-UNSCREW = Path(__file__).resolve().parent.parent / "skills" / "unscrew.yaml"
-CUT = UNSCREW.with_name("cut.yaml")
-LEVER = UNSCREW.with_name("lever.yaml")
+SKILLS_DIR = Path(__file__).resolve().parent.parent / "skills"
+UNSCREW = Path(__file__).resolve().parent / "fixtures" / "turning.yaml"  # offset turns
+CUT = SKILLS_DIR / "cut.yaml"
+LEVER = SKILLS_DIR / "lever.yaml"
 
 
 def problems(text: str, *overrides: str) -> list[str]:

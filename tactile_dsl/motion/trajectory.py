@@ -141,22 +141,27 @@ class PrimitiveMotion:
         task_position: FloatArray,
         task_quaternion: FloatArray,
         goal_position: FloatArray | None = None,
+        goal_quaternion: FloatArray | None = None,
     ) -> None:
-        """Fix x0 and g (world frame) and fill the tables. ``goal_position`` overrides g, as the
-        blending does after a contact loss (Alg. 1 line 10: g ← the last pose in contact)."""
+        """Fix x0 and g (world frame) and fill the tables. ``goal_position`` and
+        ``goal_quaternion`` override g, as the blending does after a contact loss (Alg. 1
+        line 10: g ← the last pose in contact)."""
         pol = self.policy
         x0 = np.asarray(x0_position, float)
         q0 = np.asarray(x0_quaternion, float) / np.linalg.norm(x0_quaternion)
         qt = np.asarray(task_quaternion, float) / np.linalg.norm(task_quaternion)
         rt = quat_to_matrix(qt)
-        if pol.mode == "goal":
+        if pol.mode == "goal" or goal_quaternion is not None:
+            # an absolute goal, or a goal set by the blending: orientation in the task frame
             frame_rot, frame_q = rt, qt
-            g = (
-                x0.copy()
-                if pol.position is None
-                else np.asarray(task_position, float) + rt @ pol.position
-            )
-            qg = q0 if pol.orientation is None else quat_mul(qt, pol.orientation)
+            if goal_quaternion is not None:
+                qg = np.asarray(goal_quaternion, float)
+            else:
+                qg = q0 if pol.orientation is None else quat_mul(qt, pol.orientation)
+            if pol.mode == "goal" and pol.position is not None:
+                g = np.asarray(task_position, float) + rt @ pol.position
+            else:
+                g = x0.copy()
             delta = quat_mul(quat_mul(quat_conj(qt), qg), quat_mul(quat_conj(q0), qt))
             p, wp, ap = self._relative_rollout(2.0 * quat_log(delta))
         else:

@@ -14,9 +14,13 @@ fires, μ records the outcome (1: it succeeded, 0: it is repeated) and the next 
 - P3 (break contact) runs until arrived (line 13).
 - A repeated block runs again until the success criterion holds, at most ``max_count`` times.
 
-Every primitive starts from the measured pose (x0 ← x_r); the controller's torque-rate limit
-keeps switching from jumping. The blending owns nothing numeric: the tables and the force law
-are the primitives' policies (:class:`~tactile_dsl.policy.primitive.PrimitivePolicy`).
+Every primitive starts from the measured pose (x0 ← x_r). At a switch the desired wrench
+cross-fades (a cosine over :data:`FORCE_BLEND_S`) from the outgoing primitive's last f_d to the
+incoming one's, so that the force is faded out after a contact loss or at the end of P2
+rather than stepped (entering P2 from a force-free P1, f_d takes over from the impedance's
+push directly); the controller's torque-rate limit bounds whatever remains. The blending owns
+nothing numeric: the tables and the force law are the primitives' policies
+(:class:`~tactile_dsl.policy.primitive.PrimitivePolicy`).
 """
 
 from __future__ import annotations
@@ -50,6 +54,7 @@ __all__ = ["Blender", "PhaseRecord"]
 
 CONTACT_FORCE_N = 1.0  # a pose counts as "in contact" above this force, for g = x_r | f_ext ≠ 0
 MAX_LOSSES_IN_A_ROW = 5  # contact lost this often without a P2 completing: the skill fails
+FORCE_BLEND_S = 0.1  # the desired force cross-fades from one primitive to the next over this [s]
 
 
 @dataclass
@@ -92,6 +97,10 @@ class Blender:
         self._below_since: float | None = None
         self._had_contact = False
         self._last_contact = np.zeros(3)
+        self._fd_from = np.zeros(6)  # f_d when the current primitive took over [N, Nm]
+        self._fd_last = np.zeros(6)
+        self._blend = False
+        self._last_contact_q = np.array([1.0, 0.0, 0.0, 0.0])
         self._have_contact = False
         self._recovering = False
         self._losses_in_a_row = 0
@@ -101,7 +110,7 @@ class Blender:
     # ------------------------------------------------------------------ starting primitives
 
     def start(self, t: float, x: FloatArray, quat: FloatArray, q: FloatArray) -> None:
-        self._activate(0, t, x, quat, q, None)
+        self._activate(0, t, x, quat, q)
 
     def _activate(
         self,
@@ -110,7 +119,8 @@ class Blender:
         x: FloatArray,
         quat: FloatArray,
         q: FloatArray,
-        goal: FloatArray | None,
+        goal: FloatArray | None = None,
+        goal_q: FloatArray | None = None,
     ) -> None:
         p = self.skill.primitives[i]
         self.index = i
@@ -118,10 +128,14 @@ class Blender:
         self._below_since = None
         self._had_contact = False
         self.attempts[i] += 1
-        self.policies[i].activate(x, quat, self.task_position, self.task_quaternion, goal)
+        self.policies[i].activate(x, quat, self.task_position, self.task_quaternion, goal, goal_q)
         self.controller.set_gains(p.gains)
         self.controller.reset_force_integral()
         self._q7_start = float(q[6])
+        # the cross-fade runs from the outgoing primitive's f_d; after a force-free P1 there is
+        # nothing to fade (its push was the impedance's, and the new f_d takes over from it)
+        self._blend = bool(self._fd_last[:3] @ self._fd_last[:3] > 1e-12)
+        self._fd_from[:] = self._fd_last
         self.phases.append(PhaseRecord(p.id, p.kind.value, t, attempt=self.attempts[i]))
 
     @property
@@ -147,6 +161,7 @@ class Blender:
         force = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
         if force > CONTACT_FORCE_N:
             self._last_contact[:] = x
+            self._last_contact_q[:] = quat
             self._have_contact = True
         p = self.primitive
         tau = t - self._t0
@@ -160,6 +175,11 @@ class Blender:
                 break
         pol = self.policies[self.index]
         k = pol.command(tau, rot, True, inp)
+        if self._blend and tau < FORCE_BLEND_S:
+            w = 0.5 - 0.5 * math.cos(math.pi * tau / FORCE_BLEND_S)
+            inp.f_d *= w
+            inp.f_d += (1.0 - w) * self._fd_from
+        self._fd_last[:] = inp.f_d
         inp.feedforward = self.feedforward
         inp.q_posture[6] = self._q7_start + pol.motion.tool_turn_at(k)
         return True
@@ -252,10 +272,13 @@ class Blender:
                     f"{self.skill.success.unit} < {self.skill.success.at_least:g}"
                 )
             return
-        goal = (
-            self._last_contact.copy() if tr.reset_goal_to_contact and self._have_contact else None
-        )
-        self._activate(target.index, t, x, quat, q, goal)
+        if tr.reset_goal_to_contact and self._have_contact:
+            # Alg. 1 line 10: g ← the last pose in contact, position and orientation
+            self._activate(
+                target.index, t, x, quat, q, self._last_contact.copy(), self._last_contact_q.copy()
+            )
+        else:
+            self._activate(target.index, t, x, quat, q)
 
     def _resolve(self, target: Target, metric: float) -> Target:
         if target.kind != "repeat":

@@ -30,10 +30,16 @@ class PrimitivePolicy:
         task_position: FloatArray,
         task_quaternion: FloatArray,
         goal_position: FloatArray | None = None,
+        goal_quaternion: FloatArray | None = None,
     ) -> None:
-        """Start the primitive from x0 (world); ``goal_position`` overrides g (Alg. 1 l. 10)."""
+        """Start the primitive from x0 (world); the goal overrides set g (Alg. 1 line 10)."""
         self.motion.activate(
-            x0_position, x0_quaternion, task_position, task_quaternion, goal_position
+            x0_position,
+            x0_quaternion,
+            task_position,
+            task_quaternion,
+            goal_position,
+            goal_quaternion,
         )
         self.force.activate(task_position, task_quaternion)
 

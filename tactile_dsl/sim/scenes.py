@@ -68,7 +68,7 @@ SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = {
         *_COMMON,
         SceneSetting("pitch_mm", 0.5, "thread pitch: rise per turn [mm]"),
         SceneSetting("turns_required", 3.0, "turns until the screw is out of its thread [turns]"),
-        SceneSetting("breakaway_torque_nm", 0.02, "dry friction holding the screw [Nm]"),
+        SceneSetting("breakaway_torque_nm", 0.03, "dry friction holding the screw [Nm]"),
         SceneSetting("torsional_friction_m", 0.01, "bit–head torsional friction coefficient [m]"),
     ),
     "lever": (
@@ -125,8 +125,9 @@ class Scene:
     def schedule_disturbance(
         self, t: float, duration: float = 0.3, distance: float = 0.008
     ) -> None:
-        """Pull the workpiece away from the tool by ``distance`` [m] along the task frame's −z for
-        ``duration`` [s] from time ``t`` [s], easing out and back in over 50 ms."""
+        """Pull the workpiece away from the tool by ``distance`` [m] along the task frame's −z at
+        time ``t`` [s] (in 50 ms), hold it away for ``duration`` [s], and bring it back over
+        1 s, as a hand pulling a part away and setting it down again would."""
         self._disturb = (t, duration, distance)
 
     def before_step(self, t: float) -> None:
@@ -136,12 +137,14 @@ class Scene:
         self._apply(t)
         if self._disturb is not None:
             t0, dur, dist = self._disturb
-            ramp = 0.05
-            if t0 <= t <= t0 + dur + 2 * ramp:
-                u = min(1.0, (t - t0) / ramp, (t0 + dur + 2 * ramp - t) / ramp)
-                offset = -dist * max(0.0, u) * quat_to_matrix(self.task_quaternion)[:, 2]
+            out, back = 0.05, 1.0
+            end = t0 + out + dur + back
+            if t0 <= t <= end:
+                u = min(1.0, (t - t0) / out, (end - t) / back)
+                u = 0.5 - 0.5 * math.cos(math.pi * max(0.0, u))  # smooth out and back
+                offset = -dist * u * quat_to_matrix(self.task_quaternion)[:, 2]
                 self.data.mocap_pos[self.mocap_id] = self.task_position + offset
-            elif t > t0 + dur + 2 * ramp:
+            elif t > end:
                 self.data.mocap_pos[self.mocap_id] = self.task_position
 
     def _apply(self, t: float) -> None:  # overridden by scenes with extra physics

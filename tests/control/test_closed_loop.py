@@ -8,7 +8,6 @@ feed-forward alone cannot.
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -20,7 +19,9 @@ from tactile_dsl.policy.primitive import PrimitivePolicy
 from tactile_dsl.robot.panda import build_pinocchio
 from tactile_dsl.sim.table import TableScene, table_scene
 
-SKILL = load_skill("skills/unscrew.yaml")
+from ..conftest import TURNING
+
+SKILL = load_skill(TURNING)
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 
@@ -56,8 +57,7 @@ class Loop:
 
 def test_free_space_tracking_of_a_dmp() -> None:
     text = (
-        Path("skills/unscrew.yaml")
-        .read_text()
+        TURNING.read_text()
         .replace(
             "        translation: [0.0, 0.0, 0.01]\n"
             "        rotation: {axis: [0, 0, 1], angle: -$stroke_angle}\n",
@@ -110,9 +110,7 @@ def _press(joint_friction: float, kp: float | None = None, ki: float | None = No
     else:
         pytest.fail("the tool never touched the table")
     # P2 without turning: hold the contact pose and press with f_d = 5 N
-    hold = compile_skill(
-        Path("skills/unscrew.yaml").read_text(), overrides=["params.stroke_angle=0.0"]
-    )
+    hold = compile_skill(TURNING.read_text(), overrides=["params.stroke_angle=0.0"])
     press = PrimitivePolicy(hold.primitive("turn"))
     x1, q1 = _tip_pose(scene)
     press.activate(x1, q1, np.zeros(3), IDENTITY)

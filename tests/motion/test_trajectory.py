@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +10,8 @@ import pytest
 from tactile_dsl.compiler import compile_skill, load_skill
 from tactile_dsl.motion.dmp import QuaternionDmp, quat_conj, quat_exp, quat_log, quat_mul
 from tactile_dsl.motion.trajectory import MotionSample, PrimitiveMotion, quat_to_matrix
+
+from ..conftest import TURNING
 
 Q_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z along −z of the world
 
@@ -20,7 +21,7 @@ def _angle(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def test_goal_motion_reaches_the_goal_in_the_inclined_task_frame() -> None:
-    engage = load_skill("skills/unscrew.yaml").primitive("engage")
+    engage = load_skill(TURNING).primitive("engage")
     motion = PrimitiveMotion(engage.motion)
     task_p = np.array([0.5, 0.1, 0.2])
     task_q = quat_exp(np.array([0.0, 0.5 * math.radians(30.0), 0.0]))  # 30° about y
@@ -42,7 +43,7 @@ def test_goal_motion_reaches_the_goal_in_the_inclined_task_frame() -> None:
 
 
 def test_offset_rotation_keeps_its_winding_and_turns_about_the_task_axis() -> None:
-    text = Path("skills/unscrew.yaml").read_text()
+    text = TURNING.read_text()
     turn = compile_skill(text, overrides=["params.stroke_angle=2.6"]).primitive("turn")
     motion = PrimitiveMotion(turn.motion)
     task_q = quat_exp(np.array([0.0, 0.5 * math.radians(15.0), 0.0]))
@@ -65,8 +66,7 @@ def test_offset_rotation_keeps_its_winding_and_turns_about_the_task_axis() -> No
 
 def test_rotation_beyond_pi_is_not_wrapped() -> None:
     text = (
-        Path("skills/unscrew.yaml")
-        .read_text()
+        TURNING.read_text()
         .replace("duration: 5.0", "duration: 8.0")
         .replace("duration: 4.0", "duration: 8.0")
     )
@@ -79,7 +79,7 @@ def test_rotation_beyond_pi_is_not_wrapped() -> None:
 
 def test_learned_orientation_weights_match_the_quaternion_dmp() -> None:
     rng = np.random.default_rng(3)
-    text = Path("skills/unscrew.yaml").read_text()
+    text = TURNING.read_text()
     w = rng.normal(0.0, 30.0, (3, 5))
     rows = "[" + ", ".join("[" + ", ".join(f"{x:.6f}" for x in r) + "]" for r in w) + "]"
     text = text.replace(
@@ -98,15 +98,11 @@ def test_learned_orientation_weights_match_the_quaternion_dmp() -> None:
 
 
 def test_tool_frame_offset_moves_along_the_tool_axes() -> None:
-    text = (
-        Path("skills/unscrew.yaml")
-        .read_text()
-        .replace(
-            "        translation: [0.0, 0.0, 0.01]\n"
-            "        rotation: {axis: [0, 0, 1], angle: -$stroke_angle}\n"
-            "        frame: task",
-            "        translation: [0.01, 0.0, -0.02]\n        frame: tool",
-        )
+    text = TURNING.read_text().replace(
+        "        translation: [0.0, 0.0, 0.01]\n"
+        "        rotation: {axis: [0, 0, 1], angle: -$stroke_angle}\n"
+        "        frame: task",
+        "        translation: [0.01, 0.0, -0.02]\n        frame: tool",
     )
     release = compile_skill(text).primitive("release")
     motion = PrimitiveMotion(release.motion)
@@ -122,7 +118,7 @@ def test_tool_frame_offset_moves_along_the_tool_axes() -> None:
 
 def test_tables_are_consistent_with_their_derivatives() -> None:
     """Velocities and accelerations are the time derivatives of the poses, world frame."""
-    turn = load_skill("skills/unscrew.yaml").primitive("turn")
+    turn = load_skill(TURNING).primitive("turn")
     motion = PrimitiveMotion(turn.motion)
     task_q = quat_exp(np.array([0.0, 0.5 * math.radians(20.0), 0.0]))
     motion.activate(np.array([0.4, 0.1, 0.2]), quat_mul(task_q, Q_DOWN), np.zeros(3), task_q)

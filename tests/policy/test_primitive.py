@@ -9,9 +9,11 @@ from tactile_dsl.control.impedance import ControllerInput
 from tactile_dsl.motion.trajectory import quat_to_matrix
 from tactile_dsl.policy.primitive import PrimitivePolicy
 
+from ..conftest import TURNING
+
 
 def test_command_fills_the_controller_input() -> None:
-    turn = load_skill("skills/unscrew.yaml").primitive("turn")
+    turn = load_skill(TURNING).primitive("turn")
     policy = PrimitivePolicy(turn)
     x0, q0 = np.array([0.45, 0.0, 0.3]), np.array([0.0, 1.0, 0.0, 0.0])
     policy.activate(x0, q0, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))

@@ -1,0 +1,110 @@
+"""``tskill run``, ``export`` and ``plot`` through typer's CliRunner: exit codes and outputs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from tactile_dsl.cli.app import EXIT_FAILED, app
+from typer.testing import CliRunner
+
+from ..conftest import ROOT
+
+runner = CliRunner()
+CUT = str(ROOT / "skills" / "cut.yaml")
+
+
+def test_run_succeeds_with_exit_0_and_writes_the_run_record(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["run", CUT, "--out", str(tmp_path), "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output)
+    for key in (
+        "skill",
+        "backend",
+        "success",
+        "outcome",
+        "phases",
+        "contact_force_n",
+        "contact_losses",
+        "recoveries",
+        "limits",
+        "sim_time_s",
+        "wall_time_s",
+        "real_time_factor",
+    ):
+        assert key in summary, key
+    assert summary["backend"] == "mujoco" and summary["outcome"]["cut_depth_mm"] >= 3.0
+    assert {"id", "kind", "start_s", "end_s", "attempts"} <= set(summary["phases"][0])
+    assert set(summary["limits"]) >= {
+        "torque_clipped_steps",
+        "torque_rate_clipped_steps",
+        "max_torque_ratio",
+    }
+    assert json.loads((tmp_path / "summary.json").read_text()) == summary
+    assert (tmp_path / "plot.png").stat().st_size > 10_000
+
+
+def test_run_that_fails_its_criterion_exits_3(tmp_path: Path) -> None:
+    result = runner.invoke(
+        app, ["run", CUT, "--out", str(tmp_path), "--set", "scene.material_threshold_n=12"]
+    )
+    assert result.exit_code == EXIT_FAILED
+    assert "failed" in result.output
+
+
+def test_invalid_input_exits_1_without_traceback(tmp_path: Path) -> None:
+    for args in (
+        ["run", str(ROOT / "tests" / "corpus" / "unknown_kind.yaml")],
+        ["run", CUT, "--set", "scene.no_such=1", "--out", str(tmp_path)],
+        ["run", CUT, "--set", "params.press_stiffnes=[0, 0, 1]", "--out", str(tmp_path)],
+        ["run", CUT, "--disturb", "earthquake@3", "--out", str(tmp_path)],
+        ["run", CUT, "--viewer", "--out", str(tmp_path)],
+    ):
+        result = runner.invoke(app, args, env={"DISPLAY": "", "WAYLAND_DISPLAY": ""})
+        assert result.exit_code == 1, (args, result.output)
+        assert "Traceback" not in result.output, args
+
+
+def test_scene_setting_errors_name_the_valid_ones(tmp_path: Path) -> None:
+    result = runner.invoke(
+        app, ["run", CUT, "--set", "scene.material_treshold_n=4", "--out", str(tmp_path)]
+    )
+    assert result.exit_code == 1
+    assert "did you mean 'material_threshold_n'" in result.output
+
+
+def test_export_and_plot_a_run(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    assert runner.invoke(app, ["run", CUT, "--out", str(run_dir)]).exit_code == 0
+    csv = tmp_path / "cut.csv"
+    result = runner.invoke(app, ["export", str(run_dir), "--csv", str(csv)])
+    assert result.exit_code == 0, result.output
+    header = csv.read_text().splitlines()[0].split(",")
+    assert header == [
+        "t",
+        "x",
+        "y",
+        "z",
+        "qw",
+        "qx",
+        "qy",
+        "qz",
+        "fx",
+        "fy",
+        "fz",
+        "mx",
+        "my",
+        "mz",
+        "fd_x",
+        "fd_y",
+        "fd_z",
+        "primitive",
+        "mu",
+        "rho",
+        "cut_depth",
+    ]
+    svg = tmp_path / "cut.svg"
+    result = runner.invoke(app, ["plot", str(run_dir / "recording.tsrec"), "-o", str(svg)])
+    assert result.exit_code == 0, result.output
+    assert svg.read_text().lstrip().startswith("<?xml")
+    assert runner.invoke(app, ["plot", str(tmp_path / "nowhere")]).exit_code == 1

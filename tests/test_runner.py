@@ -1,0 +1,138 @@
+"""The simulated runner's acceptance: each skill against its MuJoCo scene, through Alg. 1.
+
+The numbers asserted are physical outcomes of the runs (turns, lid angle, cut depth, contact
+force, contact losses), with the tolerances the issue states.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from tactile_dsl.recording import read_recording
+from tactile_dsl.runner import RunOptions, RunResult, run_skill
+
+from .conftest import ROOT
+
+UNSCREW = ROOT / "skills" / "unscrew.yaml"
+
+
+def _run(tmp: Path, skill: str, *overrides: str, **options: Any) -> RunResult:
+    return run_skill(ROOT / "skills" / skill, RunOptions(list(overrides), out_dir=tmp, **options))
+
+
+def _assert_limits_respected(s: dict[str, Any]) -> None:
+    lim = s["limits"]
+    assert lim["max_torque_ratio"] <= 1.0
+    assert lim["torque_clipped_steps"] == 0
+    assert lim["nonfinite_steps"] == 0
+
+
+@pytest.fixture(scope="module")
+def unscrew_run(tmp_path_factory: pytest.TempPathFactory) -> RunResult:
+    return _run(tmp_path_factory.mktemp("unscrew"), "unscrew.yaml")
+
+
+def test_unscrew_takes_the_screw_out_over_repeated_strokes(unscrew_run: RunResult) -> None:
+    s = unscrew_run.summary
+    assert s["success"], s["reason"]
+    assert s["outcome"]["screw_turns"] >= 3.0
+    turns = [p for p in s["phases"] if p["id"] == "turn"]
+    assert len(turns) >= 3  # joint 7's ±2.9 rad: several strokes
+    assert 4.0 <= s["contact_force_n"]["mean_apply"] <= 6.0  # the seed's ≈ 5 N, ±1 N
+    assert s["contact_losses"] == 0
+    _assert_limits_respected(s)
+    assert s["real_time_factor"] > 1.0
+
+
+def test_run_record_has_every_control_step(unscrew_run: RunResult) -> None:
+    out = unscrew_run.out_dir
+    assert out is not None
+    rec = read_recording(out)
+    s = json.loads((out / "summary.json").read_text())
+    assert len(rec.data) == pytest.approx(s["sim_time_s"] * 1000, abs=2)
+    np.testing.assert_allclose(np.diff(rec.column("t")), 1e-3, atol=1e-9)
+    assert (out / "plot.png").stat().st_size > 10_000
+    # the commanded torques never change by more than 1 Nm per 1 ms step
+    tau = rec.data[:, [rec.columns.index(f"tau{i}") for i in range(1, 8)]]
+    assert np.abs(np.diff(tau, axis=0)).max() <= 1.0 + 1e-9
+
+
+def test_unscrew_with_too_little_axial_force_does_not_come_out(tmp_path: Path) -> None:
+    # the scene's slip threshold: breakaway 0.03 Nm over ~0.0135 Nm/N at the bit ≈ 2.2 N
+    s = _run(tmp_path, "unscrew.yaml", "params.press_force=1.5").summary
+    assert not s["success"]
+    assert s["outcome"]["screw_turns"] < 2.5
+
+
+def test_contact_loss_is_recovered(tmp_path: Path) -> None:
+    result = _run(tmp_path, "unscrew.yaml", disturb_at=[5.0])  # in the first turn stroke
+    s = result.summary
+    assert s["contact_losses"] >= 1 and s["recoveries"] >= 1
+    assert s["success"], s["reason"]
+    lost_at = s["contact_loss_times_s"][0]
+    assert 5.0 < lost_at < 5.3
+    rec = read_recording(tmp_path)
+    t, rho = rec.column("t"), rec.column("rho")
+    i = int(lost_at * 1000)
+    # the tool moving on along f_d as the workpiece went: ρ_frc (eq. 16) falls
+    assert rho[i - 1] < 0.999
+    assert np.all(np.diff(rho[i - 20 : i]) <= 1e-12)
+    # then the blending fades the force out: from 5 N to 0 in 100 ms, never in a step
+    fd = np.abs(rec.column("fd_z"))
+    assert fd[i - 5] == pytest.approx(5.0, abs=0.05) and fd[i + 105] < 0.01
+    assert np.abs(np.diff(fd[i - 5 : i + 110])).max() < 0.2  # N per ms
+    tau = rec.data[:, [rec.columns.index(f"tau{k}") for k in range(1, 8)]]
+    assert np.abs(np.diff(tau[i - 500 : i + 1500], axis=0)).max() <= 1.0 + 1e-9  # no jump
+    assert t[-1] > lost_at
+    _assert_limits_respected(s)
+
+
+def test_without_feedforward_the_force_is_held_worse(
+    unscrew_run: RunResult, tmp_path: Path
+) -> None:
+    """The seed (Fig. 5) saw contact fail without the feed-forward term. Here the force PID
+    still holds contact and the screw comes out, but the force wanders: we assert that."""
+    with_ff = unscrew_run.summary["contact_force_n"]
+    s = _run(tmp_path, "unscrew.yaml", feedforward=False).summary
+    without = s["contact_force_n"]
+    assert without["std_apply"] > 2.0 * with_ff["std_apply"]
+    assert abs(without["mean_apply"] - 5.0) > abs(with_ff["mean_apply"] - 5.0)
+    print(
+        f"feed-forward: {with_ff['mean_apply']:.2f} ± {with_ff['std_apply']:.2f} N; "
+        f"without: {without['mean_apply']:.2f} ± {without['std_apply']:.2f} N, "
+        f"success {s['success']}"
+    )
+
+
+@pytest.mark.parametrize(
+    ("skill", "overrides"),
+    [
+        ("lever.yaml", ()),
+        ("lever_inclined.yaml", ()),
+        ("lever.yaml", ("scene.inclination_deg=15",)),
+        ("lever.yaml", ("scene.inclination_deg=30",)),
+    ],
+    ids=["flat", "inclined-file", "15deg", "30deg"],
+)
+def test_lever_opens_the_lid_flat_and_inclined(
+    tmp_path: Path, skill: str, overrides: tuple[str, ...]
+) -> None:
+    s = _run(tmp_path, skill, *overrides).summary
+    assert s["success"], s["reason"]
+    assert s["outcome"]["lid_angle_deg"] >= 29.8
+    _assert_limits_respected(s)
+
+
+def test_cut_reaches_its_depth_only_above_the_threshold(tmp_path: Path) -> None:
+    s = _run(tmp_path / "a", "cut.yaml").summary
+    assert s["success"], s["reason"]
+    assert s["outcome"]["cut_depth_mm"] >= 3.0
+    _assert_limits_respected(s)
+    hard = _run(tmp_path / "b", "cut.yaml", "scene.material_threshold_n=12").summary
+    assert not hard["success"]
+    assert hard["outcome"]["cut_depth_mm"] < 0.1  # below the threshold the depth does not grow
