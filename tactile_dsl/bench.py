@@ -1,8 +1,10 @@
 """``tskill bench``: the cost of one control step, and of one step of the closed loop (contact
 sensing, policy look-up, control law, ``mj_step``), against one bare ``mj_step``, in one run.
 
-The scene is the Panda holding the unscrew skill's screwdriver, pressing a table with the
-``turn`` primitive's 5 N (its policy running: DMP look-up, force profile, force/impedance law).
+The scene is the Panda holding a screwdriver, pressing a table with 5 N, while its P2 turns
+the bit slowly about its axis (its policy running: DMP look-up, force profile,
+force/impedance law). The skill is defined here, so that the benchmark's scene stays the same
+when the shipped skills change.
 After it has settled in contact, the simulation state is frozen and, alternating in the same
 process, batches of bare ``mj_step`` (the state restored before each batch) and of control steps
 (policy look-up + control law, at that state) are timed. Medians over the repeats are reported;
@@ -16,12 +18,11 @@ import gc
 import statistics
 import time
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from .compiler import load_skill
+from .compiler import compile_skill
 from .control.impedance import ControllerInput, ImpedanceController
 from .policy.primitive import PrimitivePolicy
 from .robot.panda import build_pinocchio
@@ -29,7 +30,24 @@ from .sim.table import table_scene
 
 __all__ = ["BenchResult", "run_bench"]
 
-_SKILL = Path(__file__).resolve().parent.parent / "skills" / "unscrew.yaml"
+_PRESS_SKILL = """
+skill: bench_press
+version: 1
+tool: {name: screwdriver, tip: [0.0, 0.0, 0.16], mass: 0.35}
+task_frame: table
+gains:
+  stiffness: {translation: [1000, 1000, 800], rotation: 40}
+  force_pid: {kp: 0.5, ki: 5.0}
+  delta_frc: 0.005
+primitives:
+  - {id: touch, kind: establish_contact, motion: {offset: {}, duration: 1.0}}
+  - id: press
+    kind: apply_force
+    motion: {offset: {rotation: {axis: [0, 0, 1], angle: 0.5}}, duration: 5.0}
+    force: {wrench: [0, 0, -5, 0, 0, 0]}
+  - {id: lift, kind: break_contact, motion: {offset: {translation: [0, 0, 0.01]}, duration: 1.0}}
+success: {metric: screw_turns, at_least: 1.0}
+"""
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,16 +67,10 @@ class BenchResult:
         return asdict(self)
 
 
-def _skill_path() -> Path:
-    if _SKILL.exists():
-        return _SKILL
-    raise FileNotFoundError(f"the benchmark uses {_SKILL}, which is missing")
-
-
 def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> BenchResult:
     """Run the benchmark (a few seconds)."""
-    skill = load_skill(_skill_path())
-    turn = skill.primitive("turn")
+    skill = compile_skill(_PRESS_SKILL, "<bench>")
+    turn = skill.primitive("press")
     scene = table_scene(skill.tool, gap=0.0005)
     m, d = scene.model, scene.data
     ctl = ImpedanceController(build_pinocchio(skill.tool), turn.gains)

@@ -212,8 +212,7 @@ class _Run:
                 scene.before_step(t)
                 inp.q[:] = d.qpos[:7]
                 inp.dq[:] = d.qvel[:7]
-                scene.sensor.read(d, wrench)
-                wrench += scene.applied_wrench
+                scene.sensor.read(d, wrench)  # contacts and the scene's forces on the tool
                 x = d.site_xpos[scene.tip_site]
                 rot = d.site_xmat[scene.tip_site].reshape(3, 3)
                 mujoco.mju_mat2Quat(quat, d.site_xmat[scene.tip_site])

@@ -130,10 +130,7 @@ class ImpedanceController:
         self._filtered: float | None = None  # low-pass filtered force along n [N]
         self._alpha_d = dt / (dt + DERIVATIVE_FILTER_S)
         self.consecutive_nonfinite = 0
-        self._J_prev = np.zeros((6, 7))
-        self._dJ = np.zeros((6, 7))
         self._Jdqd = np.zeros(6)
-        self._first = True
         self._eye6 = np.eye(6)
         self._damp6 = LAMBDA_DAMPING * np.eye(6)
         self._MinvJT = np.zeros((7, 6))
@@ -146,6 +143,8 @@ class ImpedanceController:
         self._tmp6 = np.zeros(6)
         self._tmp6b = np.zeros(6)
         self._tmp7 = np.zeros(7)
+        self._J_prev: FloatArray | None = None  # the last step's J, for J̇ q̇
+        self._inv_dt = 1.0 / dt
         self._R_err = np.zeros((3, 3))
         self._lam_cap = np.array([LAMBDA_MAX_TRANSLATION] * 3 + [LAMBDA_MAX_ROTATION] * 3)
         self._tau = np.zeros(7)
@@ -168,7 +167,7 @@ class ImpedanceController:
         """Forget the force integral and, optionally, set the command the rate limit starts from."""
         self._integral = 0.0
         self._filtered = None
-        self._first = True
+        self._J_prev = None
         if tau is not None:
             self._tau_prev[:] = tau
             self._have_prev = True
@@ -188,19 +187,12 @@ class ImpedanceController:
         Jacobians), M⁻¹ Jᵀ and Λ through kept Eigen LLT factorisations, and numpy expressions
         on preallocated buffers.
         """
-        c = self.counters
         q, dq, fe = inp.q, inp.dq, inp.f_ext
-        # a sensor sample that is not finite must not reach any state (integral, J history)
-        if not math.isfinite(float(q.sum()) + float(dq.sum()) + float(fe.sum())):
-            c.nonfinite_steps += 1
-            self.consecutive_nonfinite += 1
-            self._first = True  # the J history is broken
-            out = self.state.tau
-            out[:] = self._tau_prev if self._have_prev else 0.0
-            return out
-        self.consecutive_nonfinite = 0
         model, data, fid = self.robot.model, self.robot.data, self.robot.tip_frame
-        pin.computeAllTerms(model, data, q, dq)
+        # the passes the law needs (computeAllTerms would add the CoM and energies)
+        pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians
+        pin.crba(model, data, q)  # M (pinocchio 4 fills it whole)
+        pin.nonLinearEffects(model, data, q, dq)  # C q̇ + g
         pin.updateFramePlacement(model, data, fid)
         J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)  # (6, 7), fresh
         oMf = data.oMf[fid]
@@ -208,14 +200,13 @@ class ImpedanceController:
         st.x[:] = oMf.translation
         st.R[:] = oMf.rotation
         np.dot(J, dq, out=st.twist)
-        # J̇ q̇ by a backward difference of J over one step (J changes smoothly with q)
-        if self._first:
-            self._first = False
+        # J̇ q̇ by a backward difference of J over one step: (J − J_prev) q̇ = twist − J_prev q̇
+        if self._J_prev is None:
             self._Jdqd[:] = 0.0
         else:
-            np.subtract(J, self._J_prev, out=self._dJ)
-            np.dot(self._dJ, dq, out=self._Jdqd)
-            self._Jdqd *= 1.0 / self.dt
+            np.dot(self._J_prev, dq, out=self._Jdqd)
+            np.subtract(st.twist, self._Jdqd, out=self._Jdqd)
+            self._Jdqd *= self._inv_dt
         self._J_prev = J  # getFrameJacobian returns a new array each step: kept, not copied
 
         # M_C = Λ = (J M⁻¹ Jᵀ + εI)⁻¹, the damped inverse; M⁻¹ Jᵀ by a Cholesky solve
@@ -226,13 +217,14 @@ class ImpedanceController:
         self._llt.compute(self._lam_inv)
         lam = self._llt.solve(self._eye6)
         lam_diag = lam.diagonal()
+        ld = lam_diag.tolist()
         # near a singularity Λ grows without bound along the lost direction; the feed-forward
         # Λ (ẍ_d − J̇ q̇) and the null-space coupling are faded out there, so that the
         # difference-estimated J̇ q̇ cannot dominate the command
         fade = min(
             1.0,
-            LAMBDA_MAX_TRANSLATION / max(lam_diag[0], lam_diag[1], lam_diag[2]),
-            LAMBDA_MAX_ROTATION / max(lam_diag[3], lam_diag[4], lam_diag[5]),
+            LAMBDA_MAX_TRANSLATION / max(ld[0], ld[1], ld[2]),
+            LAMBDA_MAX_ROTATION / max(ld[3], ld[4], ld[5]),
         )
         st.inertia_fade = fade
 
@@ -280,6 +272,9 @@ class ImpedanceController:
             d = -(nx * float(err[0]) + ny * float(err[1]) + nz * float(err[2]))
             rho = shaping(d, g.delta_frc)
             measured = nx * float(fe[0]) + ny * float(fe[1]) + nz * float(fe[2])
+            if not math.isfinite(measured):  # a bad sensor sample must not reach the integral
+                self._J_prev = None
+                return self._hold()
             ferr = fmag - measured
             if rho > 0.5:  # frozen while fading out (anti-windup across a contact loss)
                 integral = self._integral + g.ki * ferr * self.dt
@@ -314,8 +309,17 @@ class ImpedanceController:
         tau += tau_ns
         tau += data.nle  # C q̇ + g
         if not self.compensate_gravity:
-            tau -= data.g
+            tau -= pin.computeGeneralizedGravity(model, data, q)
         return self._limit(tau)
+
+    def _hold(self) -> FloatArray:
+        """A step whose inputs or result are not finite: the previous command is held."""
+        self.counters.nonfinite_steps += 1
+        self.consecutive_nonfinite += 1
+        self._J_prev = None  # the J history may be broken too
+        out = self.state.tau
+        out[:] = self._tau_prev if self._have_prev else 0.0
+        return out
 
     def _limit(self, tau: FloatArray) -> FloatArray:
         c = self.counters
@@ -325,14 +329,13 @@ class ImpedanceController:
             diff = self._diff7
             np.subtract(tau, self._tau_prev, out=diff)
             np.abs(diff, out=self._abs7)
-            largest = self._abs7.max()
+            largest = float(self._abs7[self._abs7.argmax()])  # argmax: 4x cheaper, keeps NaN
         else:
             np.abs(tau, out=self._abs7)
-            largest = 0.0 if self._abs7.max() < math.inf else math.nan
-        if not largest < math.inf:  # NaN or inf anywhere: never sent
-            c.nonfinite_steps += 1
-            out[:] = self._tau_prev if self._have_prev else 0.0
-            return out
+            largest = 0.0 if self._abs7[self._abs7.argmax()] < math.inf else math.nan
+        if not largest < math.inf:  # NaN or inf anywhere (e.g. from q): never sent
+            return self._hold()
+        self.consecutive_nonfinite = 0
         if largest > step:
             c.torque_rate_clipped_steps += 1
             c.torque_rate_clipped_per_joint += self._abs7 > step
@@ -340,7 +343,7 @@ class ImpedanceController:
             np.add(self._tau_prev, diff, out=tau)
         np.abs(tau, out=self._abs7)
         self._abs7 /= self.tau_max
-        ratio = float(self._abs7.max())
+        ratio = float(self._abs7[self._abs7.argmax()])
         if ratio > 1.0:
             c.torque_clipped_steps += 1
             c.torque_clipped_per_joint += self._abs7 > 1.0

@@ -17,6 +17,7 @@ on the geodesic); with learned weights p is integrated at activation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -206,6 +207,14 @@ class PrimitiveMotion:
         out.quaternion[:] = self._quat[k]
         out.velocity[:] = self._vel[k]
         out.acceleration[:] = self._acc[k]
+
+    def bind(self, k: int, inp: Any) -> None:
+        """Point ``inp``'s x_d, R_d, ẋ_d, ẍ_d at row ``k`` of the tables (read-only views, no
+        copies: the controller only reads them; the tables change only at activation)."""
+        inp.x_d = self._pos[k]
+        inp.R_d = self._rot[k]
+        inp.v_d = self._vel[k]
+        inp.a_d = self._acc[k]
 
     def write(
         self,

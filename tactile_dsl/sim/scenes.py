@@ -116,7 +116,6 @@ class Scene:
     mocap_id: int
     _metric_fns: dict[str, Any] = field(default_factory=dict)
     _disturb: tuple[float, float, float] | None = None  # (start, duration, distance [m])
-    applied_wrench: FloatArray = field(default_factory=lambda: np.zeros(6))  # on the tool, world
 
     def metrics(self) -> dict[str, float]:
         """The task state, in SI: screw_turns [turns], lid_angle [rad], cut_depth [m]."""
@@ -133,7 +132,6 @@ class Scene:
     def before_step(self, t: float) -> None:
         """Scene physics outside MuJoCo's own (the snap-fit detent, the cut's drag) and the
         disturbance; call once before each mj_step at sim time ``t``."""
-        self.applied_wrench[:] = 0.0
         self._apply(t)
         if self._disturb is not None:
             t0, dur, dist = self._disturb
@@ -412,7 +410,6 @@ class _CutScene(Scene):
         drag = -self.drag_per_m * depth * math.tanh(vx / 0.002)
         force = drag * rt[:, 0]
         self.data.xfrc_applied[self.tool_body, :3] = -force  # on the tool, opposing its motion
-        self.applied_wrench[:3] = force  # what the tool exerts on the material
 
 
 def _cut(tool: ToolModel, s: dict[str, float]) -> Scene:

@@ -89,19 +89,23 @@ def test_jacobian_and_its_time_derivative_match_finite_differences() -> None:
     x_m, r_m = _fk(q - h * dq)
     np.testing.assert_allclose(J[:3] @ dq, (x_p - x_m) / (2 * h), atol=1e-6)
     np.testing.assert_allclose(J[3:] @ dq, pin.log3(r_p @ r_m.T) / (2 * h), atol=1e-6)
-    # the controller's backward difference of J over 1 ms against pinocchio's J̇ q̇
+    # the controller's J̇ q̇ against a central difference of J along q̇
     ctl = _controller()
     inp = ControllerInput()
     inp.q[:], inp.dq[:], inp.q_posture[:] = q - 1e-3 * dq, dq, q
-    ctl.step(inp)
+    ctl.step(inp)  # one step earlier, along q̇: the backward difference's history
     inp.q[:] = q
     ctl.step(inp)
-    pin.forwardKinematics(ROBOT.model, ROBOT.data, q, dq, np.zeros(7))
-    acc = pin.getFrameClassicalAcceleration(
-        ROBOT.model, ROBOT.data, ROBOT.tip_frame, pin.LOCAL_WORLD_ALIGNED
-    )
-    np.testing.assert_allclose(ctl._Jdqd[:3], acc.linear, atol=2e-3)
-    np.testing.assert_allclose(ctl._Jdqd[3:], acc.angular, atol=2e-3)
+
+    def jac(qq: np.ndarray) -> np.ndarray:
+        pin.computeJointJacobians(ROBOT.model, ROBOT.data, qq)
+        pin.updateFramePlacements(ROBOT.model, ROBOT.data)
+        return pin.getFrameJacobian(
+            ROBOT.model, ROBOT.data, ROBOT.tip_frame, pin.LOCAL_WORLD_ALIGNED
+        )
+
+    jdot_dq = (jac(q + h * dq) - jac(q - h * dq)) / (2 * h) @ dq
+    np.testing.assert_allclose(ctl._Jdqd, jdot_dq, atol=2e-3)  # O(dt) from the backward step
 
 
 def test_singular_configuration_gives_finite_torques() -> None:
