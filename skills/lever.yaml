@@ -51,6 +51,10 @@ primitives:
     force:
       wrench: [0, 0, $lift_force, 0, 0, 0]
       frame: task
+    transitions:
+      - {when: completed}
+      # the light lid, once the snap gives, is carried with a fraction of a newton
+      - {when: contact_lost, force_below: 0.1, min_duration: 0.05}
 
   - id: open
     kind: apply_force
@@ -64,6 +68,7 @@ primitives:
     transitions:
       - {when: success}
       - {when: completed}
+      - {when: contact_lost, force_below: 0.1, min_duration: 0.05}
 
   - id: withdraw
     kind: break_contact

@@ -36,6 +36,7 @@ __all__ = ["Progress", "RunOptions", "RunResult", "run_skill"]
 
 DT = 1e-3  # [s]
 OVER_LIMIT_STEPS = 5
+NONFINITE_ABORT_STEPS = 10
 OUTCOME_KEYS = {
     "screw_turns": ("screw_turns", 1.0),
     "lid_angle": ("lid_angle_deg", 180.0 / math.pi),
@@ -115,10 +116,9 @@ def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene
     scene = build_scene(skill.scene, skill.tool, settings)
     if options.seed:
         # perception is not perfect: the workpiece's reported pose is off by up to 0.5 mm
+        # (the workpiece stays where it is; only what the policy is told changes)
         rng = np.random.default_rng(options.seed)
-        jitter = rng.uniform(-5e-4, 5e-4, 3)
-        scene.task_position = scene.task_position + jitter
-        scene.data.mocap_pos[scene.mocap_id] = scene.task_position
+        scene.perceived_position = scene.task_position + rng.uniform(-5e-4, 5e-4, 3)
     return skill, scene
 
 
@@ -152,7 +152,7 @@ class _Run:
         self.skill, self.scene, self.options, self.progress = skill, scene, options, progress
         self.ctl = ImpedanceController(build_pinocchio(skill.tool), skill.primitives[0].gains)
         self.blender = Blender(
-            skill, self.ctl, scene.task_position, scene.task_quaternion, options.feedforward
+            skill, self.ctl, scene.perceived_position, scene.task_quaternion, options.feedforward
         )
         self.metric_name = skill.success.metric
         if self.metric_name not in scene.metrics():
@@ -180,7 +180,7 @@ class _Run:
                 "kinds": [p.kind.value for p in skill.primitives],
                 "task_frame": {
                     "name": skill.task_frame,
-                    "position": scene.task_position.tolist(),
+                    "position": scene.perceived_position.tolist(),
                     "quaternion": scene.task_quaternion.tolist(),
                 },
                 "frame_of_data": "task",
@@ -192,7 +192,7 @@ class _Run:
         wrench = np.zeros(6)
         quat = np.zeros(4)
         rt = quat_to_matrix(scene.task_quaternion)
-        tp = scene.task_position
+        tp = scene.perceived_position
         lim = skill.limits
         metric_fn = scene._metric_fns[self.metric_name]
         metric_fns = list(scene._metric_fns.values())
@@ -242,10 +242,20 @@ class _Run:
                     )
                     break
                 tau = ctl.step(inp)
+                if ctl.consecutive_nonfinite >= NONFINITE_ABORT_STEPS:
+                    blender.fail(
+                        t,
+                        f"the controller's inputs were not finite for "
+                        f"{ctl.consecutive_nonfinite} steps in a row",
+                    )
+                    break
                 d.ctrl[:] = tau
                 if writer is not None:
                     self._row(writer, t, local, quat, rt, wrench, inp, tau, metric_fns)
                 mujoco.mj_step(m, d)
+                if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+                    blender.fail(t, "the simulation diverged (MuJoCo reset a bad acceleration)")
+                    break
                 if viewer is not None and k % 16 == 0:
                     viewer.sync()
                 if self.progress is not None and k % 50 == 0:
@@ -313,7 +323,7 @@ class _Run:
         r[17:20] = rt.T @ wrench[3:]
         r[20:23] = rt.T @ inp.f_d[:3]
         r[23:26] = rt.T @ inp.f_d[3:]
-        r[26:29] = rt.T @ (inp.x_d - self.scene.task_position)
+        r[26:29] = rt.T @ (inp.x_d - self.scene.perceived_position)
         r[29:36] = tau
         r[36] = self.blender.index
         r[37] = self.blender.mu

@@ -82,10 +82,10 @@ def test_contact_loss_is_recovered(tmp_path: Path) -> None:
     # the tool moving on along f_d as the workpiece went: ρ_frc (eq. 16) falls
     assert rho[i - 1] < 0.999
     assert np.all(np.diff(rho[i - 20 : i]) <= 1e-12)
-    # then the blending fades the force out: from 5 N to 0 in 100 ms, never in a step
+    # then the blending takes the force away: from 5 N to 0 in 20 ms (eq. 9), without a step
     fd = np.abs(rec.column("fd_z"))
-    assert fd[i - 5] == pytest.approx(5.0, abs=0.05) and fd[i + 105] < 0.01
-    assert np.abs(np.diff(fd[i - 5 : i + 110])).max() < 0.2  # N per ms
+    assert fd[i - 5] == pytest.approx(5.0, abs=0.05) and fd[i + 25] < 0.01
+    assert np.abs(np.diff(fd[i - 5 : i + 30])).max() < 0.5  # N per ms
     tau = rec.data[:, [rec.columns.index(f"tau{k}") for k in range(1, 8)]]
     assert np.abs(np.diff(tau[i - 500 : i + 1500], axis=0)).max() <= 1.0 + 1e-9  # no jump
     assert t[-1] > lost_at
@@ -125,6 +125,7 @@ def test_lever_opens_the_lid_flat_and_inclined(
     s = _run(tmp_path, skill, *overrides).summary
     assert s["success"], s["reason"]
     assert s["outcome"]["lid_angle_deg"] >= 29.8
+    assert s["contact_losses"] == 0
     _assert_limits_respected(s)
 
 
@@ -136,3 +137,56 @@ def test_cut_reaches_its_depth_only_above_the_threshold(tmp_path: Path) -> None:
     hard = _run(tmp_path / "b", "cut.yaml", "scene.material_threshold_n=12").summary
     assert not hard["success"]
     assert hard["outcome"]["cut_depth_mm"] < 0.1  # below the threshold the depth does not grow
+
+
+def test_a_long_contact_loss_is_recovered_on_arriving_at_the_last_contact_pose(
+    tmp_path: Path,
+) -> None:
+    """After a long loss the repeated P1 waits at g (2 mm into the last contact pose) and
+    re-establishes contact by its own threshold once the workpiece is back."""
+    from tactile_dsl.runner import _Run, prepare
+
+    options = RunOptions(out_dir=tmp_path)
+    skill, scene = prepare(UNSCREW, options)
+    scene.schedule_disturbance(5.0, duration=4.0)  # the screw is away for 4 s
+    s = _Run(skill, scene, options, None).execute(UNSCREW).summary
+    assert s["contact_losses"] >= 1 and s["recoveries"] >= 1
+    engage_after_loss = next(p for p in s["phases"] if p["id"] == "engage" and p["start_s"] > 5.0)
+    assert engage_after_loss["outcome"] == "force_above"  # it pressed again once the screw was back
+    assert engage_after_loss["end_s"] > 9.0
+    assert s["success"], s["reason"]
+
+
+def test_several_disturbances_each_take_effect(tmp_path: Path) -> None:
+    s = _run(tmp_path, "unscrew.yaml", disturb_at=[5.0, 7.5]).summary  # both in a P2
+    assert len(s["contact_loss_times_s"]) >= 2
+    assert s["success"], s["reason"]
+
+
+def test_scene_settings_are_range_checked() -> None:
+    from tactile_dsl.errors import TskillError
+    from tactile_dsl.sim.scenes import resolve_settings
+
+    for scene, name, value in [
+        ("unscrew", "pitch_mm", 0.0),
+        ("lever", "snap_angle_deg", 0.0),
+        ("lever", "snap_torque_nm", -1.0),
+        ("cut", "material_threshold_n", -5.0),
+        ("cut", "inclination_deg", 60.0),
+    ]:
+        with pytest.raises(TskillError, match=f"scene.{name}: must lie in"):
+            resolve_settings(scene, {name: value})
+    with pytest.raises(TskillError, match="must be a finite number"):
+        resolve_settings("unscrew", {"pitch_mm": float("nan")})
+
+
+def test_the_cut_drags_against_the_blade_and_not_in_the_air(tmp_path: Path) -> None:
+    result = _run(tmp_path, "cut.yaml", "scene.inclination_deg=15")
+    assert result.summary["success"], result.summary["reason"]
+    rec = read_recording(tmp_path)
+    prim, fx, vx = rec.column("primitive"), rec.column("fx"), rec.column("vx")
+    drawing = (prim == 1) & (vx > 1e-3)
+    assert drawing.sum() > 100
+    assert np.median(fx[drawing]) > 0.5  # the blade pushes the material along +x: resisted
+    disturbed = _run(tmp_path / "d", "cut.yaml", disturb_at=[3.0]).summary
+    assert disturbed["contact_losses"] >= 1

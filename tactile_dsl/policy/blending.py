@@ -10,7 +10,10 @@ fires, μ records the outcome (1: it succeeded, 0: it is repeated) and the next 
   11). On contact loss (eq. 20 second case: f_extᵀ x̃ > 0, the tool moving on along the force
   direction as the contact force vanishes; detected as the force staying below a threshold for a
   debounce time) μ = 0, g ← the last pose in contact (g = x_r | f_ext ≠ 0), and P1 repeats
-  (line 10). The force controller has faded out through ρ_frc (eq. 16) by then.
+  (line 10); we put that g 2 mm further along the last contact force, so that P1 presses and
+  meets its contact threshold when the workpiece is back, rather than merely touching it.
+  ρ_frc (eq. 16) has begun to fade the force as the tool moved on; the desired force then goes
+  within 20 ms (eq. 9).
 - P3 (break contact) runs until arrived (line 13).
 - A repeated block runs again until the success criterion holds, at most ``max_count`` times.
 
@@ -55,6 +58,8 @@ __all__ = ["Blender", "PhaseRecord"]
 CONTACT_FORCE_N = 1.0  # a pose counts as "in contact" above this force, for g = x_r | f_ext ≠ 0
 MAX_LOSSES_IN_A_ROW = 5  # contact lost this often without a P2 completing: the skill fails
 FORCE_BLEND_S = 0.1  # the desired force cross-fades from one primitive to the next over this [s]
+LOSS_BLEND_S = 0.02  # ... and after a contact loss, when there is nothing left to press on [s]
+LOSS_GOAL_DEPTH = 0.002  # g after a loss: the last contact pose, this far into the surface [m]
 
 
 @dataclass
@@ -94,6 +99,7 @@ class Blender:
         self.policies = [PrimitivePolicy(p) for p in self.skill.primitives]
         self.attempts = [0] * len(self.skill.primitives)
         self._t0 = 0.0
+        self._blend_s = FORCE_BLEND_S
         self._below_since: float | None = None
         self._had_contact = False
         self._last_contact = np.zeros(3)
@@ -101,6 +107,7 @@ class Blender:
         self._fd_last = np.zeros(6)
         self._blend = False
         self._last_contact_q = np.array([1.0, 0.0, 0.0, 0.0])
+        self._last_contact_n = np.zeros(3)  # direction of the last contact force
         self._have_contact = False
         self._recovering = False
         self._losses_in_a_row = 0
@@ -136,6 +143,8 @@ class Blender:
         # nothing to fade (its push was the impedance's, and the new f_d takes over from it)
         self._blend = bool(self._fd_last[:3] @ self._fd_last[:3] > 1e-12)
         self._fd_from[:] = self._fd_last
+        # after a contact loss there is nothing to press on (eq. 9): the force goes in 20 ms
+        self._blend_s = LOSS_BLEND_S if goal is not None else FORCE_BLEND_S
         self.phases.append(PhaseRecord(p.id, p.kind.value, t, attempt=self.attempts[i]))
 
     @property
@@ -162,6 +171,8 @@ class Blender:
         if force > CONTACT_FORCE_N:
             self._last_contact[:] = x
             self._last_contact_q[:] = quat
+            self._last_contact_n[:] = wrench[:3]
+            self._last_contact_n /= force
             self._have_contact = True
         p = self.primitive
         tau = t - self._t0
@@ -175,8 +186,8 @@ class Blender:
                 break
         pol = self.policies[self.index]
         k = pol.command(tau, rot, True, inp)
-        if self._blend and tau < FORCE_BLEND_S:
-            w = 0.5 - 0.5 * math.cos(math.pi * tau / FORCE_BLEND_S)
+        if self._blend and tau < self._blend_s:
+            w = 0.5 - 0.5 * math.cos(math.pi * tau / self._blend_s)
             inp.f_d *= w
             inp.f_d += (1.0 - w) * self._fd_from
         self._fd_last[:] = inp.f_d
@@ -255,7 +266,11 @@ class Blender:
                 return
         elif self.primitive.kind is PrimitiveKind.APPLY_FORCE:
             self._losses_in_a_row = 0
-        elif self._recovering and self.primitive.kind is PrimitiveKind.ESTABLISH_CONTACT:
+        elif (
+            self._recovering
+            and self.primitive.kind is PrimitiveKind.ESTABLISH_CONTACT
+            and tr.target.kind == "primitive"
+        ):
             self._recovering = False
             self.recoveries += 1
         target = self._resolve(tr.target, metric)
@@ -273,10 +288,12 @@ class Blender:
                 )
             return
         if tr.reset_goal_to_contact and self._have_contact:
-            # Alg. 1 line 10: g ← the last pose in contact, position and orientation
-            self._activate(
-                target.index, t, x, quat, q, self._last_contact.copy(), self._last_contact_q.copy()
-            )
+            # Alg. 1 line 10: g ← the last pose in contact, position and orientation; the
+            # position LOSS_GOAL_DEPTH further along the last contact force, so that the repeated
+            # P1 presses (and meets its force threshold) rather than merely touches when the
+            # workpiece is back
+            goal = self._last_contact + LOSS_GOAL_DEPTH * self._last_contact_n
+            self._activate(target.index, t, x, quat, q, goal, self._last_contact_q.copy())
         else:
             self._activate(target.index, t, x, quat, q)
 

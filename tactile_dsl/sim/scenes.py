@@ -57,47 +57,118 @@ class SceneSetting:
     name: str
     default: float
     description: str
+    low: float = -math.inf  # bounds, lower exclusive when ``low_open``
+    high: float = math.inf
+    low_open: bool = False
+
+    def check(self, value: float) -> str | None:
+        if not math.isfinite(value):
+            return "must be a finite number"
+        if value < self.low or (self.low_open and value <= self.low) or value > self.high:
+            lo = "(" if self.low_open else "["
+            return f"must lie in {lo}{self.low:g}, {self.high:g}]"
+        return None
 
 
 _COMMON = (
-    SceneSetting("inclination_deg", 0.0, "tilt of the workpiece about the world y axis [deg]"),
-    SceneSetting("friction_scale", 1.0, "multiplies the tool–workpiece friction [-]"),
+    SceneSetting(
+        "inclination_deg",
+        0.0,
+        "tilt of the workpiece about the world y axis [deg]",
+        0.0,
+        45.0,
+        False,
+    ),
+    SceneSetting(
+        "friction_scale", 1.0, "multiplies the tool–workpiece friction [-]", 0.0, 10.0, True
+    ),
 )
 SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = {
     "unscrew": (
         *_COMMON,
-        SceneSetting("pitch_mm", 0.5, "thread pitch: rise per turn [mm]"),
-        SceneSetting("turns_required", 3.0, "turns until the screw is out of its thread [turns]"),
-        SceneSetting("breakaway_torque_nm", 0.03, "dry friction holding the screw [Nm]"),
-        SceneSetting("torsional_friction_m", 0.01, "bit–head torsional friction coefficient [m]"),
+        SceneSetting("pitch_mm", 0.5, "thread pitch: rise per turn [mm]", 0.05, 5.0, False),
+        SceneSetting(
+            "turns_required",
+            3.0,
+            "turns until the screw is out of its thread [turns]",
+            0.1,
+            20.0,
+            False,
+        ),
+        SceneSetting(
+            "breakaway_torque_nm", 0.03, "dry friction holding the screw [Nm]", 0.0, 1.0, True
+        ),
+        SceneSetting(
+            "torsional_friction_m",
+            0.01,
+            "bit–head torsional friction coefficient [m]",
+            0.0,
+            0.1,
+            True,
+        ),
     ),
     "lever": (
         *_COMMON,
-        SceneSetting("snap_torque_nm", 0.2, "torque the snap fit holds the lid shut with [Nm]"),
-        SceneSetting("snap_angle_deg", 4.0, "opening angle at which the snap fit gives [deg]"),
-        SceneSetting("hinge_friction_nm", 0.01, "dry friction of the lid's hinge [Nm]"),
+        SceneSetting(
+            "snap_torque_nm",
+            0.2,
+            "torque the snap fit holds the lid shut with [Nm]",
+            0.0,
+            2.0,
+            False,
+        ),
+        SceneSetting(
+            "snap_angle_deg",
+            4.0,
+            "opening angle at which the snap fit gives [deg]",
+            0.5,
+            30.0,
+            False,
+        ),
+        SceneSetting(
+            "hinge_friction_nm", 0.01, "dry friction of the lid's hinge [Nm]", 0.0, 1.0, False
+        ),
     ),
     "cut": (
         *_COMMON,
         SceneSetting(
-            "material_threshold_n", 5.0, "normal force above which the blade sinks in [N]"
+            "material_threshold_n",
+            5.0,
+            "normal force above which the blade sinks in [N]",
+            0.0,
+            100.0,
+            True,
         ),
-        SceneSetting("material_damping_ns_m", 1100.0, "resistance to sinking in [N s/m]"),
-        SceneSetting("drag_n_per_mm", 1.5, "drag along the cut per mm of depth [N/mm]"),
+        SceneSetting(
+            "material_damping_ns_m",
+            1100.0,
+            "resistance to sinking in [N s/m]",
+            1.0,
+            100000.0,
+            False,
+        ),
+        SceneSetting(
+            "drag_n_per_mm", 1.5, "drag along the cut per mm of depth [N/mm]", 0.0, 20.0, False
+        ),
     ),
 }
 
 
 def resolve_settings(scene: str, settings: Mapping[str, float]) -> dict[str, float]:
     """Defaults overlaid with ``settings``; unknown names raise with the valid ones."""
-    known = {s.name: s.default for s in SCENE_SETTINGS[scene]}
-    for name in settings:
-        if name not in known:
-            raise TskillError(
+    specs = {s.name: s for s in SCENE_SETTINGS[scene]}
+    problems = []
+    for name, value in settings.items():
+        if name not in specs:
+            problems.append(
                 f"scene.{name}: the {scene} scene has no setting '{name}'; "
-                f"{did_you_mean(name, known)}"
+                f"{did_you_mean(name, specs)}"
             )
-    return {**known, **settings}
+        elif (why := specs[name].check(float(value))) is not None:
+            problems.append(f"scene.{name}: {why}, got {value:g}")
+    if problems:
+        raise TskillError("\n".join(problems))
+    return {**{n: s.default for n, s in specs.items()}, **settings}
 
 
 @dataclass
@@ -115,7 +186,15 @@ class Scene:
     start_q: FloatArray  # (7,) joint angles of the start pose [rad]
     mocap_id: int
     _metric_fns: dict[str, Any] = field(default_factory=dict)
-    _disturb: tuple[float, float, float] | None = None  # (start, duration, distance [m])
+    _disturbances: list[tuple[float, float, float]] = field(default_factory=list)
+    # the task frame's position as perception reports it (the true one unless set)
+    perceived_position: FloatArray = field(default_factory=lambda: np.zeros(0))
+    _task_z: FloatArray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        self._task_z = quat_to_matrix(self.task_quaternion)[:, 2].copy()
+        if self.perceived_position.size == 0:
+            self.perceived_position = self.task_position.copy()
 
     def metrics(self) -> dict[str, float]:
         """The task state, in SI: screw_turns [turns], lid_angle [rad], cut_depth [m]."""
@@ -127,23 +206,22 @@ class Scene:
         """Pull the workpiece away from the tool by ``distance`` [m] along the task frame's −z at
         time ``t`` [s] (in 50 ms), hold it away for ``duration`` [s], and bring it back over
         1 s, as a hand pulling a part away and setting it down again would."""
-        self._disturb = (t, duration, distance)
+        self._disturbances.append((t, duration, distance))
 
     def before_step(self, t: float) -> None:
         """Scene physics outside MuJoCo's own (the snap-fit detent, the cut's drag) and the
         disturbance; call once before each mj_step at sim time ``t``."""
         self._apply(t)
-        if self._disturb is not None:
-            t0, dur, dist = self._disturb
+        if not self._disturbances:
+            return
+        u = 0.0
+        for t0, dur, dist in self._disturbances:
             out, back = 0.05, 1.0
             end = t0 + out + dur + back
             if t0 <= t <= end:
-                u = min(1.0, (t - t0) / out, (end - t) / back)
-                u = 0.5 - 0.5 * math.cos(math.pi * max(0.0, u))  # smooth out and back
-                offset = -dist * u * quat_to_matrix(self.task_quaternion)[:, 2]
-                self.data.mocap_pos[self.mocap_id] = self.task_position + offset
-            elif t > end:
-                self.data.mocap_pos[self.mocap_id] = self.task_position
+                w = min(1.0, (t - t0) / out, (end - t) / back)
+                u = max(u, dist * (0.5 - 0.5 * math.cos(math.pi * max(0.0, w))))  # smooth
+        self.data.mocap_pos[self.mocap_id] = self.task_position - u * self._task_z
 
     def _apply(self, t: float) -> None:  # overridden by scenes with extra physics
         pass
@@ -178,10 +256,6 @@ def build_scene(name: str, tool: ToolModel, settings: Mapping[str, float] | None
     if name not in SCENE_SETTINGS:
         raise TskillError(f"unknown scene '{name}'; {did_you_mean(name, SCENE_SETTINGS)}")
     s = resolve_settings(name, settings or {})
-    if not 0.0 <= s["inclination_deg"] <= 45.0:
-        raise TskillError("scene.inclination_deg: must lie between 0 and 45 degrees")
-    if s["friction_scale"] <= 0:
-        raise TskillError("scene.friction_scale: must be positive")
     builder = {"unscrew": _unscrew, "lever": _lever, "cut": _cut}[name]
     return builder(tool, s)
 
@@ -392,24 +466,34 @@ class _CutScene(Scene):
     drag_per_m: float = 0.0
     depth_qpos: int = 0
     tool_body: int = 0
+    block_x: tuple[float, float] = (-0.03, 0.09)  # the material's extent along the cut [m]
+    _rot9: FloatArray = np.zeros(9)
+    _vel6: FloatArray = np.zeros(6)
 
     def _apply(self, t: float) -> None:
-        # drag along the cut (task x) growing with the depth, against the blade's motion
-        depth = -self.data.qpos[self.depth_qpos]
-        rt = quat_to_matrix(self.task_quaternion)
-        edge = rt.T @ (self.data.site_xpos[self.sensor.site_id] - self.task_position)
-        # only while the blade's edge (a 1 mm capsule) is in the groove
-        if depth <= 0.0 or edge[2] > -depth + 0.0015:
-            self.data.xfrc_applied[self.tool_body, :3] = 0.0
+        # drag along the cut (task x) growing with the depth, against the blade's motion, at the
+        # blade's edge, where the material actually is (the workpiece may have been moved)
+        d = self.data
+        d.xfrc_applied[self.tool_body] = 0.0
+        depth = -d.qpos[self.depth_qpos]
+        if depth <= 0.0:
             return
-        v = np.zeros(6)
+        mujoco.mju_quat2Mat(self._rot9, d.mocap_quat[self.mocap_id])
+        rt = self._rot9.reshape(3, 3)
+        tip = d.site_xpos[self.sensor.site_id]
+        edge = rt.T @ (tip - d.mocap_pos[self.mocap_id])
+        # only while the blade's edge (a 1 mm capsule) is in the groove, along the block
+        if edge[2] > -depth + 0.0015 or not self.block_x[0] <= edge[0] <= self.block_x[1]:
+            return
         mujoco.mj_objectVelocity(
-            self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.sensor.site_id, v, 0
+            self.model, d, mujoco.mjtObj.mjOBJ_SITE, self.sensor.site_id, self._vel6, 0
         )
-        vx = float(rt[:, 0] @ v[3:])
-        drag = -self.drag_per_m * depth * math.tanh(vx / 0.002)
-        force = drag * rt[:, 0]
-        self.data.xfrc_applied[self.tool_body, :3] = -force  # on the tool, opposing its motion
+        vx = float(rt[:, 0] @ self._vel6[3:])
+        force = (-self.drag_per_m * depth * math.tanh(vx / 0.002)) * rt[:, 0]  # on the blade
+        d.xfrc_applied[self.tool_body, :3] = force
+        # applied at the body's centre of mass: add the moment of acting at the edge instead
+        arm = tip - d.xipos[self.tool_body]
+        d.xfrc_applied[self.tool_body, 3:] = np.cross(arm, force)
 
 
 def _cut(tool: ToolModel, s: dict[str, float]) -> Scene:
@@ -458,6 +542,8 @@ def _cut(tool: ToolModel, s: dict[str, float]) -> Scene:
     cut.drag_per_m = s["drag_n_per_mm"] * 1e3
     cut.depth_qpos = int(model.joint("cut_depth").qposadr[0])
     cut.tool_body = int(model.body("tool").id)
+    cut._rot9 = np.zeros(9)
+    cut._vel6 = np.zeros(6)
     qa = cut.depth_qpos
     cut._metric_fns["cut_depth"] = lambda d: -d.qpos[qa]
     return cut
