@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..compiled import FloatArray, MotionPolicy
+from ..geometry import quat_to_matrix
 from .dmp import (
     DmpConstants,
     QuaternionDmp,
@@ -38,17 +39,6 @@ __all__ = ["MotionSample", "PrimitiveMotion", "quat_to_matrix"]
 
 CONTROL_DT = 1e-3  # [s]
 SETTLE = 1.0  # tables run on for this many durations after λ, while the DMP settles on g
-
-
-def quat_to_matrix(q: FloatArray) -> FloatArray:
-    w, x, y, z = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def _quats_to_matrices(q: FloatArray) -> FloatArray:

@@ -25,8 +25,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from ..compiled import FloatArray, ToolModel
+from ..compiled import ToolModel
 from ..errors import TskillError
+from ..geometry import quat_to_matrix
 from ..panda_limits import TAU_MAX_NM
 
 __all__ = [
@@ -81,17 +82,6 @@ def panda_urdf_text() -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _quat_to_rot(q: FloatArray) -> FloatArray:
-    w, x, y, z = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
 @dataclass(frozen=True, slots=True)
 class PinocchioPanda:
     """The controller's model: pinocchio model and data, and the frames it uses."""
@@ -139,7 +129,7 @@ def _pinocchio_model(tool: ToolModel) -> Any:
     flange_in_joint = frame.placement
     inertia = pin.Inertia(tool.mass, np.asarray(tool.center_of_mass, float), np.diag(tool.inertia))
     model.appendBodyToJoint(joint, inertia, flange_in_joint)
-    tip = pin.SE3(_quat_to_rot(tool.tip_orientation), np.asarray(tool.tip_position, float))
+    tip = pin.SE3(quat_to_matrix(tool.tip_orientation), np.asarray(tool.tip_position, float))
     model.addFrame(
         pin.Frame(TIP_FRAME, joint, flange, flange_in_joint * tip, pin.FrameType.OP_FRAME)
     )
@@ -194,7 +184,7 @@ def mujoco_panda_spec(
         end = body.add_geom(name="tool_tip_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE)
         end.pos = tip
     else:
-        edge = _quat_to_rot(np.asarray(tool.tip_orientation, float))[:, 0] * blade_half_length
+        edge = quat_to_matrix(np.asarray(tool.tip_orientation, float))[:, 0] * blade_half_length
         end = body.add_geom(name="tool_tip_geom", type=mujoco.mjtGeom.mjGEOM_CAPSULE)
         end.fromto = np.concatenate((tip - edge, tip + edge))
     end.size = [tip_radius, 0, 0]
