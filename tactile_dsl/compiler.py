@@ -52,6 +52,7 @@ from .compiled import (
 )
 from .errors import Problem, SkillFileError, did_you_mean
 from .overrides import Override, parse_overrides
+from .scene_catalog import SCENE_METRICS, check_settings
 from .schema import METRIC_UNITS, Skill
 from .schema import skill as lang
 from .schema.types import ref_name
@@ -350,6 +351,7 @@ class _Compiler:
             self.scalar(m.success.at_least, ("success", "at_least"), "positive"),
         )
         self._check_total_time(primitives, repeat, limits)
+        self._check_simulation()
         for name, p in self.params.items():
             if not p.used:
                 self.warn(p.loc[:2], f"parameter '{name}' is never used")
@@ -996,6 +998,21 @@ class _Compiler:
         if i + 1 < len(self.model.primitives):
             return Target("primitive", i + 1)
         return Target("end")
+
+    def _check_simulation(self) -> None:
+        """The scene's settings exist and are in range, and the scene reports the metric the
+        success criterion is written on."""
+        sim = self.model.simulation
+        if sim is None:
+            return
+        for name, message in check_settings(sim.scene, sim.settings):
+            self.error(("simulation", "settings", name), message, key=True)
+        reported = SCENE_METRICS[sim.scene]
+        if self.model.success.metric != reported:
+            self.error(
+                ("success", "metric"),
+                f"the {sim.scene} scene reports '{reported}', not '{self.model.success.metric}'",
+            )
 
     def _check_total_time(
         self,

@@ -268,3 +268,20 @@ def test_contact_loss_threshold_must_sit_below_the_contact_threshold(unscrew_tex
         "primitives.1.transitions.2.force_below: contact_lost counts contact as lost below 2.5 N, "
         "not below the 2 N at which 'engage' counts it as made; lower force_below"
     ]
+
+
+def test_simulation_section_is_checked_against_its_scene(unscrew_text: str) -> None:
+    text = unscrew_text.replace(
+        "settings: {pitch_mm: 0.5, turns_required: 3.0, inclination_deg: 0.0}",
+        "settings: {pitch_m: 0.5, turns_required: 3.0, inclination_deg: 60.0}",
+    ).replace("metric: screw_turns", "metric: lid_angle")
+    found = errors(text)
+    assert any(
+        "simulation.settings.pitch_m: the unscrew scene has no setting 'pitch_m'; "
+        "did you mean 'pitch_mm'" in f
+        for f in found
+    ), found
+    assert any(
+        "simulation.settings.inclination_deg: must lie in [0, 45], got 60" in f for f in found
+    ), found
+    assert "success.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'" in found

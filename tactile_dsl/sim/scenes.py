@@ -43,6 +43,7 @@ from ..robot.panda import (
     build_pinocchio,
     mujoco_panda_spec,
 )
+from ..scene_catalog import SCENE_SETTINGS, SceneSetting, resolve_settings
 from .contact import ContactSensor
 from .table import READY_POSE
 
@@ -50,125 +51,6 @@ __all__ = ["SCENE_SETTINGS", "Scene", "SceneSetting", "build_scene"]
 
 WORKPIECE_ORIGIN = np.array([0.5, 0.0, 0.2])  # task frame origin before inclination [m]
 Q_TOOL_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z along the task frame's −z
-
-
-@dataclass(frozen=True, slots=True)
-class SceneSetting:
-    name: str
-    default: float
-    description: str
-    low: float = -math.inf  # bounds, lower exclusive when ``low_open``
-    high: float = math.inf
-    low_open: bool = False
-
-    def check(self, value: float) -> str | None:
-        if not math.isfinite(value):
-            return "must be a finite number"
-        if value < self.low or (self.low_open and value <= self.low) or value > self.high:
-            lo = "(" if self.low_open else "["
-            return f"must lie in {lo}{self.low:g}, {self.high:g}]"
-        return None
-
-
-_COMMON = (
-    SceneSetting(
-        "inclination_deg",
-        0.0,
-        "tilt of the workpiece about the world y axis [deg]",
-        0.0,
-        45.0,
-        False,
-    ),
-    SceneSetting(
-        "friction_scale", 1.0, "multiplies the tool–workpiece friction [-]", 0.0, 10.0, True
-    ),
-)
-SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = {
-    "unscrew": (
-        *_COMMON,
-        SceneSetting("pitch_mm", 0.5, "thread pitch: rise per turn [mm]", 0.05, 5.0, False),
-        SceneSetting(
-            "turns_required",
-            3.0,
-            "turns until the screw is out of its thread [turns]",
-            0.1,
-            20.0,
-            False,
-        ),
-        SceneSetting(
-            "breakaway_torque_nm", 0.03, "dry friction holding the screw [Nm]", 0.0, 1.0, True
-        ),
-        SceneSetting(
-            "torsional_friction_m",
-            0.01,
-            "bit–head torsional friction coefficient [m]",
-            0.0,
-            0.1,
-            True,
-        ),
-    ),
-    "lever": (
-        *_COMMON,
-        SceneSetting(
-            "snap_torque_nm",
-            0.2,
-            "torque the snap fit holds the lid shut with [Nm]",
-            0.0,
-            2.0,
-            False,
-        ),
-        SceneSetting(
-            "snap_angle_deg",
-            4.0,
-            "opening angle at which the snap fit gives [deg]",
-            0.5,
-            30.0,
-            False,
-        ),
-        SceneSetting(
-            "hinge_friction_nm", 0.01, "dry friction of the lid's hinge [Nm]", 0.0, 1.0, False
-        ),
-    ),
-    "cut": (
-        *_COMMON,
-        SceneSetting(
-            "material_threshold_n",
-            5.0,
-            "normal force above which the blade sinks in [N]",
-            0.0,
-            100.0,
-            True,
-        ),
-        SceneSetting(
-            "material_damping_ns_m",
-            1100.0,
-            "resistance to sinking in [N s/m]",
-            1.0,
-            100000.0,
-            False,
-        ),
-        SceneSetting(
-            "drag_n_per_mm", 1.5, "drag along the cut per mm of depth [N/mm]", 0.0, 20.0, False
-        ),
-    ),
-}
-
-
-def resolve_settings(scene: str, settings: Mapping[str, float]) -> dict[str, float]:
-    """Defaults overlaid with ``settings``; unknown names raise with the valid ones."""
-    specs = {s.name: s for s in SCENE_SETTINGS[scene]}
-    problems = []
-    for name, value in settings.items():
-        if name not in specs:
-            problems.append(
-                f"scene.{name}: the {scene} scene has no setting '{name}'; "
-                f"{did_you_mean(name, specs)}"
-            )
-        elif (why := specs[name].check(float(value))) is not None:
-            problems.append(f"scene.{name}: {why}, got {value:g}")
-    if problems:
-        raise TskillError("\n".join(problems))
-    return {**{n: s.default for n, s in specs.items()}, **settings}
 
 
 @dataclass
