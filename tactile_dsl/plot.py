@@ -74,8 +74,8 @@ def plot_run(run: str | Path, out: Path) -> Path:
         for ax in axes:
             ax.axvline(t[i], color="C3", lw=1.0, ls=":")
     fig.suptitle(
-        f"{rec.header.get('skill', '')} ({rec.header.get('scene', '')}): motion in the task "
-        "frame and contact force",
+        f"skill {rec.header.get('skill', '')} in the {rec.header.get('scene', '')} scene: motion "
+        "in the task frame and contact force",
         fontsize=10,
         y=0.995,
     )

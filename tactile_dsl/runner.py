@@ -35,6 +35,7 @@ from .sim.scenes import Scene, build_scene
 __all__ = ["Progress", "RunOptions", "RunResult", "run_skill"]
 
 DT = 1e-3  # [s]
+RATE_HZ = 1000.0
 OVER_LIMIT_STEPS = 5
 NONFINITE_ABORT_STEPS = 10
 OUTCOME_KEYS = {
@@ -205,10 +206,10 @@ class _Run:
         n_max = int(lim.timeout / DT)
         over = 0
         wall0 = time.perf_counter()
-        k = 0
+        k = steps = 0
         try:
             for k in range(n_max):
-                t = k * DT
+                t = k / RATE_HZ  # k / 1000, not k * 1e-3: times read back as 31.298, not ...02
                 scene.before_step(t)
                 inp.q[:] = d.qpos[:7]
                 inp.dq[:] = d.qvel[:7]
@@ -253,6 +254,7 @@ class _Run:
                 if writer is not None:
                     self._row(writer, t, local, quat, rt, wrench, inp, tau, metric_fns)
                 mujoco.mj_step(m, d)
+                steps += 1
                 if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
                     blender.fail(t, "the simulation diverged (MuJoCo reset a bad acceleration)")
                     break
@@ -279,7 +281,7 @@ class _Run:
                 writer.close()
             if viewer is not None:
                 viewer.close()
-        sim_time = (k + 1) * DT
+        sim_time = steps / RATE_HZ  # the steps simulated (and recorded)
         wall = time.perf_counter() - wall0
         blender.finish_phase(sim_time)
         summary = self._summary(path, sim_time, wall, forces_apply, max_force)

@@ -54,7 +54,7 @@ def test_run_record_has_every_control_step(unscrew_run: RunResult) -> None:
     assert out is not None
     rec = read_recording(out)
     s = json.loads((out / "summary.json").read_text())
-    assert len(rec.data) == pytest.approx(s["sim_time_s"] * 1000, abs=2)
+    assert len(rec.data) == round(s["sim_time_s"] * 1000)
     np.testing.assert_allclose(np.diff(rec.column("t")), 1e-3, atol=1e-9)
     assert (out / "plot.png").stat().st_size > 10_000
     # the commanded torques never change by more than 1 Nm per 1 ms step
