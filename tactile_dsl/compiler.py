@@ -302,13 +302,9 @@ class _Compiler:
     def orientation(self, value: Any, loc: Loc) -> FloatArray:
         """A unit quaternion (w, x, y, z) from a quaternion or {axis, angle}."""
         if isinstance(value, lang.AxisAngle):
-            axis = self.vector(value.axis, 3, (*loc, "axis"))
-            angle = self.scalar(value.angle, (*loc, "angle"))
-            norm = float(np.linalg.norm(axis))
-            if not math.isnan(norm) and norm < 1e-9:
-                self.error((*loc, "axis"), "the rotation axis must not be zero")
-                return np.array([1.0, 0.0, 0.0, 0.0])
-            return _quat_from_axis_angle(axis / norm if norm > 0 else axis, angle)
+            r = self.rotation_vector(value, loc)
+            angle = float(np.linalg.norm(r))
+            return _quat_from_axis_angle(r / angle if angle > 0 else r, angle)
         q = self.vector(value, 4, loc)
         norm = float(np.linalg.norm(q))
         if not math.isnan(norm) and abs(norm - 1.0) > 1e-3:

@@ -21,11 +21,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from .compiled import CompiledSkill
+from .compiled import CompiledSkill, PrimitiveKind
 from .compiler import load_skill
 from .control.impedance import ControllerInput, ImpedanceController
 from .errors import TskillError
-from .motion.trajectory import quat_to_matrix
+from .geometry import quat_to_matrix
 from .overrides import parse_overrides
 from .policy.blending import Blender
 from .recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
@@ -152,9 +152,7 @@ class _Run:
     ) -> None:
         self.skill, self.scene, self.options, self.progress = skill, scene, options, progress
         self.ctl = ImpedanceController(build_pinocchio(skill.tool), skill.primitives[0].gains)
-        self.blender = Blender(
-            skill, self.ctl, scene.perceived_position, scene.task_quaternion, options.feedforward
-        )
+        self.blender = Blender(skill, self.ctl, scene.perceived_position, scene.task_quaternion)
         self.metric_name = skill.success.metric
         if self.metric_name not in scene.metrics():
             raise TskillError(
@@ -190,6 +188,7 @@ class _Run:
             writer = RecordingWriter(out / RECORDING_NAME, header, [*BASE_COLUMNS, *task_cols])
         inp = ControllerInput()
         inp.q_posture[:] = d.qpos[:7]
+        inp.feedforward = self.options.feedforward
         wrench = np.zeros(6)
         quat = np.zeros(4)
         rt = quat_to_matrix(scene.task_quaternion)
@@ -201,7 +200,8 @@ class _Run:
         mujoco.mju_mat2Quat(quat, d.site_xmat[scene.tip_site])
         blender.start(0.0, x, quat, d.qpos[:7])
         ctl.reset(d.qfrc_bias[:7].copy())  # the rate limit starts from holding the arm
-        forces_apply: list[float] = []
+        applies = [p.kind is PrimitiveKind.APPLY_FORCE for p in skill.primitives]
+        n_apply, sum_apply, sq_apply = 0, 0.0, 0.0  # P2's contact force statistics
         max_force = 0.0
         n_max = int(lim.timeout / DT)
         over = 0
@@ -223,8 +223,10 @@ class _Run:
                 max_force = max(max_force, force)
                 if not blender.step(t, x, quat, rot, inp.q, wrench, metric, inp):
                     break
-                if blender.primitive.kind.value == "apply_force":
-                    forces_apply.append(force)
+                if applies[blender.index]:
+                    n_apply += 1
+                    sum_apply += force
+                    sq_apply += force * force
                 local = rt.T @ (x - tp)
                 # the limit acts on the force held for OVER_LIMIT_STEPS ms, as a reflex acts on
                 # a filtered estimate: an impact's one-step spike is reported, not fatal
@@ -284,7 +286,9 @@ class _Run:
         sim_time = steps / RATE_HZ  # the steps simulated (and recorded)
         wall = time.perf_counter() - wall0
         blender.finish_phase(sim_time)
-        summary = self._summary(path, sim_time, wall, forces_apply, max_force)
+        mean = sum_apply / n_apply if n_apply else 0.0
+        std = math.sqrt(max(sq_apply / n_apply - mean * mean, 0.0)) if n_apply else 0.0
+        summary = self._summary(path, sim_time, wall, (mean, std), max_force)
         if out is not None:
             (out / "summary.json").write_text(
                 json.dumps(summary, indent=2) + "\n", encoding="utf-8"
@@ -335,7 +339,12 @@ class _Run:
         writer.commit()
 
     def _summary(
-        self, path: str | Path, sim_time: float, wall: float, forces: list[float], max_force: float
+        self,
+        path: str | Path,
+        sim_time: float,
+        wall: float,
+        apply_force: tuple[float, float],
+        max_force: float,
     ) -> dict[str, Any]:
         b, c, skill = self.blender, self.ctl.counters, self.skill
         metrics = self.scene.metrics()
@@ -358,7 +367,6 @@ class _Run:
                     "mu": ph.mu,
                 }
             )
-        f = np.array(forces) if forces else np.zeros(1)
         return {
             "skill": skill.name,
             "skill_file": str(path),
@@ -373,8 +381,8 @@ class _Run:
             "phases": phases,
             "attempts": {p.id: b.attempts[i] for i, p in enumerate(skill.primitives)},
             "contact_force_n": {
-                "mean_apply": round(float(f.mean()), 4),
-                "std_apply": round(float(f.std()), 4),
+                "mean_apply": round(apply_force[0], 4),
+                "std_apply": round(apply_force[1], 4),
                 "max": round(max_force, 4),
             },
             "contact_losses": len(b.contact_losses),

@@ -72,7 +72,8 @@ class LimitCounters:
 
 @dataclass(slots=True)
 class ControllerInput:
-    """What the controller reads each step (preallocated; the caller writes into it)."""
+    """What the controller reads each step. The caller writes into the arrays or, for x_d, R_d,
+    v_d and a_d, may point them at read-only rows of a table (the controller only reads)."""
 
     q: FloatArray = field(default_factory=lambda: np.zeros(7))  # [rad]
     dq: FloatArray = field(default_factory=lambda: np.zeros(7))  # [rad/s]

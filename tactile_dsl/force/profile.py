@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiled import FloatArray, ForceProfile
-from ..motion.trajectory import quat_to_matrix
+from ..geometry import quat_to_matrix
 
 __all__ = ["ForceFit", "PrimitiveForce", "fit_virtual_stiffness"]
 

@@ -206,20 +206,6 @@ class PrimitiveMotion:
         inp.v_d = self._vel[k]
         inp.a_d = self._acc[k]
 
-    def write(
-        self,
-        k: int,
-        position: FloatArray,
-        rotation: FloatArray,
-        velocity: FloatArray,
-        acceleration: FloatArray,
-    ) -> None:
-        """Copy row ``k`` into the given arrays (x_d, R_d, ẋ_d, ẍ_d): the controller's input."""
-        position[:] = self._pos[k]
-        rotation[:] = self._rot[k]
-        velocity[:] = self._vel[k]
-        acceleration[:] = self._acc[k]
-
     def tool_turn_at(self, k: int) -> float:
         """Rotation about the start tool axis commanded by row ``k`` [rad] (joint 7's share)."""
         return float(self._tool_turn[k])

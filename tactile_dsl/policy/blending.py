@@ -49,8 +49,8 @@ from ..compiled import (
     TimeoutCondition,
 )
 from ..control.impedance import ControllerInput, ImpedanceController
+from ..geometry import quat_to_matrix
 from ..motion.dmp import quat_conj, quat_log, quat_mul
-from ..motion.trajectory import quat_to_matrix
 from .primitive import PrimitivePolicy
 
 __all__ = ["Blender", "PhaseRecord"]
@@ -83,7 +83,6 @@ class Blender:
     controller: ImpedanceController
     task_position: FloatArray
     task_quaternion: FloatArray
-    feedforward: bool = True
     policies: list[PrimitivePolicy] = field(init=False)
     index: int = field(init=False, default=0)
     status: Literal["running", "success", "failed"] = field(init=False, default="running")
@@ -191,7 +190,6 @@ class Blender:
             inp.f_d *= w
             inp.f_d += (1.0 - w) * self._fd_from
         self._fd_last[:] = inp.f_d
-        inp.feedforward = self.feedforward
         inp.q_posture[6] = self._q7_start + pol.motion.tool_turn_at(k)
         return True
 

@@ -33,8 +33,8 @@ import numpy as np
 
 from ..compiled import FloatArray, ToolModel
 from ..errors import TskillError, did_you_mean
+from ..geometry import quat_to_matrix
 from ..motion.dmp import quat_exp, quat_mul
-from ..motion.trajectory import quat_to_matrix
 from ..robot.ik import solve_ik
 from ..robot.panda import (
     TIP_FRAME,
@@ -45,7 +45,7 @@ from ..robot.panda import (
 )
 from ..scene_catalog import SCENE_SETTINGS, SceneSetting, resolve_settings
 from .contact import ContactSensor
-from .table import READY_POSE
+from .table import READY_POSE, stiff_friction
 
 __all__ = ["SCENE_SETTINGS", "Scene", "SceneSetting", "build_scene"]
 
@@ -127,12 +127,6 @@ def _world_geom(body: Any, **kw: Any) -> Any:
     return g
 
 
-def _stiff_friction(joint: Any) -> None:
-    # below breakaway a frictionloss joint creeps with MuJoCo's default settings (SIM_NOTES)
-    joint.solref_friction = [0.002, 1.0]
-    joint.solimp_friction = [0.9999, 0.9999, 0.001, 0.5, 2.0]
-
-
 def build_scene(name: str, tool: ToolModel, settings: Mapping[str, float] | None = None) -> Scene:
     """Build scene ``name`` for ``tool`` with ``settings`` overriding the defaults."""
     if name not in SCENE_SETTINGS:
@@ -152,6 +146,7 @@ def _finish(
     start_local: FloatArray,
     start_rot_local: FloatArray,
     posture: FloatArray,
+    cls: type[Scene] = Scene,
 ) -> tuple[mujoco.MjModel, Scene]:
     model = spec.compile()
     data = mujoco.MjData(model)
@@ -161,7 +156,7 @@ def _finish(
     data.qpos[:7] = q
     mujoco.mj_forward(model, data)
     site = model.site(TIP_FRAME).id
-    scene = Scene(
+    scene = cls(
         name,
         s,
         model,
@@ -231,7 +226,7 @@ def _unscrew(tool: ToolModel, s: dict[str, float]) -> Scene:
     hinge = screw.add_joint(name="screw_turn", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
     hinge.frictionloss = s["breakaway_torque_nm"]
     hinge.armature = 1e-5
-    _stiff_friction(hinge)
+    stiff_friction(hinge)
     slide.armature = 1e-3
     screw.mass = 0.005
     screw.inertia = [2e-7, 2e-7, 2e-7]
@@ -311,7 +306,7 @@ def _lever(tool: ToolModel, s: dict[str, float]) -> Scene:
     hinge.frictionloss = s["hinge_friction_nm"]
     hinge.damping = [0.002, 0.0, 0.0]  # MuJoCo 4: a 3-vector, [d, 0, 0] for plain damping
     hinge.armature = 1e-5
-    _stiff_friction(hinge)
+    stiff_friction(hinge)
     _world_geom(
         lid,
         type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -332,9 +327,10 @@ def _lever(tool: ToolModel, s: dict[str, float]) -> Scene:
     )
     posture = READY_POSE.copy()
     model, scene = _finish(
-        "lever", spec, tool, s, task_p, task_q, start, quat_to_matrix(tilt), posture
+        "lever", spec, tool, s, task_p, task_q, start, quat_to_matrix(tilt), posture, _LeverScene
     )
-    lever = _LeverScene(**{f: getattr(scene, f) for f in Scene.__dataclass_fields__})
+    assert isinstance(scene, _LeverScene)
+    lever = scene
     lever.snap_torque = s["snap_torque_nm"]
     lever.snap_angle = math.radians(s["snap_angle_deg"])
     lever.lid_qpos = int(model.joint("lid_hinge").qposadr[0])
@@ -394,7 +390,7 @@ def _cut(tool: ToolModel, s: dict[str, float]) -> Scene:
     depth.frictionloss = s["material_threshold_n"]
     depth.damping = [s["material_damping_ns_m"], 0.0, 0.0]
     depth.armature = 0.05
-    _stiff_friction(depth)
+    stiff_friction(depth)
     block.mass = 0.2
     block.inertia = [1e-4, 1e-4, 1e-4]
     block.explicitinertial = True
@@ -419,8 +415,10 @@ def _cut(tool: ToolModel, s: dict[str, float]) -> Scene:
         np.array([0.0, 0.0, 0.03]),
         quat_to_matrix(blade_down),
         READY_POSE.copy(),
+        _CutScene,
     )
-    cut = _CutScene(**{f: getattr(scene, f) for f in Scene.__dataclass_fields__})
+    assert isinstance(scene, _CutScene)
+    cut = scene
     cut.drag_per_m = s["drag_n_per_mm"] * 1e3
     cut.depth_qpos = int(model.joint("cut_depth").qposadr[0])
     cut.tool_body = int(model.body("tool").id)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -11,10 +12,17 @@ from ..compiled import FloatArray, ToolModel
 from ..robot.panda import TIP_FRAME, WORLD_CONAFFINITY, WORLD_CONTYPE, mujoco_panda_spec
 from .contact import ContactSensor
 
-__all__ = ["READY_POSE", "TableScene", "table_scene"]
+__all__ = ["READY_POSE", "TableScene", "stiff_friction", "table_scene"]
 
 # Joint angles with the flange pointing straight down in front of the robot [rad].
 READY_POSE = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+
+
+def stiff_friction(joint: Any) -> None:
+    """Stiff friction rows for a joint with ``frictionloss``: with MuJoCo's defaults dry friction
+    creeps below its breakaway torque (SIM_NOTES: 0.1 rad/s at half the threshold)."""
+    joint.solref_friction = [0.002, 1.0]
+    joint.solimp_friction = [0.9999, 0.9999, 0.001, 0.5, 2.0]
 
 
 @dataclass
@@ -40,9 +48,7 @@ def table_scene(
     spec = mujoco_panda_spec(tool)
     for joint in spec.joints:
         joint.frictionloss = joint_friction
-        # stiff friction rows, or MuJoCo's dry friction creeps below breakaway (SIM_NOTES)
-        joint.solref_friction = [0.002, 1.0]
-        joint.solimp_friction = [0.9999, 0.9999, 0.001, 0.5, 2.0]
+        stiff_friction(joint)
     model = spec.compile()
     data = mujoco.MjData(model)
     data.qpos[:7] = q0
