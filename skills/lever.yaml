@@ -53,8 +53,9 @@ primitives:
       frame: task
     transitions:
       - {when: completed}
-      # the light lid, once the snap gives, is carried with a fraction of a newton
-      - {when: contact_lost, force_below: 0.1, min_duration: 0.05}
+      # the light lid, once the snap gives, is carried with a fraction of a newton; where the
+      # hinge's friction holds it still the hook can part from it for tens of ms: not a loss
+      - {when: contact_lost, force_below: 0.1, min_duration: 0.15}
 
   - id: open
     kind: apply_force
@@ -68,7 +69,7 @@ primitives:
     transitions:
       - {when: success}
       - {when: completed}
-      - {when: contact_lost, force_below: 0.1, min_duration: 0.05}
+      - {when: contact_lost, force_below: 0.1, min_duration: 0.15}
 
   - id: withdraw
     kind: break_contact

@@ -59,6 +59,8 @@ class BenchResult:
     control_step_p999_us: float
     closed_loop_step_us: float  # sensing + policy + control + mj_step, median over repeats [µs]
     closed_loop_to_mj_step_ratio: float
+    replayed_mj_step_us: float  # bare mj_step along the closed loop's trajectory (its controls
+    # replayed, the control-held step d.ctrl copy included) [µs]
     contact_force_n: float  # the pressing force at the frozen state [N], a sanity check
     repeats: int
     steps_per_repeat: int
@@ -94,25 +96,33 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
     inp.dq[:] = d.qvel[:7]
     scene.sensor.read(d, inp.f_ext)
     force = float(np.linalg.norm(inp.f_ext[:3]))
+    frozen_q, frozen_dq, frozen_f = inp.q.copy(), inp.dq.copy(), inp.f_ext.copy()
     kind = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.zeros(mujoco.mj_stateSize(m, kind))
     mujoco.mj_getState(m, d, state, kind)
+    memory = ctl.memory()
     t_freeze = settle_s
 
     mj_means: list[float] = []
     ctl_means: list[float] = []
     loop_means: list[float] = []
+    replay_means: list[float] = []
     samples = np.zeros(repeats * steps, dtype=np.int64)
+    controls = np.zeros((steps, m.nu))
     perf = time.perf_counter_ns
     was_enabled = gc.isenabled()
     gc.disable()
     try:
         for r in range(repeats):
+            # bare mj_step from the frozen state, its control held
             mujoco.mj_setState(m, d, state, kind)
             start = perf()
             for _ in range(steps):
                 mujoco.mj_step(m, d)
             mj_means.append((perf() - start) / steps / 1e3)
+            # control steps at the frozen state (policy look-up + control law)
+            inp.q[:], inp.dq[:], inp.f_ext[:] = frozen_q, frozen_dq, frozen_f
+            ctl.restore(memory)
             base = r * steps
             start = perf()
             for i in range(steps):
@@ -121,8 +131,10 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
                 ctl.step(inp)
                 samples[base + i] = perf() - t0
             ctl_means.append((perf() - start) / steps / 1e3)
-            # the closed loop: read the contact wrench, look the policy up, control, step
+            # the closed loop from the frozen state: read the contact wrench, look the policy
+            # up, control, step
             mujoco.mj_setState(m, d, state, kind)
+            ctl.restore(memory)
             start = perf()
             for i in range(steps):
                 inp.q[:] = d.qpos[:7]
@@ -132,12 +144,29 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
                 d.ctrl[:] = ctl.step(inp)
                 mujoco.mj_step(m, d)
             loop_means.append((perf() - start) / steps / 1e3)
+            # bare mj_step along that same trajectory: its controls recorded, then replayed
+            mujoco.mj_setState(m, d, state, kind)
+            ctl.restore(memory)
+            for i in range(steps):
+                inp.q[:] = d.qpos[:7]
+                inp.dq[:] = d.qvel[:7]
+                scene.sensor.read(d, inp.f_ext)
+                policy.command(t_freeze + i * 1e-3, ctl.state.R, True, inp)
+                controls[i] = ctl.step(inp)
+                mujoco.mj_step(m, d)
+            mujoco.mj_setState(m, d, state, kind)
+            start = perf()
+            for i in range(steps):
+                d.ctrl[:] = controls[i]
+                mujoco.mj_step(m, d)
+            replay_means.append((perf() - start) / steps / 1e3)
     finally:
         if was_enabled:
             gc.enable()
     mj = statistics.median(mj_means)
     cs = statistics.median(ctl_means)
     cl = statistics.median(loop_means)
+    rp = statistics.median(replay_means)
     us = samples / 1e3
     return BenchResult(
         mj_step_us=round(mj, 3),
@@ -147,6 +176,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
         control_step_p999_us=round(float(np.percentile(us, 99.9)), 3),
         closed_loop_step_us=round(cl, 3),
         closed_loop_to_mj_step_ratio=round(cl / mj, 3),
+        replayed_mj_step_us=round(rp, 3),
         contact_force_n=round(force, 3),
         repeats=repeats,
         steps_per_repeat=steps,

@@ -15,6 +15,9 @@ KEYS = {
     "control_to_mj_step_ratio",
     "control_step_p99_us",
     "control_step_p999_us",
+    "closed_loop_step_us",
+    "closed_loop_to_mj_step_ratio",
+    "replayed_mj_step_us",
 }
 
 
@@ -24,6 +27,8 @@ def test_bench_measures_a_panda_pressing_a_table() -> None:
     assert r.control_to_mj_step_ratio > 0.5  # a control step costs at least half an mj_step
     assert r.control_step_p999_us >= r.control_step_p99_us > 0
     assert 3.0 < r.contact_force_n < 8.0  # it really is pressing
+    # the closed loop includes an mj_step and a control step
+    assert r.closed_loop_step_us > max(r.replayed_mj_step_us, r.control_step_us)
 
 
 def test_bench_json_keys_are_stable() -> None:

@@ -41,12 +41,27 @@ from ..compiled import ControllerGains, FloatArray
 from ..panda_limits import CONTROL_PERIOD_S, MAX_TORQUE_RATE_NM_S, TAU_MAX_NM
 from ..robot.panda import PinocchioPanda
 
-__all__ = ["ControllerInput", "ControllerState", "ImpedanceController", "LimitCounters", "shaping"]
+__all__ = [
+    "ControllerInput",
+    "ControllerMemory",
+    "ControllerState",
+    "ImpedanceController",
+    "LimitCounters",
+    "shaping",
+]
 
 LAMBDA_DAMPING = 1e-3  # added to J M⁻¹ Jᵀ before inverting (damped inverse) [1/kg, 1/(kg m²)]
 LAMBDA_MAX_TRANSLATION = 30.0  # [kg]: above this apparent mass the inertial feed-forward fades
 LAMBDA_MAX_ROTATION = 3.0  # [kg m²]: the same for rotation
 DERIVATIVE_FILTER_S = 0.005  # time constant of the force derivative's low-pass filter [s]
+
+
+def _diagonal(block_row: FloatArray, column: int) -> FloatArray:
+    """A writable view of the diagonal of the 6×6 block of ``block_row`` (6, n) that starts at
+    ``column``."""
+    n = block_row.shape[1]
+    view: FloatArray = block_row.reshape(-1)[column :: n + 1][:6]
+    return view
 
 
 def shaping(d: float, delta: float) -> float:
@@ -68,6 +83,17 @@ class LimitCounters:
     torque_clipped_per_joint: FloatArray = field(default_factory=lambda: np.zeros(7))
     torque_rate_clipped_per_joint: FloatArray = field(default_factory=lambda: np.zeros(7))
     max_torque_ratio: float = 0.0  # max over steps and joints of |τ| / τ_max (after limits)
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerMemory:
+    """The controller's step-to-step memory (see :meth:`ImpedanceController.memory`)."""
+
+    integral: float  # force integral [N]
+    filtered: float | None  # low-pass filtered force along n [N]
+    tau_prev: FloatArray  # the last command [Nm]
+    have_prev: bool
+    J_prev: FloatArray | None  # the last step's Jacobian
 
 
 @dataclass(slots=True)
@@ -131,24 +157,35 @@ class ImpedanceController:
         self._filtered: float | None = None  # low-pass filtered force along n [N]
         self._alpha_d = dt / (dt + DERIVATIVE_FILTER_S)
         self.consecutive_nonfinite = 0
-        self._Jdqd = np.zeros(6)
+        self._Jdqd = np.zeros(6)  # J̇ q̇
         self._eye6 = np.eye(6)
         self._damp6 = LAMBDA_DAMPING * np.eye(6)
-        self._MinvJT = np.zeros((7, 6))
         self._lam_inv = np.zeros((6, 6))
         self._llt = eigenpy.LLT(np.eye(6))
         self._llt7 = eigenpy.LLT(np.eye(7))
-        self._derr = np.zeros(6)
-        self._D = np.zeros(6)
-        self._f = np.zeros(6)
+        # f = G s (see step): G = [Λ | diag K | diag D | diag c], s = [u; x̃; x̃̇; f_d]
+        self._G = np.zeros((6, 24))
+        self._G_lam = self._G[:, :6]
+        self._G_K = _diagonal(self._G, 6)
+        self._G_D = _diagonal(self._G, 12)
+        self._G_c = _diagonal(self._G, 18)
+        self._s = np.zeros(24)
+        self._u = self._s[:6]
+        self.state.error = self._s[6:12]  # x̃ [m, rad], the state's own view
+        self._err_p = self._s[6:9]
+        self._err_r = self._s[9:12]
+        self._derr = self._s[12:18]
+        self._s_fd = self._s[18:24]
+        self._f = np.zeros(6)  # the task-space wrench commanded [N, Nm]
         self._tmp6 = np.zeros(6)
-        self._tmp6b = np.zeros(6)
         self._tmp7 = np.zeros(7)
         self._J_prev: FloatArray | None = None  # the last step's J, for J̇ q̇
         self._inv_dt = 1.0 / dt
         self._R_err = np.zeros((3, 3))
         self._lam_cap = np.array([LAMBDA_MAX_TRANSLATION] * 3 + [LAMBDA_MAX_ROTATION] * 3)
-        self._tau = np.zeros(7)
+        self._inv_tau_max = 1.0 / self.tau_max
+        self._neg_tau_max = -self.tau_max
+        self._tau = self.state.tau  # computed and limited in place
         self._tau_ns = np.zeros(7)
         self._abs7 = np.zeros(7)
         self._diff7 = np.zeros(7)
@@ -160,7 +197,10 @@ class ImpedanceController:
         self._K = np.asarray(gains.stiffness, float).copy()
         self._D_fixed = None if gains.damping is None else np.asarray(gains.damping, float).copy()
         self._zeta = gains.damping_ratio
-        self._two_zeta = 2.0 * (gains.damping_ratio or 0.0)
+        self._damping_gain = 4.0 * (gains.damping_ratio or 0.0) ** 2 * self._K  # D² = 4ζ²KΛ
+        self._G_K[:] = self._K
+        if self._D_fixed is not None:
+            self._G_D[:] = self._D_fixed
         self._k_ns = gains.nullspace_stiffness
         self._d_ns = 2.0 * math.sqrt(gains.nullspace_stiffness)
 
@@ -173,6 +213,24 @@ class ImpedanceController:
             self._tau_prev[:] = tau
             self._have_prev = True
 
+    def memory(self) -> ControllerMemory:
+        """What the law carries from step to step (force integral and filter, the last command
+        and J), to be put back with :meth:`restore`, e.g. to replay from a saved state."""
+        return ControllerMemory(
+            self._integral,
+            self._filtered,
+            self._tau_prev.copy(),
+            self._have_prev,
+            None if self._J_prev is None else self._J_prev.copy(),
+        )
+
+    def restore(self, memory: ControllerMemory) -> None:
+        self._integral = memory.integral
+        self._filtered = memory.filtered
+        self._tau_prev[:] = memory.tau_prev
+        self._have_prev = memory.have_prev
+        self._J_prev = None if memory.J_prev is None else memory.J_prev.copy()
+
     def reset_force_integral(self) -> None:
         """At the start of a primitive: a new force phase, with its own integral and filter."""
         self._integral = 0.0
@@ -184,11 +242,13 @@ class ImpedanceController:
         """Compute and limit the joint torque command [Nm]. The returned array belongs to the
         controller and is overwritten by the next step.
 
-        Written for speed: one pinocchio pass (computeAllTerms: M, C q̇ + g, the joint
-        Jacobians), M⁻¹ Jᵀ and Λ through kept Eigen LLT factorisations, and numpy expressions
-        on preallocated buffers.
+        Written for speed (each numpy call costs ~0.4 µs, so calls are what is counted): the
+        pinocchio passes the law needs, M⁻¹ Jᵀ and Λ through kept Eigen LLT factorisations,
+        and the task-space wrench of eqs. (11) and (13)–(15) as one product f = G s of a gain
+        matrix G = [Λ | diag K | diag D | diag c] with s = [u; x̃; x̃̇; f_d], where
+        u = fade (ẍ_d − J̇ q̇) − J M⁻¹ τ_ns and c holds the force terms' scalar factors.
         """
-        q, dq, fe = inp.q, inp.dq, inp.f_ext
+        q, dq = inp.q, inp.dq
         model, data, fid = self.robot.model, self.robot.data, self.robot.tip_frame
         # the passes the law needs (computeAllTerms would add the CoM and energies)
         pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians
@@ -198,22 +258,23 @@ class ImpedanceController:
         J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)  # (6, 7), fresh
         oMf = data.oMf[fid]
         st = self.state
-        st.x[:] = oMf.translation
+        st.x[:] = oMf.translation  # views into pinocchio's data: copied
         st.R[:] = oMf.rotation
         np.dot(J, dq, out=st.twist)
         # J̇ q̇ by a backward difference of J over one step: (J − J_prev) q̇ = twist − J_prev q̇
+        jd = self._Jdqd
         if self._J_prev is None:
-            self._Jdqd[:] = 0.0
+            jd[:] = 0.0
         else:
-            np.dot(self._J_prev, dq, out=self._Jdqd)
-            np.subtract(st.twist, self._Jdqd, out=self._Jdqd)
-            self._Jdqd *= self._inv_dt
+            np.dot(self._J_prev, dq, out=jd)
+            np.subtract(st.twist, jd, out=jd)
+            jd *= self._inv_dt
         self._J_prev = J  # getFrameJacobian returns a new array each step: kept, not copied
 
         # M_C = Λ = (J M⁻¹ Jᵀ + εI)⁻¹, the damped inverse; M⁻¹ Jᵀ by a Cholesky solve
         self._llt7.compute(data.M)
-        self._MinvJT = self._llt7.solve(J.T)  # (7, 6)
-        np.dot(J, self._MinvJT, out=self._lam_inv)
+        minv_jt = self._llt7.solve(J.T)  # (7, 6)
+        np.dot(J, minv_jt, out=self._lam_inv)
         self._lam_inv += self._damp6
         self._llt.compute(self._lam_inv)
         lam = self._llt.solve(self._eye6)
@@ -228,53 +289,47 @@ class ImpedanceController:
             LAMBDA_MAX_ROTATION / max(ld[3], ld[4], ld[5]),
         )
         st.inertia_fade = fade
+        self._G_lam[:] = lam
 
-        # x̃ (eq. 12) and its rate, world axes
-        err = st.error
-        np.subtract(inp.x_d, st.x, out=err[:3])
+        # x̃ (eq. 12) and its rate, world axes, written into s
+        np.subtract(inp.x_d, st.x, out=self._err_p)
         np.dot(inp.R_d, st.R.T, out=self._R_err)
-        err[3:] = pin.log3(self._R_err)
-        derr = self._derr
-        np.subtract(inp.v_d, st.twist, out=derr)
-        # eq. (11): K x̃ + D x̃̇ + Λ (ẍ_d − J̇ q̇)
-        if self._D_fixed is not None:
-            damping = self._D_fixed
-        else:
-            np.minimum(lam_diag, self._lam_cap, out=self._D)
-            self._D *= self._K
-            np.sqrt(self._D, out=self._D)
-            self._D *= self._two_zeta
-            damping = self._D
+        self._err_r[:] = pin.log3(self._R_err)
+        np.subtract(inp.v_d, st.twist, out=self._derr)
+        # D_C = 2 ζ √(K Λ_ii), Λ_ii capped, straight into G's diagonal block
+        if self._D_fixed is None:
+            np.minimum(lam_diag, self._lam_cap, out=self._tmp6)
+            self._tmp6 *= self._damping_gain  # 4 ζ² K
+            np.sqrt(self._tmp6, out=self._G_D)
         # null-space posture torque τ_ns; its task-space part Λ J M⁻¹ τ_ns is removed through
-        # f, so that (I − Jᵀ J̄ᵀ) τ_ns = τ_ns − Jᵀ Λ J M⁻¹ τ_ns costs no extra Jᵀ product
+        # u, so that (I − Jᵀ J̄ᵀ) τ_ns = τ_ns − Jᵀ Λ J M⁻¹ τ_ns costs no extra Jᵀ product
         tau_ns = self._tau_ns
         np.subtract(inp.q_posture, q, out=tau_ns)
         tau_ns *= self._k_ns
         np.multiply(dq, self._d_ns, out=self._tmp7)
         tau_ns -= self._tmp7
-        np.dot(self._MinvJT.T, tau_ns, out=self._tmp6b)
-        f = self._f
-        np.subtract(inp.a_d, self._Jdqd, out=self._tmp6)
-        self._tmp6 *= fade
-        self._tmp6 -= self._tmp6b
-        np.dot(lam, self._tmp6, out=f)
-        np.multiply(self._K, err, out=self._tmp6)
-        f += self._tmp6
-        np.multiply(damping, derr, out=self._tmp6)
-        f += self._tmp6
+        u = self._u
+        np.subtract(inp.a_d, jd, out=u)
+        if fade < 1.0:
+            u *= fade
+        np.dot(minv_jt.T, tau_ns, out=self._tmp6)
+        u -= self._tmp6
 
-        # eqs. (13)–(16): force control along n = f_d / |f_d|, shaped by ρ_frc
+        # eqs. (13)–(16): force control along n = f_d / |f_d|, shaped by ρ_frc; what it adds
+        # to f is c ∘ f_d, c = (mag / |f_d| for the force, ρ for the feed-forward torque)
         fd = inp.f_d
-        fx, fy, fz = float(fd[0]), float(fd[1]), float(fd[2])
+        self._s_fd[:] = fd
+        fx, fy, fz, _, _, _ = fd.tolist()
         fmag = math.sqrt(fx * fx + fy * fy + fz * fz)
         g = self.gains
         if fmag > 1e-9:
             nx, ny, nz = fx / fmag, fy / fmag, fz / fmag
-            d = -(nx * float(err[0]) + ny * float(err[1]) + nz * float(err[2]))
-            rho = shaping(d, g.delta_frc)
-            measured = nx * float(fe[0]) + ny * float(fe[1]) + nz * float(fe[2])
+            e0, e1, e2 = self._err_p.tolist()
+            beyond = -(nx * e0 + ny * e1 + nz * e2)
+            rho = 1.0 if beyond <= 0.0 else shaping(beyond, g.delta_frc)
+            m0, m1, m2, _, _, _ = inp.f_ext.tolist()
+            measured = nx * m0 + ny * m1 + nz * m2
             if not math.isfinite(measured):  # a bad sensor sample must not reach the integral
-                self._J_prev = None
                 return self._hold()
             ferr = fmag - measured
             if rho > 0.5:  # frozen while fading out (anti-windup across a contact loss)
@@ -283,30 +338,26 @@ class ImpedanceController:
                 self._integral = lim if integral > lim else -lim if integral < -lim else integral
             # the derivative acts on the low-pass filtered measurement, not on the setpoint
             # (no kick when f_d switches on), from the first sample of this force phase
-            if self._filtered is None:
-                self._filtered = measured
-            prev = self._filtered
+            prev = measured if self._filtered is None else self._filtered
             self._filtered = prev + self._alpha_d * (measured - prev)
             dmeas = (self._filtered - prev) / self.dt
-            ff = fmag if inp.feedforward else 0.0
-            mag = rho * (ff + g.kp * ferr + self._integral - g.kd * dmeas)
-            f[0] += mag * nx
-            f[1] += mag * ny
-            f[2] += mag * nz
             if inp.feedforward:
-                f[3] += rho * fd[3]
-                f[4] += rho * fd[4]
-                f[5] += rho * fd[5]
+                mag = rho * (fmag + g.kp * ferr + self._integral - g.kd * dmeas)
+                self._G_c[:] = (mag / fmag,) * 3 + (rho,) * 3
+            else:
+                mag = rho * (g.kp * ferr + self._integral - g.kd * dmeas)
+                self._G_c[:] = (mag / fmag,) * 3 + (0.0,) * 3
             st.rho, st.force_error = rho, ferr
         else:
             self._integral = 0.0
             self._filtered = None
-            if inp.feedforward:
-                f[3:] += fd[3:]
+            self._G_c[:] = (0.0,) * 3 + ((1.0,) * 3 if inp.feedforward else (0.0,) * 3)
             st.rho, st.force_error = 1.0, 0.0
 
+        # eq. (11) with the force terms: f = Λ u + K x̃ + D x̃̇ + c ∘ f_d, one product
+        np.dot(self._G, self._s, out=self._f)
         tau = self._tau
-        np.dot(J.T, f, out=tau)
+        np.dot(J.T, self._f, out=tau)
         tau += tau_ns
         tau += data.nle  # C q̇ + g
         if not self.compensate_gravity:
@@ -323,37 +374,38 @@ class ImpedanceController:
         return out
 
     def _limit(self, tau: FloatArray) -> FloatArray:
+        """Rate- and then magnitude-limit ``tau`` (the state's own command buffer) in place."""
         c = self.counters
-        out = self.state.tau
-        step = self.max_torque_step
+        a = self._abs7
         if self._have_prev:
             diff = self._diff7
             np.subtract(tau, self._tau_prev, out=diff)
-            np.abs(diff, out=self._abs7)
-            largest = float(self._abs7[self._abs7.argmax()])  # argmax: 4x cheaper, keeps NaN
+            np.abs(diff, out=a)
+            largest = a.item(a.argmax())  # argmax: 4x cheaper than max, and keeps NaN
         else:
-            np.abs(tau, out=self._abs7)
-            largest = 0.0 if self._abs7[self._abs7.argmax()] < math.inf else math.nan
+            np.abs(tau, out=a)
+            largest = 0.0 if a.item(a.argmax()) < math.inf else math.nan
         if not largest < math.inf:  # NaN or inf anywhere (e.g. from q): never sent
             return self._hold()
         self.consecutive_nonfinite = 0
+        step = self.max_torque_step
         if largest > step:
             c.torque_rate_clipped_steps += 1
-            c.torque_rate_clipped_per_joint += self._abs7 > step
-            np.clip(diff, -step, step, out=diff)
+            c.torque_rate_clipped_per_joint += a > step
+            np.minimum(diff, step, out=diff)
+            np.maximum(diff, -step, out=diff)
             np.add(self._tau_prev, diff, out=tau)
-        np.abs(tau, out=self._abs7)
-        self._abs7 /= self.tau_max
-        ratio = float(self._abs7[self._abs7.argmax()])
+        np.abs(tau, out=a)
+        a *= self._inv_tau_max
+        ratio = a.item(a.argmax())
         if ratio > 1.0:
             c.torque_clipped_steps += 1
-            c.torque_clipped_per_joint += self._abs7 > 1.0
-            np.clip(tau, -self.tau_max, self.tau_max, out=out)
+            c.torque_clipped_per_joint += a > 1.0
+            np.minimum(tau, self.tau_max, out=tau)
+            np.maximum(tau, self._neg_tau_max, out=tau)
             ratio = 1.0
-        else:
-            out[:] = tau
         if ratio > c.max_torque_ratio:
             c.max_torque_ratio = ratio
-        self._tau_prev[:] = out
+        self._tau_prev[:] = tau
         self._have_prev = True
-        return out
+        return tau

@@ -34,13 +34,18 @@ class ContactSensor:
         mujoco.mj_rnePostConstraint(self.model, data)
         cfrc = data.cfrc_ext
         w = cfrc[self._bodies[0]] if len(self._bodies) == 1 else cfrc[self._bodies].sum(axis=0)
-        c = data.subtree_com[self._root]
-        p = data.site_xpos[self.site_id]
+        t0, t1, t2, f0, f1, f2 = w.tolist()
+        c0, c1, c2 = data.subtree_com[self._root].tolist()
+        p0, p1, p2 = data.site_xpos[self.site_id].tolist()
         # on the world: f = −f_ext; about the tip: τ_tip = τ_c − (p − c) × f_ext, negated
-        fx, fy, fz = -float(w[3]), -float(w[4]), -float(w[5])
-        rx, ry, rz = float(p[0] - c[0]), float(p[1] - c[1]), float(p[2] - c[2])
-        out[0], out[1], out[2] = fx, fy, fz
-        out[3] = -float(w[0]) - (ry * fz - rz * fy)
-        out[4] = -float(w[1]) - (rz * fx - rx * fz)
-        out[5] = -float(w[2]) - (rx * fy - ry * fx)
+        fx, fy, fz = -f0, -f1, -f2
+        rx, ry, rz = p0 - c0, p1 - c1, p2 - c2
+        out[:] = (
+            fx,
+            fy,
+            fz,
+            -t0 - (ry * fz - rz * fy),
+            -t1 - (rz * fx - rx * fz),
+            -t2 - (rx * fy - ry * fx),
+        )
         return out

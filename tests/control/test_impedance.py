@@ -326,3 +326,21 @@ def test_driving_into_the_elbow_singularity_does_not_flail(monkeypatch: pytest.M
     assert clipped < 300
     swing_raw, clipped_raw = _drive_out_of_reach(monkeypatch)
     assert max(swing_raw[0], swing_raw[2]) > 1.0 and clipped_raw > clipped  # the defect, shown
+
+
+def test_restored_memory_repeats_the_same_commands() -> None:
+    """memory()/restore() put back everything a step carries to the next: from the same inputs
+    the restored controller commands exactly what it did (force integral, filter, J history
+    and the rate limit's last command included)."""
+    ctl, inp = _at_rest(kp=0.5, ki=5.0, kd=0.01)
+    inp.f_d[2] = -5.0
+    inp.f_ext[2] = -3.0
+    inp.dq[:] = 0.05
+    for _ in range(20):
+        ctl.step(inp)
+    saved = ctl.memory()
+    first = [ctl.step(inp).copy() for _ in range(10)]
+    assert abs(ctl.memory().integral - saved.integral) > 1e-3  # the integral moved on
+    ctl.restore(saved)
+    again = [ctl.step(inp).copy() for _ in range(10)]
+    np.testing.assert_array_equal(np.array(first), np.array(again))
