@@ -5,11 +5,15 @@ The scene is the Panda holding a screwdriver, pressing a table with 5 N, while i
 the bit slowly about its axis (its policy running: DMP look-up, force profile,
 force/impedance law). The skill is defined here, so that the benchmark's scene stays the same
 when the shipped skills change.
-After it has settled in contact, the simulation state is frozen and, alternating in the same
-process, batches of bare ``mj_step`` (the state restored before each batch) and of control steps
-(policy look-up + control law, at that state) are timed. Medians over the repeats are reported;
-the control step's tail comes from timing each step on its own. Timings on a shared machine are
-noisy: compare ratios from one run, not absolute numbers between runs.
+After it has settled in contact, the simulation state and the controller's memory are frozen
+and, alternating in the same process, these are timed from that state: batches of bare
+``mj_step`` (the control held), of control steps (policy look-up + control law, at that state),
+of the closed loop (sensing, policy, control, ``mj_step``: the bit turning on), and of bare
+``mj_step`` along the closed loop's own trajectory (its controls recorded and replayed: the
+physics' own cost there, higher than at the frozen state as the bit slides). The ratios are
+against the frozen bare step. Medians over the repeats are reported; the control step's tail
+comes from timing each step on its own. Timings on a shared machine are noisy: compare ratios
+from one run, not absolute numbers between runs.
 """
 
 from __future__ import annotations
@@ -109,6 +113,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
     replay_means: list[float] = []
     samples = np.zeros(repeats * steps, dtype=np.int64)
     controls = np.zeros((steps, m.nu))
+    qpos, qvel, ctrl = d.qpos[:7], d.qvel[:7], d.ctrl  # views, made once
     perf = time.perf_counter_ns
     was_enabled = gc.isenabled()
     gc.disable()
@@ -137,27 +142,27 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
             ctl.restore(memory)
             start = perf()
             for i in range(steps):
-                inp.q[:] = d.qpos[:7]
-                inp.dq[:] = d.qvel[:7]
+                inp.q[:] = qpos
+                inp.dq[:] = qvel
                 scene.sensor.read(d, inp.f_ext)
                 policy.command(t_freeze + i * 1e-3, ctl.state.R, True, inp)
-                d.ctrl[:] = ctl.step(inp)
+                ctrl[:] = ctl.step(inp)
                 mujoco.mj_step(m, d)
             loop_means.append((perf() - start) / steps / 1e3)
             # bare mj_step along that same trajectory: its controls recorded, then replayed
             mujoco.mj_setState(m, d, state, kind)
             ctl.restore(memory)
             for i in range(steps):
-                inp.q[:] = d.qpos[:7]
-                inp.dq[:] = d.qvel[:7]
+                inp.q[:] = qpos
+                inp.dq[:] = qvel
                 scene.sensor.read(d, inp.f_ext)
                 policy.command(t_freeze + i * 1e-3, ctl.state.R, True, inp)
-                controls[i] = ctl.step(inp)
+                ctrl[:] = controls[i] = ctl.step(inp)
                 mujoco.mj_step(m, d)
             mujoco.mj_setState(m, d, state, kind)
             start = perf()
             for i in range(steps):
-                d.ctrl[:] = controls[i]
+                ctrl[:] = controls[i]
                 mujoco.mj_step(m, d)
             replay_means.append((perf() - start) / steps / 1e3)
     finally:

@@ -185,6 +185,13 @@ class ImpedanceController:
         self._lam_cap = np.array([LAMBDA_MAX_TRANSLATION] * 3 + [LAMBDA_MAX_ROTATION] * 3)
         self._inv_tau_max = 1.0 / self.tau_max
         self._neg_tau_max = -self.tau_max
+        # views into pinocchio's data, valid for its life (each pass writes them in place)
+        pdata = robot.data
+        self._M = pdata.M
+        self._nle = pdata.nle
+        tip = pdata.oMf[robot.tip_frame]
+        self._tip_x = tip.translation
+        self._tip_R = tip.rotation
         self._tau = self.state.tau  # computed and limited in place
         self._tau_ns = np.zeros(7)
         self._abs7 = np.zeros(7)
@@ -256,10 +263,9 @@ class ImpedanceController:
         pin.nonLinearEffects(model, data, q, dq)  # C q̇ + g
         pin.updateFramePlacement(model, data, fid)
         J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)  # (6, 7), fresh
-        oMf = data.oMf[fid]
         st = self.state
-        st.x[:] = oMf.translation  # views into pinocchio's data: copied
-        st.R[:] = oMf.rotation
+        st.x[:] = self._tip_x  # views into pinocchio's data: copied
+        st.R[:] = self._tip_R
         np.dot(J, dq, out=st.twist)
         # J̇ q̇ by a backward difference of J over one step: (J − J_prev) q̇ = twist − J_prev q̇
         jd = self._Jdqd
@@ -272,7 +278,7 @@ class ImpedanceController:
         self._J_prev = J  # getFrameJacobian returns a new array each step: kept, not copied
 
         # M_C = Λ = (J M⁻¹ Jᵀ + εI)⁻¹, the damped inverse; M⁻¹ Jᵀ by a Cholesky solve
-        self._llt7.compute(data.M)
+        self._llt7.compute(self._M)
         minv_jt = self._llt7.solve(J.T)  # (7, 6)
         np.dot(J, minv_jt, out=self._lam_inv)
         self._lam_inv += self._damp6
@@ -359,7 +365,7 @@ class ImpedanceController:
         tau = self._tau
         np.dot(J.T, self._f, out=tau)
         tau += tau_ns
-        tau += data.nle  # C q̇ + g
+        tau += self._nle  # C q̇ + g
         if not self.compensate_gravity:
             tau -= pin.computeGeneralizedGravity(model, data, q)
         return self._limit(tau)
