@@ -58,7 +58,7 @@ class RecordingWriter:
         self.path = path
         self.columns = tuple(columns)
         self.row = np.zeros(len(self.columns))
-        self._buf = np.zeros((flush_every, len(self.columns)))
+        self._buf = np.zeros((flush_every, len(self.columns)), dtype="<f8")  # the file's layout
         self._n = 0
         self.rows_written = 0
         head = {
@@ -80,7 +80,7 @@ class RecordingWriter:
     def flush(self) -> None:
         if self._file is None or self._n == 0:
             return
-        self._file.write(self._buf[: self._n].astype("<f8").tobytes())
+        self._file.write(self._buf[: self._n].data)  # the rows as they lie, no copy
         self._file.flush()
         self.rows_written += self._n
         self._n = 0

@@ -205,6 +205,14 @@ class _Run:
         max_force = 0.0
         n_max = int(lim.timeout / DT)
         over = 0
+        lo0, lo1, lo2 = (float(v) for v in lim.workspace_min)
+        hi0, hi1, hi2 = (float(v) for v in lim.workspace_max)
+        dx, local = np.zeros(3), np.zeros(3)
+        rows = (
+            None
+            if writer is None
+            else _RowBuffers(writer, rt, inp, ctl, wrench, tp, scene.task_quaternion)
+        )
         wall0 = time.perf_counter()
         k = steps = 0
         try:
@@ -227,7 +235,8 @@ class _Run:
                     n_apply += 1
                     sum_apply += force
                     sq_apply += force * force
-                local = rt.T @ (x - tp)
+                np.subtract(x, tp, out=dx)
+                np.dot(dx, rt, out=local)  # Rᵀ (x − p): the tip in the task frame
                 # the limit acts on the force held for OVER_LIMIT_STEPS ms, as a reflex acts on
                 # a filtered estimate: an impact's one-step spike is reported, not fatal
                 over = over + 1 if force > lim.max_contact_force else 0
@@ -239,7 +248,8 @@ class _Run:
                         f"{force:.1f} N",
                     )
                     break
-                if np.any(local < lim.workspace_min) or np.any(local > lim.workspace_max):
+                l0, l1, l2 = local.tolist()
+                if not (lo0 <= l0 <= hi0 and lo1 <= l1 <= hi1 and lo2 <= l2 <= hi2):
                     blender.fail(
                         t, f"the tool tip left limits.workspace at {np.round(local, 4).tolist()} m"
                     )
@@ -254,7 +264,7 @@ class _Run:
                     break
                 d.ctrl[:] = tau
                 if writer is not None:
-                    self._row(writer, t, local, quat, rt, wrench, inp, tau, metric_fns)
+                    self._row(writer, t, local, quat, inp, tau, metric_fns, rows)
                 mujoco.mj_step(m, d)
                 steps += 1
                 if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
@@ -304,36 +314,30 @@ class _Run:
         t: float,
         local: np.ndarray,
         quat: np.ndarray,
-        rt: np.ndarray,
-        wrench: np.ndarray,
         inp: ControllerInput,
         tau: np.ndarray,
         metric_fns: list[Any],
+        rows: _RowBuffers | None,
     ) -> None:
+        """One row of the recording, task-frame quantities, from preallocated buffers."""
+        assert rows is not None
         r = writer.row
         d = self.scene.data
         r[0] = t
         r[1:4] = local
-        qt = self.scene.task_quaternion
         # orientation in the task frame: q̄_t ∗ q
-        w0, x0, y0, z0 = qt[0], -qt[1], -qt[2], -qt[3]
-        w1, x1, y1, z1 = quat
-        r[4] = w0 * w1 - x0 * x1 - y0 * y1 - z0 * z1
-        r[5] = w0 * x1 + x0 * w1 + y0 * z1 - z0 * y1
-        r[6] = w0 * y1 - x0 * z1 + y0 * w1 + z0 * x1
-        r[7] = w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1
-        tw = self.ctl.state.twist
-        r[8:11] = rt.T @ tw[:3]
-        r[11:14] = rt.T @ tw[3:]
-        r[14:17] = rt.T @ wrench[:3]
-        r[17:20] = rt.T @ wrench[3:]
-        r[20:23] = rt.T @ inp.f_d[:3]
-        r[23:26] = rt.T @ inp.f_d[3:]
-        r[26:29] = rt.T @ (inp.x_d - self.scene.perceived_position)
+        w0, x0, y0, z0 = rows.task_conj
+        w1, x1, y1, z1 = quat.tolist()
+        r[4:8] = (
+            w0 * w1 - x0 * x1 - y0 * y1 - z0 * z1,
+            w0 * x1 + x0 * w1 + y0 * z1 - z0 * y1,
+            w0 * y1 - x0 * z1 + y0 * w1 + z0 * x1,
+            w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1,
+        )
+        # twist, wrench, f_d and x_d − p rotated into the task frame by one product
+        rows.stack()
         r[29:36] = tau
-        r[36] = self.blender.index
-        r[37] = self.blender.mu
-        r[38] = self.ctl.state.rho
+        r[36:39] = (self.blender.index, self.blender.mu, self.ctl.state.rho)
         for i, fn in enumerate(metric_fns):
             r[39 + i] = fn(d)
         writer.commit()
@@ -398,6 +402,42 @@ class _Run:
             "wall_time_s": round(wall, 3),
             "real_time_factor": round(sim_time / wall, 2) if wall > 0 else None,
         }
+
+
+class _RowBuffers:
+    """The recording row's seven world-frame 3-vectors (twist, measured wrench, desired wrench,
+    x_d − p) as rows of one (7, 3) buffer, rotated into the task frame by one product written
+    straight into the row: V Rₜ = (Rₜᵀ v)ᵀ for each row v."""
+
+    def __init__(
+        self,
+        writer: RecordingWriter,
+        rt: np.ndarray,
+        inp: ControllerInput,
+        ctl: ImpedanceController,
+        wrench: np.ndarray,
+        task_position: np.ndarray,
+        task_quaternion: np.ndarray,
+    ) -> None:
+        self.rt = rt
+        self.inp = inp
+        self.ctl = ctl
+        self.wrench = wrench
+        self.task_position = task_position
+        self.vectors = np.zeros((7, 3))
+        self._flat = self.vectors.reshape(-1)
+        self.out = writer.row[8:29].reshape(7, 3)  # a view: the product lands in the row
+        self._offset = self.vectors[6]
+        w, x, y, z = (float(c) for c in task_quaternion)
+        self.task_conj = (w, -x, -y, -z)  # q̄ₜ
+
+    def stack(self) -> None:
+        v = self._flat
+        v[0:6] = self.ctl.state.twist
+        v[6:12] = self.wrench
+        v[12:18] = self.inp.f_d
+        np.subtract(self.inp.x_d, self.task_position, out=self._offset)
+        np.dot(self.vectors, self.rt, out=self.out)
 
 
 def _open_viewer(model: mujoco.MjModel, data: mujoco.MjData) -> Any:
