@@ -113,7 +113,9 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
     replay_means: list[float] = []
     samples = np.zeros(repeats * steps, dtype=np.int64)
     controls = np.zeros((steps, m.nu))
-    qpos, qvel, ctrl = d.qpos[:7], d.qvel[:7], d.ctrl  # views, made once
+    ctrl = d.ctrl
+    # the closed loop reads the joint state straight from MuJoCo's arrays (views, no copies)
+    loop = ControllerInput(q=d.qpos[:7], dq=d.qvel[:7], q_posture=inp.q_posture)
     perf = time.perf_counter_ns
     was_enabled = gc.isenabled()
     gc.disable()
@@ -142,22 +144,18 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
             ctl.restore(memory)
             start = perf()
             for i in range(steps):
-                inp.q[:] = qpos
-                inp.dq[:] = qvel
-                scene.sensor.read(d, inp.f_ext)
-                policy.command(t_freeze + i * 1e-3, ctl.state.R, True, inp)
-                ctrl[:] = ctl.step(inp)
+                scene.sensor.read(d, loop.f_ext)
+                policy.command(t_freeze + i * 1e-3, ctl.state.R, True, loop)
+                ctrl[:] = ctl.step(loop)
                 mujoco.mj_step(m, d)
             loop_means.append((perf() - start) / steps / 1e3)
             # bare mj_step along that same trajectory: its controls recorded, then replayed
             mujoco.mj_setState(m, d, state, kind)
             ctl.restore(memory)
             for i in range(steps):
-                inp.q[:] = qpos
-                inp.dq[:] = qvel
-                scene.sensor.read(d, inp.f_ext)
-                policy.command(t_freeze + i * 1e-3, ctl.state.R, True, inp)
-                ctrl[:] = controls[i] = ctl.step(inp)
+                scene.sensor.read(d, loop.f_ext)
+                policy.command(t_freeze + i * 1e-3, ctl.state.R, True, loop)
+                ctrl[:] = controls[i] = ctl.step(loop)
                 mujoco.mj_step(m, d)
             mujoco.mj_setState(m, d, state, kind)
             start = perf()

@@ -186,7 +186,8 @@ class _Run:
                 "dt": DT,
             }
             writer = RecordingWriter(out / RECORDING_NAME, header, [*BASE_COLUMNS, *task_cols])
-        inp = ControllerInput()
+        # the joint state is read straight from MuJoCo's arrays (views: no copies per step)
+        inp = ControllerInput(q=d.qpos[:7], dq=d.qvel[:7])
         inp.q_posture[:] = d.qpos[:7]
         inp.feedforward = self.options.feedforward
         wrench = np.zeros(6)
@@ -219,8 +220,6 @@ class _Run:
             for k in range(n_max):
                 t = k / RATE_HZ  # k / 1000, not k * 1e-3: times read back as 31.298, not ...02
                 scene.before_step(t)
-                inp.q[:] = d.qpos[:7]
-                inp.dq[:] = d.qvel[:7]
                 scene.sensor.read(d, wrench)  # contacts and the scene's forces on the tool
                 x = d.site_xpos[scene.tip_site]
                 rot = d.site_xmat[scene.tip_site].reshape(3, 3)

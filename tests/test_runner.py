@@ -30,6 +30,9 @@ def _assert_limits_respected(s: dict[str, Any]) -> None:
     assert lim["max_torque_ratio"] <= 1.0
     assert lim["torque_clipped_steps"] == 0
     assert lim["nonfinite_steps"] == 0
+    # the rate limit acts at switches and impacts only: a command chattering at the loop's
+    # Nyquist rate (as damping axis by axis did with the tilted lever: 5921 steps) clips on
+    assert lim["torque_rate_clipped_steps"] <= 50
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,13 @@
   with the joint-space Coriolis term C q̇ compensated, the closed loop is, to first order,
   M_C x̃̈ + D_C x̃̇ + K_C x̃ = −f_ext. M_C = Λ = (J M⁻¹ Jᵀ)⁻¹, computed as a damped inverse so it
   stays finite at singularities, where the inertial feed-forward is also faded out. D_C from a
-  damping ratio ζ: D_i = 2 ζ √(K_i Λ_ii), axis by axis (Λ treated as diagonal).
+  damping ratio ζ as D_C = 2ζ K^¼ Λ^½ K^¼, Λ^½ from the eigen-decomposition of Λ⁻¹: symmetric
+  positive definite for any K, and critical damping (ζ = 1) along every principal direction of
+  Λ where K is isotropic (Albu-Schäffer et al.'s factorisation design gives the same there).
+  Damping axis by axis with Λ_ii, Λ treated as diagonal, over-damps a light direction that is
+  not a world axis, e.g. the turn about a tilted tool's axis (5e-3 kg m² against Λ_ii ≈ 0.6):
+  dt D Λ⁻¹ reached 2.7, past the 1 kHz loop's stability bound of 2, and the command chattered
+  at 500 Hz. Λ ≤ 1/ε (the damped inverse) bounds D near singularities.
 - eqs. (13)–(15), force: f_frc = f_d + k_p f̃ + k_i ∫ f̃ dt + k_d f̃̇, f̃ = f_d − f_ext, along the
   unit direction n of the desired force (the seed's task z axis), shaped by ρ_frc and applied
   as τ_frc = Jᵀ ρ_frc f_frc. The integral is clamped (anti-windup) and frozen while ρ_frc ≤ ½;
@@ -56,11 +62,9 @@ LAMBDA_MAX_ROTATION = 3.0  # [kg m²]: the same for rotation
 DERIVATIVE_FILTER_S = 0.005  # time constant of the force derivative's low-pass filter [s]
 
 
-def _diagonal(block_row: FloatArray, column: int) -> FloatArray:
-    """A writable view of the diagonal of the 6×6 block of ``block_row`` (6, n) that starts at
-    ``column``."""
-    n = block_row.shape[1]
-    view: FloatArray = block_row.reshape(-1)[column :: n + 1][:6]
+def _diagonal(block: FloatArray) -> FloatArray:
+    """A writable view of the diagonal of a C-contiguous 6×6 block (a slice of rows)."""
+    view: FloatArray = block.reshape(-1)[::7]
     return view
 
 
@@ -119,8 +123,10 @@ class ControllerInput:
 class ControllerState:
     """What the last step computed, for logging and transitions (written in place)."""
 
-    x: FloatArray = field(default_factory=lambda: np.zeros(3))  # tip position [m]
-    R: FloatArray = field(default_factory=lambda: np.eye(3))  # tip orientation
+    # tip position [m] and orientation: views of the controller's own pinocchio data, valid
+    # until its next step
+    x: FloatArray = field(default_factory=lambda: np.zeros(3))
+    R: FloatArray = field(default_factory=lambda: np.eye(3))
     twist: FloatArray = field(default_factory=lambda: np.zeros(6))  # tip twist [m/s, rad/s]
     error: FloatArray = field(default_factory=lambda: np.zeros(6))  # x̃ [m, rad]
     rho: float = 1.0  # ρ_frc
@@ -158,17 +164,18 @@ class ImpedanceController:
         self._alpha_d = dt / (dt + DERIVATIVE_FILTER_S)
         self.consecutive_nonfinite = 0
         self._Jdqd = np.zeros(6)  # J̇ q̇
-        self._eye6 = np.eye(6)
         self._damp6 = LAMBDA_DAMPING * np.eye(6)
         self._lam_inv = np.zeros((6, 6))
-        self._llt = eigenpy.LLT(np.eye(6))
+        self._eig = eigenpy.SelfAdjointEigenSolver(np.eye(6))
         self._llt7 = eigenpy.LLT(np.eye(7))
         # f = G s (see step): G = [Λ | diag K | diag D | diag c], s = [u; x̃; x̃̇; f_d]
-        self._G = np.zeros((6, 24))
-        self._G_lam = self._G[:, :6]
-        self._G_K = _diagonal(self._G, 6)
-        self._G_D = _diagonal(self._G, 12)
-        self._G_c = _diagonal(self._G, 18)
+        # kept as Gᵀ (24, 6), its symmetric 6×6 blocks contiguous, and f = sᵀ Gᵀ
+        self._Gt = np.zeros((24, 6))
+        self._G_lam = self._Gt[0:6]
+        self._G_K = _diagonal(self._Gt[6:12])
+        self._G_Dblock = self._Gt[12:18]
+        self._G_D = _diagonal(self._G_Dblock)
+        self._G_c = _diagonal(self._Gt[18:24])
         self._s = np.zeros(24)
         self._u = self._s[:6]
         self.state.error = self._s[6:12]  # x̃ [m, rad], the state's own view
@@ -182,7 +189,6 @@ class ImpedanceController:
         self._J_prev: FloatArray | None = None  # the last step's J, for J̇ q̇
         self._inv_dt = 1.0 / dt
         self._R_err = np.zeros((3, 3))
-        self._lam_cap = np.array([LAMBDA_MAX_TRANSLATION] * 3 + [LAMBDA_MAX_ROTATION] * 3)
         self._inv_tau_max = 1.0 / self.tau_max
         self._neg_tau_max = -self.tau_max
         # views into pinocchio's data, valid for its life (each pass writes them in place)
@@ -190,8 +196,8 @@ class ImpedanceController:
         self._M = pdata.M
         self._nle = pdata.nle
         tip = pdata.oMf[robot.tip_frame]
-        self._tip_x = tip.translation
-        self._tip_R = tip.rotation
+        self.state.x = tip.translation
+        self.state.R = tip.rotation
         self._tau = self.state.tau  # computed and limited in place
         self._tau_ns = np.zeros(7)
         self._abs7 = np.zeros(7)
@@ -204,9 +210,13 @@ class ImpedanceController:
         self._K = np.asarray(gains.stiffness, float).copy()
         self._D_fixed = None if gains.damping is None else np.asarray(gains.damping, float).copy()
         self._zeta = gains.damping_ratio
-        self._damping_gain = 4.0 * (gains.damping_ratio or 0.0) ** 2 * self._K  # D² = 4ζ²KΛ
+        k4 = np.sqrt(np.sqrt(self._K))
+        self._damping_scale = (
+            2.0 * (gains.damping_ratio or 0.0) * np.outer(k4, k4)
+        )  # 2ζ k_i^¼ k_j^¼
         self._G_K[:] = self._K
         if self._D_fixed is not None:
+            self._G_Dblock[:] = 0.0
             self._G_D[:] = self._D_fixed
         self._k_ns = gains.nullspace_stiffness
         self._d_ns = 2.0 * math.sqrt(gains.nullspace_stiffness)
@@ -250,10 +260,11 @@ class ImpedanceController:
         controller and is overwritten by the next step.
 
         Written for speed (each numpy call costs ~0.4 µs, so calls are what is counted): the
-        pinocchio passes the law needs, M⁻¹ Jᵀ and Λ through kept Eigen LLT factorisations,
-        and the task-space wrench of eqs. (11) and (13)–(15) as one product f = G s of a gain
-        matrix G = [Λ | diag K | diag D | diag c] with s = [u; x̃; x̃̇; f_d], where
-        u = fade (ẍ_d − J̇ q̇) − J M⁻¹ τ_ns and c holds the force terms' scalar factors.
+        pinocchio passes the law needs, M⁻¹ Jᵀ through a kept Eigen LLT factorisation, Λ^½ and
+        Λ through a kept eigen-decomposition, and the task-space wrench of eqs. (11) and
+        (13)–(15) as one product f = G s of a gain matrix G = [Λ | diag K | D | diag c] with
+        s = [u; x̃; x̃̇; f_d], where u = fade (ẍ_d − J̇ q̇) − J M⁻¹ τ_ns and c holds the force
+        terms' scalar factors.
         """
         q, dq = inp.q, inp.dq
         model, data, fid = self.robot.model, self.robot.data, self.robot.tip_frame
@@ -263,9 +274,7 @@ class ImpedanceController:
         pin.nonLinearEffects(model, data, q, dq)  # C q̇ + g
         pin.updateFramePlacement(model, data, fid)
         J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)  # (6, 7), fresh
-        st = self.state
-        st.x[:] = self._tip_x  # views into pinocchio's data: copied
-        st.R[:] = self._tip_R
+        st = self.state  # st.x and st.R are views of the tip's placement, updated by the passes
         np.dot(J, dq, out=st.twist)
         # J̇ q̇ by a backward difference of J over one step: (J − J_prev) q̇ = twist − J_prev q̇
         jd = self._Jdqd
@@ -282,10 +291,13 @@ class ImpedanceController:
         minv_jt = self._llt7.solve(J.T)  # (7, 6)
         np.dot(J, minv_jt, out=self._lam_inv)
         self._lam_inv += self._damp6
-        self._llt.compute(self._lam_inv)
-        lam = self._llt.solve(self._eye6)
-        lam_diag = lam.diagonal()
-        ld = lam_diag.tolist()
+        # Λ^½ = (Λ⁻¹)^-½ from the eigen-decomposition of Λ⁻¹ (the damping needs it), and
+        # Λ = Λ^½ Λ^½, written straight into G
+        eig = self._eig
+        eig.compute(self._lam_inv)
+        lam_sqrt = eig.operatorInverseSqrt()
+        np.dot(lam_sqrt, lam_sqrt, out=self._G_lam)
+        ld = self._G_lam.diagonal().tolist()
         # near a singularity Λ grows without bound along the lost direction; the feed-forward
         # Λ (ẍ_d − J̇ q̇) and the null-space coupling are faded out there, so that the
         # difference-estimated J̇ q̇ cannot dominate the command
@@ -295,18 +307,16 @@ class ImpedanceController:
             LAMBDA_MAX_ROTATION / max(ld[3], ld[4], ld[5]),
         )
         st.inertia_fade = fade
-        self._G_lam[:] = lam
 
         # x̃ (eq. 12) and its rate, world axes, written into s
         np.subtract(inp.x_d, st.x, out=self._err_p)
         np.dot(inp.R_d, st.R.T, out=self._R_err)
         self._err_r[:] = pin.log3(self._R_err)
         np.subtract(inp.v_d, st.twist, out=self._derr)
-        # D_C = 2 ζ √(K Λ_ii), Λ_ii capped, straight into G's diagonal block
+        # D_C = 2ζ K^¼ Λ^½ K^¼, straight into G: critical damping (ζ = 1) along every
+        # principal direction of Λ where K is isotropic, and positive definite whatever K is
         if self._D_fixed is None:
-            np.minimum(lam_diag, self._lam_cap, out=self._tmp6)
-            self._tmp6 *= self._damping_gain  # 4 ζ² K
-            np.sqrt(self._tmp6, out=self._G_D)
+            np.multiply(lam_sqrt, self._damping_scale, out=self._G_Dblock)
         # null-space posture torque τ_ns; its task-space part Λ J M⁻¹ τ_ns is removed through
         # u, so that (I − Jᵀ J̄ᵀ) τ_ns = τ_ns − Jᵀ Λ J M⁻¹ τ_ns costs no extra Jᵀ product
         tau_ns = self._tau_ns
@@ -361,7 +371,7 @@ class ImpedanceController:
             st.rho, st.force_error = 1.0, 0.0
 
         # eq. (11) with the force terms: f = Λ u + K x̃ + D x̃̇ + c ∘ f_d, one product
-        np.dot(self._G, self._s, out=self._f)
+        np.dot(self._s, self._Gt, out=self._f)
         tau = self._tau
         np.dot(J.T, self._f, out=tau)
         tau += tau_ns

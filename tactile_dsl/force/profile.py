@@ -37,6 +37,7 @@ class PrimitiveForce:
         self._omega = np.asarray(profile.stiffness, float)
         self._xzf = np.asarray(profile.zero_force_position, float)
         self._tmp = np.zeros(3)
+        self._local = np.zeros(3)
 
     @property
     def active(self) -> bool:
@@ -69,8 +70,8 @@ class PrimitiveForce:
             return
         # eq. (8) in task coordinates: Ω ∘ (x_zf − R_tᵀ (x_d − p_t)), then back to the world
         np.subtract(x_d, self._task_pos, out=self._tmp)
-        local = self._task_rot.T @ self._tmp
-        np.subtract(self._xzf, local, out=self._tmp)
+        np.dot(self._tmp, self._task_rot, out=self._local)  # R_tᵀ (x_d − p_t)
+        np.subtract(self._xzf, self._local, out=self._tmp)
         self._tmp *= self._omega
         np.dot(self._task_rot, self._tmp, out=out[:3])
         out[3:] = 0.0

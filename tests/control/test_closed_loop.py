@@ -85,7 +85,9 @@ def test_free_space_tracking_of_a_dmp() -> None:
     assert loop.ctl.counters.torque_clipped_steps == 0
 
 
-def _press(joint_friction: float, kp: float | None = None, ki: float | None = None) -> Loop:
+def _press(
+    joint_friction: float, kp: float | None = None, ki: float | None = None, seconds: float = 3.0
+) -> Loop:
     turn = SKILL.primitive("turn")
     gains = turn.gains
     if kp is not None:
@@ -115,7 +117,7 @@ def _press(joint_friction: float, kp: float | None = None, ki: float | None = No
     x1, q1 = _tip_pose(scene)
     press.activate(x1, q1, np.zeros(3), IDENTITY)
     loop.force_n.clear()
-    loop.run(press, 3.0, in_contact=True)
+    loop.run(press, seconds, in_contact=True)
     return loop
 
 
@@ -135,16 +137,18 @@ def test_pressing_a_table_settles_at_5n(record_property: pytest.RecordProperty) 
 
 
 def test_force_pid_holds_5n_against_joint_friction() -> None:
-    # after 2 s of pressing, over the last second: the integral has worked through the
-    # friction's stick-slip
-    with_pid = np.array(_press(joint_friction=0.3).force_n)[-1000:]
-    # stick-slip leaves single-step spikes: the force is held when 99% of the samples and the
-    # mean lie within ±0.3 N
+    # 0.3 Nm of dry friction in every joint: the force sticks and slips between plateaus a few
+    # tenths of a newton apart for hundreds of ms, and the integral works the mean back to f_d.
+    # Over the last 4 s of a 6 s press the mean is held within ±0.1 N and 99% of the samples
+    # within ±0.5 N; the feed-forward alone misses the mean by more than 0.3 N.
+    with_pid = np.array(_press(joint_friction=0.3, seconds=6.0).force_n)[-4000:]
     assert abs(with_pid.mean() - 5.0) < 0.1, f"mean {with_pid.mean():.3f} N"
-    assert np.percentile(np.abs(with_pid - 5.0), 99) < 0.3, (
+    assert np.percentile(np.abs(with_pid - 5.0), 99) < 0.5, (
         f"{with_pid.min():.3f}..{with_pid.max():.3f} N"
     )
-    feedforward_only = np.array(_press(joint_friction=0.3, kp=0.0, ki=0.0).force_n)[-1000:]
+    feedforward_only = np.array(_press(joint_friction=0.3, kp=0.0, ki=0.0, seconds=6.0).force_n)[
+        -4000:
+    ]
     assert np.abs(feedforward_only.mean() - 5.0) > 0.3, (
         f"feed-forward alone held {feedforward_only.mean():.3f} N: the friction is not felt"
     )

@@ -344,3 +344,24 @@ def test_restored_memory_repeats_the_same_commands() -> None:
     ctl.restore(saved)
     again = [ctl.step(inp).copy() for _ in range(10)]
     np.testing.assert_array_equal(np.array(first), np.array(again))
+
+
+def test_damping_is_critical_along_every_principal_direction_of_lambda() -> None:
+    """With isotropic K (k I), D Λ⁻¹ has eigenvalues 2ζ√(k/λ_i): every principal direction of Λ
+    critically damped, the light turn of a tilted tool included, and dt·D Λ⁻¹ well inside the
+    1 kHz loop's stability bound of 2 (damping axis by axis with Λ_ii reached 2.7 here)."""
+    k = 400.0
+    ctl, inp = _at_rest(stiffness=(k,) * 6, damping_ratio=1.0)
+    tilted = READY_POSE + np.array([0.0, 0.0, 0.0, 0.0, 0.0, -0.785, 0.0])  # tool 45° off vertical
+    inp.q[:] = inp.q_posture[:] = tilted
+    inp.x_d[:], inp.R_d[:] = _fk(tilted)
+    ctl.step(inp)
+    lam = ctl._G_lam.copy()
+    damping = ctl._G_Dblock.copy()
+    np.testing.assert_allclose(damping, damping.T, atol=1e-9)
+    lam_eig = np.linalg.eigvalsh(lam)
+    rates = np.sort(np.linalg.eigvals(damping @ np.linalg.inv(lam)).real)
+    np.testing.assert_allclose(rates, np.sort(2.0 * np.sqrt(k / lam_eig)), rtol=1e-6)
+    assert lam_eig.min() < 0.02  # the light direction is there, and not along a world axis
+    assert np.all(np.abs(np.diag(lam)) > 5 * lam_eig.min())
+    assert rates.max() * 1e-3 < 1.0
