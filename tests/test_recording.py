@@ -75,6 +75,6 @@ def test_a_run_killed_halfway_leaves_a_recording_that_export_reads(tmp_path: Pat
     result = CliRunner().invoke(app, ["export", str(out), "--csv", str(csv)])
     assert result.exit_code == 0, result.output
     lines = csv.read_text().splitlines()
-    assert lines[0] == ",".join([*CSV_COLUMNS, "screw_turns"])
+    assert lines[0] == ",".join([*CSV_COLUMNS, "screw_turns", "screw_out"])
     assert len(lines) == len(rec.data) + 1
     assert lines[1].split(",")[17] == "engage"  # the primitive by name

@@ -44,12 +44,33 @@ def test_unscrew_takes_the_screw_out_over_repeated_strokes(unscrew_run: RunResul
     s = unscrew_run.summary
     assert s["success"], s["reason"]
     assert s["outcome"]["screw_turns"] >= 3.0
+    assert s["outcome"]["screw_out"] == 1.0  # the thread (3 turns at the default) ran out
     turns = [p for p in s["phases"] if p["id"] == "turn"]
     assert len(turns) >= 3  # joint 7's ±2.9 rad: several strokes
     assert 4.0 <= s["contact_force_n"]["mean_apply"] <= 6.0  # the seed's ≈ 5 N, ±1 N
     assert s["contact_losses"] == 0
     _assert_limits_respected(s)
     assert s["real_time_factor"] > 1.0
+
+
+def test_the_thread_runs_out_after_turns_required(tmp_path: Path) -> None:
+    """With a 2-turn thread the screw comes loose after 2 turns: it stops rising with the
+    turn (the bit meets its head at 2 × 0.5 mm from then on) and the turns stop counting, so the
+    skill, which asks for 3, fails and says why."""
+    r = _run(tmp_path, "unscrew.yaml", "scene.turns_required=2")
+    s = r.summary
+    assert s["outcome"]["screw_out"] == 1.0
+    assert s["outcome"]["screw_turns"] == 2.0
+    assert not s["success"] and "screw_turns reached only 2" in s["reason"]
+    assert r.out_dir is not None
+    rec = read_recording(r.out_dir)
+    out = rec.column("task.screw_out") > 0.5
+    force = -rec.column("fz")
+    pressing = out & (force > 3.0)  # the bit on the loose head, after the thread ran out
+    assert pressing.sum() > 1000
+    head = rec.column("z")[pressing]  # tip height in the task frame [m]
+    assert abs(float(np.median(head)) - 2 * 0.5e-3) < 0.3e-3, np.median(head)
+    assert float(head.max() - head.min()) < 0.5e-3  # it no longer rises (3 turns: +0.5 mm)
 
 
 def test_run_record_has_every_control_step(unscrew_run: RunResult) -> None:

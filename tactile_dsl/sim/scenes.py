@@ -79,7 +79,8 @@ class Scene:
             self.perceived_position = self.task_position.copy()
 
     def metrics(self) -> dict[str, float]:
-        """The task state, in SI: screw_turns [turns], lid_angle [rad], cut_depth [m]."""
+        """The task state, in SI: screw_turns [turns] and screw_out (1 once the thread has run
+        out, else 0), lid_angle [rad], cut_depth [m]."""
         return {name: float(fn(self.data)) for name, fn in self._metric_fns.items()}
 
     def schedule_disturbance(
@@ -198,6 +199,38 @@ def _workpiece(spec: mujoco.MjSpec, task_p: FloatArray, task_q: FloatArray) -> A
     return wp
 
 
+class _UnscrewScene(Scene):
+    turns_required: float = 0.0
+    out: bool = False  # the thread has run out: the screw is loose
+    turn_qpos: int = 0
+    turn_dof: int = 0
+    rise_joint: int = 0
+    rise_qpos: int = 0
+    thread_eq: int = 0
+
+    def _apply(self, t: float) -> None:
+        # the thread runs out after turns_required turns: the screw comes loose, no longer
+        # rising with the turn, held only by its head's friction on the plate (a tenth of the
+        # breakaway torque); it can be lifted out, not pushed back in
+        d, m = self.data, self.model
+        if self.out or d.qpos[self.turn_qpos] < 2.0 * math.pi * self.turns_required:
+            return
+        self.out = True
+        d.eq_active[self.thread_eq] = 0
+        m.dof_frictionloss[self.turn_dof] *= 0.1
+        # the stop 1 µm above the screw's height, so that it acts from this very step (a
+        # limit exactly at the height engages a step late, after the pressed screw dropped)
+        height = float(d.qpos[self.rise_qpos]) + 1e-6
+        m.jnt_range[self.rise_joint] = [height, height + 0.03]
+
+    def screw_turns(self, d: mujoco.MjData) -> float:
+        """Turns made in the thread [turns]: once it has run out, turning the loose screw further
+        (or dragging it back) unscrews nothing, and the count stays at turns_required."""
+        if self.out:
+            return self.turns_required
+        return float(d.qpos[self.turn_qpos]) / (2.0 * math.pi)
+
+
 def _unscrew(tool: ToolModel, s: dict[str, float]) -> Scene:
     spec = mujoco_panda_spec(
         tool,
@@ -223,6 +256,9 @@ def _unscrew(tool: ToolModel, s: dict[str, float]) -> Scene:
     screw = wp.add_body(name="screw")
     slide = screw.add_joint(name="screw_rise", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
     slide.range = [-0.0005, pitch * s["turns_required"] + 0.002]
+    # a hard stop (the default limit is soft: the bit's press sank a loose screw 1.5 mm)
+    slide.solref_limit = [0.002, 1.0]
+    slide.solimp_limit = [0.9999, 0.9999, 0.001, 0.5, 2.0]
     hinge = screw.add_joint(name="screw_turn", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
     hinge.frictionloss = s["breakaway_torque_nm"]
     hinge.armature = 1e-5
@@ -247,7 +283,9 @@ def _unscrew(tool: ToolModel, s: dict[str, float]) -> Scene:
     tip = spec.geom("tool_tip_geom")
     tip.solref = [0.004, 1.0]
     tip.solimp = [0.99, 0.999, 0.0005, 0.5, 2.0]
-    eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1="screw_turn", name2="screw_rise")
+    eq = spec.add_equality(
+        type=mujoco.mjtEq.mjEQ_JOINT, name="thread", name1="screw_turn", name2="screw_rise"
+    )
     eq.data[:5] = [0.0, 2.0 * math.pi / pitch, 0.0, 0.0, 0.0]
     # the bit starts turned 1.2 rad clockwise about the screw axis, so that joint 7 (±2.9 rad)
     # has room for a counter-clockwise stroke of 2.6 rad
@@ -262,9 +300,17 @@ def _unscrew(tool: ToolModel, s: dict[str, float]) -> Scene:
         np.array([0.0, 0.0, 0.04]),
         start_rot,
         READY_POSE.copy(),
+        _UnscrewScene,
     )
-    jid = model.joint("screw_turn").qposadr[0]
-    scene._metric_fns["screw_turns"] = lambda d: d.qpos[jid] / (2.0 * math.pi)
+    assert isinstance(scene, _UnscrewScene)
+    turn = model.joint("screw_turn")
+    scene.turns_required = s["turns_required"]
+    scene.turn_qpos, scene.turn_dof = int(turn.qposadr[0]), int(turn.dofadr[0])
+    scene.rise_joint = int(model.joint("screw_rise").id)
+    scene.rise_qpos = int(model.joint("screw_rise").qposadr[0])
+    scene.thread_eq = int(model.equality("thread").id)
+    scene._metric_fns["screw_turns"] = scene.screw_turns
+    scene._metric_fns["screw_out"] = lambda d: 1.0 if scene.out else 0.0
     return scene
 
 
