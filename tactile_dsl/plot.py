@@ -57,17 +57,29 @@ def plot_run(run: str | Path, out: Path) -> Path:
         kind = kinds[prim[a]] if prim[a] < len(kinds) else ""
         for ax in axes:
             ax.axvspan(t[a], t[min(b, len(t) - 1)], color=_COLOURS.get(kind, "#eeeeee"), lw=0)
-        if t[min(b, len(t) - 1)] - t[a] > 0.04 * (t[-1] - t[0]):
+        width = (t[min(b, len(t) - 1)] - t[a]) / (t[-1] - t[0])
+        if width > 0.012:  # the name where it fits, the P-number where only that does
             name = ids[prim[a]] if prim[a] < len(ids) else str(prim[a])
+            symbol = _SYMBOL.get(kind, "")
             axes[0].text(
                 0.5 * (t[a] + t[min(b, len(t) - 1)]),
                 1.02,
-                f"{_SYMBOL.get(kind, '')}\n{name}",
+                f"{symbol}\n{name}" if width > 0.04 else symbol,
                 transform=axes[0].get_xaxis_transform(),
                 ha="center",
                 va="bottom",
                 fontsize=6,
             )
+    # the shading's key, for spans too narrow to label
+    from matplotlib.patches import Patch
+
+    key = [
+        Patch(color=_COLOURS[k], label=f"{_SYMBOL[k]} {k.replace('_', ' ')}")
+        for k in _COLOURS
+        if k in kinds
+    ]
+    if key:
+        fig.legend(handles=key, loc="lower center", ncol=len(key), fontsize=7, frameon=False)
     # contact losses: the steps where μ drops to 0
     mu = rec.column("mu")
     for i in np.flatnonzero((mu[1:] < 0.5) & (mu[:-1] > 0.5)) + 1:
@@ -79,7 +91,7 @@ def plot_run(run: str | Path, out: Path) -> Path:
         fontsize=10,
         y=0.995,
     )
-    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    fig.tight_layout(rect=(0, 0.03, 1, 0.97))
     fig.savefig(out, format=fmt, dpi=110)
     plt.close(fig)
     return out
