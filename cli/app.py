@@ -10,6 +10,7 @@ from __future__ import annotations
 import enum
 import functools
 import json
+import math
 import sys
 import traceback
 from collections.abc import Callable
@@ -426,6 +427,148 @@ def plot(
     target = output or resolve_recording_path(run_dir).parent / f"plot.{format_.value}"
     plot_run(run_dir, target)
     typer.echo(f"wrote {target}", err=True)
+
+
+@app.command()
+@guarded
+def record(
+    scene: Annotated[str, typer.Option("--scene", help="Scene: unscrew, lever or cut.")],
+    operator: Annotated[
+        str,
+        typer.Option(
+            "--operator",
+            metavar="FILE",
+            help="Scripted operator file (demos/*.operator.yaml), or 'keyboard:FILE' for the "
+            "keyboard in MuJoCo's viewer (needs a display) with FILE's tool, gains and scene.",
+        ),
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Directory for the recording.")],
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", metavar="scene.NAME=VALUE", help="Override a scene setting."),
+    ] = None,
+    json_: Annotated[
+        bool, typer.Option("--json", help="Print the summary as JSON on stdout.")
+    ] = False,
+) -> None:
+    """Record a teleoperated demonstration: the operator steers the impedance-controlled Panda
+    with velocity commands (the seed's haptic joystick); the motion and the contact wrench are
+    recorded as `tskill run` records them."""
+    from rich.table import Table
+
+    from tactile_dsl.runner import _split_overrides
+    from tactile_dsl.teach.record import record as record_session
+
+    params, settings = _split_overrides(set_ or [])
+    if params:
+        raise TskillError("tskill record takes only scene.NAME=VALUE settings")
+    keyboard = operator.startswith("keyboard:")
+    path = operator.removeprefix("keyboard:")
+    result = record_session(path, out, scene_name=scene, settings=settings, keyboard=keyboard)
+    s = result.summary
+    if json_:
+        typer.echo(json.dumps(s, indent=2))
+    else:
+        console = _console()
+        table = Table(title=f"demonstration in the {s['scene']} scene", show_header=False)
+        for key, value in s["outcome"].items():
+            table.add_row(key, f"{value:g}")
+        force = s["contact_force_n"]
+        table.add_row("contact force", f"{force['mean_in_contact']:.2f} N (max {force['max']:.1f})")
+        table.add_row("duration", f"{s['sim_time_s']:.3f} s (x{s['real_time_factor']} real time)")
+        table.add_row("recording", str(out))
+        console.print(table)
+
+
+@app.command()
+@guarded
+def teach(
+    recording: Annotated[
+        Path,
+        typer.Argument(
+            help="A directory written by `tskill run`/`tskill record`, a recording file, an "
+            "exported CSV, or a ROS 2 bag directory (sqlite3 or MCAP).",
+            show_default=False,
+        ),
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Skill file to write.")],
+    template: Annotated[
+        Path | None,
+        typer.Option(
+            "--template",
+            help="Skill whose tool, gains, transitions, repeat, limits and success to keep.",
+        ),
+    ] = None,
+    name: Annotated[
+        str | None, typer.Option("--name", help="Skill name (default: file stem).")
+    ] = None,
+    episode: Annotated[
+        int, typer.Option("--episode", min=1, help="Which contact episode to teach from.")
+    ] = 1,
+    pose_topic: Annotated[
+        str | None,
+        typer.Option(
+            "--pose-topic",
+            help="ROS 2 bag: geometry_msgs/msg/PoseStamped topic [default: /tskill/tool_pose].",
+        ),
+    ] = None,
+    wrench_topic: Annotated[
+        str | None,
+        typer.Option(
+            "--wrench-topic",
+            help="ROS 2 bag: geometry_msgs/msg/WrenchStamped topic [default: /tskill/tool_wrench].",
+        ),
+    ] = None,
+    report: Annotated[
+        Path | None, typer.Option("--report", help="Write the fit's report into this directory.")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite OUTPUT.")] = False,
+) -> None:
+    """Teach a skill from a demonstration: segment it by contact into P1–P3, fit each
+    primitive's DMP and P2's force model, and write a skill file that `tskill validate`
+    accepts and `tskill run` executes."""
+    import re
+
+    from tactile_dsl.compiler import check_document
+    from tactile_dsl.source import parse_source_text
+    from tactile_dsl.teach.report import write_report
+    from tactile_dsl.teach.teach import teach as teach_skill
+
+    if output.exists() and not force:
+        raise TskillError(f"{output}: exists; give --force to overwrite it")
+    skill_name = name or re.sub(r"[^A-Za-z0-9_]", "_", output.stem.split(".")[0]) or "taught"
+    if not re.match(r"[A-Za-z_]", skill_name):
+        skill_name = f"taught_{skill_name}"
+    result = teach_skill(
+        recording,
+        name=skill_name,
+        template=template,
+        episode=episode - 1,
+        pose_topic=pose_topic,
+        wrench_topic=wrench_topic,
+    )
+    check = check_document(parse_source_text(result.text, str(output)))
+    if not check.ok:  # ours, not the user's: the taught file must compile
+        raise RuntimeError(
+            "the taught skill does not compile:\n" + "\n".join(p.format() for p in check.problems)
+        )
+    try:
+        output.parent.mkdir(parents=True, exist_ok=True)
+        output.write_text(result.text, encoding="utf-8")
+    except OSError as exc:
+        raise TskillError(f"{output}: cannot write: {exc.strerror or exc}") from None
+    if report is not None:
+        write_report(result, report)
+    for f in result.primitives:
+        typer.echo(
+            f"{f.id:>10} {f.kind:<18} {f.start_s:8.3f}–{f.end_s:8.3f} s  RMSE "
+            f"{f.rmse_position_m * 1e3:.3f} mm, {math.degrees(f.rmse_orientation_rad):.3f}°"
+            + (f", {f.rmse_force_n:.2f} N" if f.force is not None else ""),
+            err=True,
+        )
+    typer.echo(
+        f"wrote {output} ({len(result.segmentation.episodes)} contact episode(s) found)", err=True
+    )
 
 
 def main() -> None:

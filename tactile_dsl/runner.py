@@ -196,7 +196,6 @@ class _Run:
         tp = scene.perceived_position
         lim = skill.limits
         metric_fn = scene._metric_fns[self.metric_name]
-        metric_fns = list(scene._metric_fns.values())
         x = d.site_xpos[scene.tip_site].copy()
         mujoco.mju_mat2Quat(quat, d.site_xmat[scene.tip_site])
         blender.start(0.0, x, quat, d.qpos[:7])
@@ -209,11 +208,7 @@ class _Run:
         lo0, lo1, lo2 = (float(v) for v in lim.workspace_min)
         hi0, hi1, hi2 = (float(v) for v in lim.workspace_max)
         dx, local = np.zeros(3), np.zeros(3)
-        rows = (
-            None
-            if writer is None
-            else _RowBuffers(writer, rt, inp, ctl, wrench, tp, scene.task_quaternion)
-        )
+        rows = None if writer is None else RowWriter(writer, scene, ctl, inp, wrench)
         wall0 = time.perf_counter()
         k = steps = 0
         try:
@@ -262,8 +257,8 @@ class _Run:
                     )
                     break
                 d.ctrl[:] = tau
-                if writer is not None:
-                    self._row(writer, t, local, quat, inp, tau, metric_fns, rows)
+                if rows is not None:
+                    rows.write(t, local, quat, tau, blender.index, blender.mu, ctl.state.rho)
                 mujoco.mj_step(m, d)
                 steps += 1
                 if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
@@ -306,40 +301,6 @@ class _Run:
 
             plot_run(out, out / f"plot.{self.options.plot_format}")
         return RunResult(summary, out)
-
-    def _row(
-        self,
-        writer: RecordingWriter,
-        t: float,
-        local: np.ndarray,
-        quat: np.ndarray,
-        inp: ControllerInput,
-        tau: np.ndarray,
-        metric_fns: list[Any],
-        rows: _RowBuffers | None,
-    ) -> None:
-        """One row of the recording, task-frame quantities, from preallocated buffers."""
-        assert rows is not None
-        r = writer.row
-        d = self.scene.data
-        r[0] = t
-        r[1:4] = local
-        # orientation in the task frame: q̄_t ∗ q
-        w0, x0, y0, z0 = rows.task_conj
-        w1, x1, y1, z1 = quat.tolist()
-        r[4:8] = (
-            w0 * w1 - x0 * x1 - y0 * y1 - z0 * z1,
-            w0 * x1 + x0 * w1 + y0 * z1 - z0 * y1,
-            w0 * y1 - x0 * z1 + y0 * w1 + z0 * x1,
-            w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1,
-        )
-        # twist, wrench, f_d and x_d − p rotated into the task frame by one product
-        rows.stack()
-        r[29:36] = tau
-        r[36:39] = (self.blender.index, self.blender.mu, self.ctl.state.rho)
-        for i, fn in enumerate(metric_fns):
-            r[39 + i] = fn(d)
-        writer.commit()
 
     def _summary(
         self,
@@ -403,40 +364,71 @@ class _Run:
         }
 
 
-class _RowBuffers:
-    """The recording row's seven world-frame 3-vectors (twist, measured wrench, desired wrench,
-    x_d − p) as rows of one (7, 3) buffer, rotated into the task frame by one product written
-    straight into the row: V Rₜ = (Rₜᵀ v)ᵀ for each row v."""
+class RowWriter:
+    """Writes one row of the recording per control step, task-frame quantities, from
+    preallocated buffers: the seven world-frame 3-vectors of a row (twist, measured wrench,
+    desired wrench, x_d − p) are rows of one (7, 3) buffer, rotated into the task frame by one
+    product written straight into the row (V Rₜ = (Rₜᵀ v)ᵀ for each row v)."""
 
     def __init__(
         self,
         writer: RecordingWriter,
-        rt: np.ndarray,
-        inp: ControllerInput,
+        scene: Scene,
         ctl: ImpedanceController,
+        inp: ControllerInput,
         wrench: np.ndarray,
-        task_position: np.ndarray,
-        task_quaternion: np.ndarray,
     ) -> None:
-        self.rt = rt
+        self.writer = writer
+        self.data = scene.data
+        self.rt = quat_to_matrix(scene.task_quaternion)
         self.inp = inp
         self.ctl = ctl
         self.wrench = wrench
-        self.task_position = task_position
+        self.task_position = scene.perceived_position
+        self.metric_fns = list(scene._metric_fns.values())
         self.vectors = np.zeros((7, 3))
         self._flat = self.vectors.reshape(-1)
-        self.out = writer.row[8:29].reshape(7, 3)  # a view: the product lands in the row
         self._offset = self.vectors[6]
-        w, x, y, z = (float(c) for c in task_quaternion)
+        self.out = writer.row[8:29].reshape(7, 3)  # a view: the product lands in the row
+        w, x, y, z = (float(c) for c in scene.task_quaternion)
         self.task_conj = (w, -x, -y, -z)  # q̄ₜ
 
-    def stack(self) -> None:
+    def write(
+        self,
+        t: float,
+        local: np.ndarray,
+        quat: np.ndarray,
+        tau: np.ndarray,
+        primitive: int,
+        mu: float,
+        rho: float,
+    ) -> None:
+        """Append the row of time ``t``: ``local`` the tip position in the task frame, ``quat``
+        its world orientation, ``tau`` the command."""
+        r = self.writer.row
+        r[0] = t
+        r[1:4] = local
+        # orientation in the task frame: q̄ₜ ∗ q
+        w0, x0, y0, z0 = self.task_conj
+        w1, x1, y1, z1 = quat.tolist()
+        r[4:8] = (
+            w0 * w1 - x0 * x1 - y0 * y1 - z0 * z1,
+            w0 * x1 + x0 * w1 + y0 * z1 - z0 * y1,
+            w0 * y1 - x0 * z1 + y0 * w1 + z0 * x1,
+            w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1,
+        )
         v = self._flat
         v[0:6] = self.ctl.state.twist
         v[6:12] = self.wrench
         v[12:18] = self.inp.f_d
         np.subtract(self.inp.x_d, self.task_position, out=self._offset)
         np.dot(self.vectors, self.rt, out=self.out)
+        r[29:36] = tau
+        r[36:39] = (primitive, mu, rho)
+        d = self.data
+        for i, fn in enumerate(self.metric_fns):
+            r[39 + i] = fn(d)
+        self.writer.commit()
 
 
 def _open_viewer(model: mujoco.MjModel, data: mujoco.MjData) -> Any:

@@ -1,0 +1,113 @@
+"""``tskill teach --report DIR``: how well each primitive's fit reproduces the demonstration.
+
+``report.json``: per primitive its segment, λ, N, the fit's RMSE in position [m], orientation
+[rad] and force [N] (the force model against the demonstrated force, P2), and the segmentation's
+thresholds. ``report.png``: the demonstration's x(1), x(2), x(3) and |f| against time, the
+episodes' P1–P3 shaded, the taught episode's reproduced trajectories and force drawn over it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import TskillError
+from .teach import TeachResult
+
+__all__ = ["write_report"]
+
+_COLOURS = {"establish_contact": "#cfe2f3", "apply_force": "#f4cccc", "break_contact": "#d9ead3"}
+
+
+def report_dict(result: TeachResult) -> dict[str, Any]:
+    seg = result.segmentation
+    return {
+        "source": result.demo.source,
+        "duration_s": round(result.demo.duration, 4),
+        "segmentation": {
+            "f_on_n": round(seg.f_on, 4),
+            "f_off_n": round(seg.f_off, 4),
+            "noise_n": round(seg.noise_n, 4),
+            "episodes": [
+                {
+                    kind: [round(float(result.demo.t[a]), 4), round(float(result.demo.t[b - 1]), 4)]
+                    for kind, (a, b) in (("p1", e.p1), ("p2", e.p2), ("p3", e.p3))
+                }
+                for e in seg.episodes
+            ],
+            "taught_episode": result.episode + 1,
+        },
+        "primitives": [
+            {
+                "id": f.id,
+                "kind": f.kind,
+                "start_s": round(f.start_s, 4),
+                "end_s": round(f.end_s, 4),
+                "duration_s": round(f.duration, 4),
+                "basis_functions": f.n_basis,
+                "rmse_position_m": f.rmse_position_m,
+                "rmse_orientation_rad": f.rmse_orientation_rad,
+                "rmse_force_n": f.rmse_force_n if f.force is not None else None,
+                "mean_force_n": round(f.mean_force_n, 4),
+                "force": f.force,
+            }
+            for f in result.primitives
+        ],
+    }
+
+
+def write_report(result: TeachResult, out: Path) -> Path:
+    """Write ``report.json`` and ``report.png`` into ``out``; returns the directory."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "report.json").write_text(
+            json.dumps(report_dict(result), indent=2) + "\n", encoding="utf-8"
+        )
+    except OSError as exc:
+        raise TskillError(f"{out}: cannot write the report: {exc.strerror or exc}") from None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    demo, seg = result.demo, result.segmentation
+    t = demo.t
+    fig, axes = plt.subplots(4, 1, figsize=(9, 8), sharex=True)
+    for k, ax in enumerate(axes[:3]):
+        ax.plot(t, demo.position[:, k], color="k", lw=1.0, label="demonstration")
+        ax.set_ylabel(f"x({k + 1}) [m]")
+    axes[3].plot(t, demo.force, color="k", lw=0.6, label="|f| demonstrated")
+    axes[3].plot(t, seg.filtered, color="C1", lw=0.8, label="|f| filtered")
+    axes[3].axhline(seg.f_on, color="C1", lw=0.6, ls=":")
+    axes[3].axhline(seg.f_off, color="C1", lw=0.6, ls=":")
+    axes[3].set_ylabel("Force [N]")
+    axes[3].set_xlabel("t [s]")
+    kinds = ("establish_contact", "apply_force", "break_contact")
+    for e in seg.episodes:
+        for kind, (a, b) in zip(kinds, (e.p1, e.p2, e.p3), strict=True):
+            for ax in axes:
+                ax.axvspan(t[a], t[b - 1], color=_COLOURS[kind], lw=0)
+    for f in result.primitives:
+        i0 = round((f.start_s - t[0]) / demo.dt)
+        n = len(f.reproduced_position)
+        tt = t[i0 : i0 + n]
+        for k, ax in enumerate(axes[:3]):
+            ax.plot(tt, f.reproduced_position[: len(tt), k], color="C0", lw=1.0, ls="--")
+        if f.force is not None and len(f.reproduced_force):
+            mag = np.linalg.norm(f.reproduced_force, axis=1)
+            axes[3].plot(tt, mag[: len(tt)], color="C3", lw=1.0, ls="--", label="|f_d| taught")
+    axes[0].plot([], [], color="C0", ls="--", label="DMP reproduction")
+    axes[0].legend(loc="upper right", fontsize=7)
+    axes[3].legend(loc="upper right", fontsize=7)
+    fig.suptitle(
+        f"teaching from {Path(demo.source).name}: segmentation and reproduction",
+        fontsize=10,
+        y=0.995,
+    )
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    fig.savefig(out / "report.png", dpi=110)
+    plt.close(fig)
+    return out

@@ -1,0 +1,420 @@
+"""Demonstrations in ROS 2 bags: read (:func:`read_bag`) and written (:func:`write_bag`) with
+``rosbags``, without ROS.
+
+What a bag must hold, on two topics (the defaults :data:`DEFAULT_POSE_TOPIC` and
+:data:`DEFAULT_WRENCH_TOPIC`, or any others named):
+
+- ``geometry_msgs/msg/PoseStamped``: the pose of the tool tip in the task frame (position [m],
+  orientation as a unit quaternion). Its ``header.frame_id`` is kept as ``meta["frame_id"]``.
+- ``geometry_msgs/msg/WrenchStamped``: the wrench the tool exerts *on the workpiece*, in the task
+  frame, the torque taken about the tool tip [N, Nm]. This is the sign of a desired force: pressing
+  down on a workpiece is −z. (A force/torque sensor measures the opposite, the workpiece on the
+  tool, usually in its own frame and about its own origin: convert before recording.)
+
+Nothing is transformed here: frames are not looked up (there is no tf), the wrench is not negated
+or shifted. The two topics are expected to be in the same frame already.
+
+Time. A message's time is its ``header.stamp`` (sec + nanosec). A topic whose stamps are all zero
+(a publisher that never set them) is timed by the bag's log time (when the recorder received the
+message) instead; the other topic keeps its stamps. Messages are sorted by time and a repeated
+stamp is kept once (the first message logged with it).
+
+Resampling. Both topics are brought onto one uniform time base of ``rate_hz`` (1 kHz unless
+told) spanning the overlap of their time ranges, starting at t = 0 at the later of the two first
+stamps. Position and wrench are interpolated linearly; the orientation by slerp between the two
+neighbouring samples (after choosing their signs to agree), so that every output quaternion
+(w, x, y, z) has unit norm and the sequence is sign-continuous. Nothing is extrapolated: samples
+outside the overlap are dropped.
+
+Writing (:func:`write_bag`, for tests and export) is the inverse: one PoseStamped and one
+WrenchStamped per written sample, stamped ``start_time_ns + t`` with the same log time, in an MCAP
+or sqlite3 bag directory (rosbag2 format version 9).
+
+Everything that makes a bag unusable (not a bag, corrupt, a topic missing or of another type, too
+few messages, no overlap) is a :class:`~tactile_dsl.teach.demonstration.DemonstrationError` that
+names the bag.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal, cast
+
+import numpy as np
+import numpy.typing as npt
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.store import Typestore
+from rosbags.typesys.stores import ros2_humble as humble
+
+from ..compiled import FloatArray
+from ..errors import TskillError
+from .demonstration import Demonstration, DemonstrationError
+
+__all__ = [
+    "DEFAULT_POSE_TOPIC",
+    "DEFAULT_RATE_HZ",
+    "DEFAULT_WRENCH_TOPIC",
+    "POSE_TYPE",
+    "WRENCH_TYPE",
+    "read_bag",
+    "write_bag",
+]
+
+DEFAULT_POSE_TOPIC = "/tskill/tool_pose"
+DEFAULT_WRENCH_TOPIC = "/tskill/tool_wrench"
+DEFAULT_RATE_HZ = 1000.0  # the time base a bag is resampled onto [Hz]
+POSE_TYPE = "geometry_msgs/msg/PoseStamped"
+WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
+BAG_VERSION: Literal[9] = 9  # rosbag2 metadata version written
+NS = 1_000_000_000  # nanoseconds per second
+MIN_QUATERNION_NORM = 1e-6  # below this an orientation is not a rotation at all
+
+# the message classes (the typestore's own, so that mypy knows their fields)
+Time = humble.builtin_interfaces__msg__Time
+Header = humble.std_msgs__msg__Header
+Point = humble.geometry_msgs__msg__Point
+Quaternion = humble.geometry_msgs__msg__Quaternion
+Pose = humble.geometry_msgs__msg__Pose
+PoseStamped = humble.geometry_msgs__msg__PoseStamped
+Vector3 = humble.geometry_msgs__msg__Vector3
+Wrench = humble.geometry_msgs__msg__Wrench
+WrenchStamped = humble.geometry_msgs__msg__WrenchStamped
+
+IntArray = npt.NDArray[np.int64]
+Storage = Literal["mcap", "sqlite3"]
+_PLUGINS: dict[str, StoragePlugin] = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+
+
+def _typestore() -> Typestore:
+    return get_typestore(Stores.ROS2_HUMBLE)
+
+
+@dataclass(frozen=True)
+class _Series:
+    """One topic's samples, sorted by time, one per stamp."""
+
+    stamp_ns: IntArray  # (n,) [ns], strictly increasing
+    values: FloatArray  # (n, k)
+    frame_id: str  # of the first message
+    count: int  # messages in the bag on the topic (before duplicates are dropped)
+
+
+# --- reading -----------------------------------------------------------------------------------
+
+
+def _bag_path(p: Path) -> Path:
+    """The path to hand to the reader, or a DemonstrationError saying why ``p`` is no bag."""
+    if not p.exists():
+        raise DemonstrationError(f"{p}: no such file or directory")
+    if p.is_dir():
+        if not (p / "metadata.yaml").is_file():
+            raise DemonstrationError(f"{p}: not a ROS 2 bag directory (it has no metadata.yaml)")
+        return p
+    if p.suffix not in (".mcap", ".db3"):
+        raise DemonstrationError(
+            f"{p}: not a ROS 2 bag (expected a bag directory with a metadata.yaml, or its .mcap "
+            "or .db3 file)"
+        )
+    return p
+
+
+def _describe_topics(topics: dict[str, set[str]]) -> str:
+    if not topics:
+        return "it has no topics"
+    return "it has " + ", ".join(
+        f"{name} ({' or '.join(sorted(types))})" for name, types in sorted(topics.items())
+    )
+
+
+def _check_topics(
+    src: Path, topics: dict[str, set[str]], wanted: tuple[tuple[str, str, str], ...]
+) -> None:
+    """``wanted``: (topic, expected type, what it is) each."""
+    missing = [topic for topic, _, _ in wanted if topic not in topics]
+    if missing:
+        names = " nor ".join(f"'{m}'" for m in missing)
+        raise DemonstrationError(f"{src}: no topic {names} in the bag; {_describe_topics(topics)}")
+    for topic, expected, what in wanted:
+        found = topics[topic]
+        if found != {expected}:
+            raise DemonstrationError(
+                f"{src}: the topic '{topic}' carries {' and '.join(sorted(found))}, expected "
+                f"{expected} ({what})"
+            )
+
+
+def _read_raw(
+    src: Path, bag: Path, pose_topic: str, wrench_topic: str
+) -> tuple[list[tuple[int, object]], list[tuple[int, object]]]:
+    """(log time [ns], deserialised message) of each topic, in log order."""
+    pose: list[tuple[int, object]] = []
+    wrench: list[tuple[int, object]] = []
+    try:
+        with AnyReader([bag], default_typestore=_typestore()) as reader:
+            topics: dict[str, set[str]] = {}
+            for conn in reader.connections:
+                topics.setdefault(conn.topic, set()).add(conn.msgtype)
+            _check_topics(
+                src,
+                topics,
+                (
+                    (pose_topic, POSE_TYPE, "the tool-tip pose"),
+                    (wrench_topic, WRENCH_TYPE, "the wrench of the tool on the workpiece"),
+                ),
+            )
+            wanted = [c for c in reader.connections if c.topic in (pose_topic, wrench_topic)]
+            for conn, log_ns, raw in reader.messages(connections=wanted):
+                msg = reader.deserialize(raw, conn.msgtype)
+                (pose if conn.topic == pose_topic else wrench).append((log_ns, msg))
+    except DemonstrationError:
+        raise
+    except Exception as err:
+        # rosbags raises its own ReaderError/AnyReaderError for what it recognises as broken, and
+        # whatever its parsers hit otherwise (OverflowError, struct.error, sqlite3 errors, ...) on
+        # a corrupt file: the block above does nothing but read the bag.
+        detail = str(err) or type(err).__name__
+        raise DemonstrationError(
+            f"{src}: cannot read the bag (corrupt or unreadable): {detail}"
+        ) from None
+    return pose, wrench
+
+
+def _stamp_ns(header: Header) -> int:
+    return int(header.stamp.sec) * NS + int(header.stamp.nanosec)
+
+
+def _series(
+    src: Path, topic: str, what: str, items: list[tuple[int, object]], pose: bool
+) -> _Series:
+    """The samples of one topic: times (header stamps, or log times when the stamps are all zero)
+    and values (x, y, z, qw, qx, qy, qz for a pose; fx, fy, fz, mx, my, mz for a wrench)."""
+    count = len(items)
+    if count < 2:
+        raise DemonstrationError(
+            f"{src}: the topic '{topic}' ({what}) has {count} message(s); at least 2 are needed"
+        )
+    rows: list[tuple[float, ...]] = []
+    stamps: list[int] = []
+    try:
+        if pose:
+            for _, m in items:
+                p = cast(PoseStamped, m)
+                pos, ori = p.pose.position, p.pose.orientation
+                stamps.append(_stamp_ns(p.header))
+                rows.append((pos.x, pos.y, pos.z, ori.w, ori.x, ori.y, ori.z))
+        else:
+            for _, m in items:
+                w = cast(WrenchStamped, m)
+                f, tq = w.wrench.force, w.wrench.torque
+                stamps.append(_stamp_ns(w.header))
+                rows.append((f.x, f.y, f.z, tq.x, tq.y, tq.z))
+        frame_id = str(cast(PoseStamped | WrenchStamped, items[0][1]).header.frame_id)
+    except AttributeError as err:  # a bag's own definition of the type, without the field
+        raise DemonstrationError(
+            f"{src}: the messages on '{topic}' lack a field of the standard definition: {err}"
+        ) from None
+    stamp_ns = np.array(stamps, dtype=np.int64)
+    if not stamp_ns.any():
+        stamp_ns = np.array([t for t, _ in items], dtype=np.int64)
+    values = np.array(rows, dtype=np.float64)
+    order = np.argsort(stamp_ns, kind="stable")
+    stamp_ns, values = stamp_ns[order], values[order]
+    keep = np.concatenate(([True], np.diff(stamp_ns) > 0))
+    stamp_ns, values = stamp_ns[keep], values[keep]
+    if len(stamp_ns) < 2:
+        raise DemonstrationError(
+            f"{src}: the {count} messages on '{topic}' ({what}) all have the same time stamp; at "
+            "least 2 distinct times are needed"
+        )
+    return _Series(stamp_ns, values, frame_id, count)
+
+
+def _unit_continuous(src: Path, topic: str, q: FloatArray, t: FloatArray) -> FloatArray:
+    """Quaternions normalised, each sign chosen to follow the previous one."""
+    norm = np.linalg.norm(q, axis=1)
+    bad = ~(norm >= MIN_QUATERNION_NORM)  # also NaN
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise DemonstrationError(
+            f"{src}: the orientation on '{topic}' at t = {t[i]:.3f} s is not a rotation "
+            f"(quaternion norm {norm[i]:.3g}), {int(bad.sum())} message(s) in all"
+        )
+    q = q / norm[:, None]
+    flips = np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0, -1.0, 1.0)
+    sign = np.concatenate(([1.0], np.cumprod(flips)))
+    out: FloatArray = q * sign[:, None]
+    return out
+
+
+def _interp_rows(x: FloatArray, xp: FloatArray, fp: FloatArray) -> FloatArray:
+    """Linear interpolation of each column of ``fp`` (sampled at ``xp``) at ``x``."""
+    out: FloatArray = np.column_stack([np.interp(x, xp, fp[:, k]) for k in range(fp.shape[1])])
+    return out
+
+
+def _slerp(x: FloatArray, xp: FloatArray, q: FloatArray) -> FloatArray:
+    """Unit quaternions ``q`` (sign-continuous, sampled at increasing ``xp``) interpolated at ``x``
+    (within [xp[0], xp[-1]]) by slerp between the two neighbouring samples."""
+    j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, len(xp) - 2)
+    u = np.clip((x - xp[j]) / (xp[j + 1] - xp[j]), 0.0, 1.0)[:, None]
+    q0, q1 = q[j], q[j + 1]
+    cos = np.clip(np.einsum("ij,ij->i", q0, q1), -1.0, 1.0)[:, None]
+    angle = np.arccos(cos)
+    sin = np.sin(angle)
+    near = sin < 1e-9  # the same orientation: slerp is lerp
+    safe = np.where(near, 1.0, sin)
+    w0 = np.where(near, 1.0 - u, np.sin((1.0 - u) * angle) / safe)
+    w1 = np.where(near, u, np.sin(u * angle) / safe)
+    out: FloatArray = w0 * q0 + w1 * q1
+    out /= np.linalg.norm(out, axis=1, keepdims=True)
+    return out
+
+
+def read_bag(
+    path: str | Path,
+    *,
+    pose_topic: str = DEFAULT_POSE_TOPIC,
+    wrench_topic: str = DEFAULT_WRENCH_TOPIC,
+    rate_hz: float = DEFAULT_RATE_HZ,
+) -> Demonstration:
+    """The demonstration in a ROS 2 bag (a directory, or its ``.mcap``/``.db3`` file alone),
+    resampled at ``rate_hz`` onto the overlap of the two topics (see the module docstring).
+
+    The result is not checked further (:func:`~tactile_dsl.teach.demonstration.load_demonstration`
+    does that)."""
+    src = Path(path)
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise DemonstrationError(f"{src}: the resampling rate must be positive, not {rate_hz} Hz")
+    bag = _bag_path(src)
+    raw_pose, raw_wrench = _read_raw(src, bag, pose_topic, wrench_topic)
+    pose = _series(src, pose_topic, "the tool-tip pose", raw_pose, pose=True)
+    wrench = _series(src, wrench_topic, "the wrench", raw_wrench, pose=False)
+    del raw_pose, raw_wrench
+
+    start = max(int(pose.stamp_ns[0]), int(wrench.stamp_ns[0]))
+    stop = min(int(pose.stamp_ns[-1]), int(wrench.stamp_ns[-1]))
+    if stop <= start:
+        origin = min(int(pose.stamp_ns[0]), int(wrench.stamp_ns[0]))
+
+        def span(s: _Series) -> str:
+            return f"{(s.stamp_ns[0] - origin) / NS:.3f}–{(s.stamp_ns[-1] - origin) / NS:.3f} s"
+
+        raise DemonstrationError(
+            f"{src}: the pose ('{pose_topic}', {span(pose)}) and the wrench ('{wrench_topic}', "
+            f"{span(wrench)}, from the first message) do not overlap in time"
+        )
+    n = math.floor((stop - start) / NS * rate_hz + 1e-9) + 1
+    t: FloatArray = np.arange(n, dtype=np.float64) / rate_hz
+    # times relative to the start of the overlap: differences of int64 ns, exact as floats
+    xp_pose: FloatArray = (pose.stamp_ns - start).astype(np.float64) / NS
+    xp_wrench: FloatArray = (wrench.stamp_ns - start).astype(np.float64) / NS
+    quat = _unit_continuous(src, pose_topic, pose.values[:, 3:7], xp_pose - xp_pose[0])
+    return Demonstration(
+        source=f"{path} (pose {pose_topic}, wrench {wrench_topic})",
+        t=t,
+        position=_interp_rows(t, xp_pose, pose.values[:, 0:3]),
+        quaternion=_slerp(t, xp_pose, quat),
+        wrench=_interp_rows(t, xp_wrench, wrench.values),
+        scene=None,
+        tool=None,
+        meta={
+            "frame_id": pose.frame_id,
+            "pose_messages": pose.count,
+            "wrench_messages": wrench.count,
+        },
+    )
+
+
+# --- writing -----------------------------------------------------------------------------------
+
+
+def _check_for_writing(demo: Demonstration, start_time_ns: int, stride: int) -> int:
+    """The number of samples of ``demo``, or a TskillError saying why it cannot be written."""
+    n = len(demo.t)
+    if demo.t.shape != (n,) or n == 0:
+        raise TskillError(f"{demo.source}: no samples to write (t has shape {demo.t.shape})")
+    for name, width in (("position", 3), ("quaternion", 4), ("wrench", 6)):
+        shape = getattr(demo, name).shape
+        if shape != (n, width):
+            raise TskillError(f"{demo.source}: {name} has shape {shape}, expected ({n}, {width})")
+    if not np.isfinite(demo.t).all():
+        raise TskillError(f"{demo.source}: the time is not finite (NaN or inf)")
+    if stride < 1:
+        raise TskillError(f"write_bag: the stride must be at least 1, not {stride}")
+    first = start_time_ns + round(float(demo.t.min()) * NS)
+    last = start_time_ns + round(float(demo.t.max()) * NS)
+    if first < 0 or last >= 2**31 * NS:  # builtin_interfaces/Time.sec is an int32
+        raise TskillError(
+            f"write_bag: the stamps {first}–{last} ns are outside what a ROS 2 time holds "
+            f"(0 to 2^31 s)"
+        )
+    return n
+
+
+def write_bag(
+    path: str | Path,
+    demo: Demonstration,
+    *,
+    pose_topic: str = DEFAULT_POSE_TOPIC,
+    wrench_topic: str = DEFAULT_WRENCH_TOPIC,
+    storage: Storage = "mcap",
+    frame_id: str = "task",
+    stride: int = 1,
+    start_time_ns: int = 1_700_000_000_000_000_000,
+) -> Path:
+    """Write ``demo`` as a new ROS 2 bag directory at ``path`` (never over an existing one): every
+    ``stride``-th sample as a PoseStamped on ``pose_topic`` and a WrenchStamped on
+    ``wrench_topic``, stamped (header and log time) ``start_time_ns + t``. Return the path."""
+    p = Path(path)
+    if storage not in _PLUGINS:
+        raise TskillError(
+            f"write_bag: unknown bag storage {storage!r} (valid: {', '.join(sorted(_PLUGINS))})"
+        )
+    if pose_topic == wrench_topic:
+        raise TskillError(f"write_bag: the pose and the wrench need two topics, not {pose_topic}")
+    if p.exists() or p.is_symlink():
+        raise TskillError(f"{p}: already exists; a bag is never written over anything")
+    n = _check_for_writing(demo, start_time_ns, stride)
+    idx = np.arange(0, n, stride)
+    stamps = (start_time_ns + np.round(demo.t[idx] * NS).astype(np.int64)).tolist()
+    poses = np.column_stack((demo.position[idx], demo.quaternion[idx])).tolist()
+    wrenches = demo.wrench[idx].tolist()
+
+    store = _typestore()
+    created = False  # the directory is ours to remove if writing fails
+    try:
+        with Writer(p, version=BAG_VERSION, storage_plugin=_PLUGINS[storage]) as writer:
+            created = True
+            pose_conn = writer.add_connection(pose_topic, POSE_TYPE, typestore=store)
+            wrench_conn = writer.add_connection(wrench_topic, WRENCH_TYPE, typestore=store)
+            for ns, (x, y, z, qw, qx, qy, qz), (fx, fy, fz, mx, my, mz) in zip(
+                stamps, poses, wrenches, strict=True
+            ):
+                header = Header(stamp=Time(sec=ns // NS, nanosec=ns % NS), frame_id=frame_id)
+                pose_msg = PoseStamped(
+                    header=header,
+                    pose=Pose(
+                        position=Point(x=x, y=y, z=z),
+                        orientation=Quaternion(x=qx, y=qy, z=qz, w=qw),
+                    ),
+                )
+                wrench_msg = WrenchStamped(
+                    header=header,
+                    wrench=Wrench(
+                        force=Vector3(x=fx, y=fy, z=fz), torque=Vector3(x=mx, y=my, z=mz)
+                    ),
+                )
+                writer.write(pose_conn, ns, store.serialize_cdr(pose_msg, POSE_TYPE))
+                writer.write(wrench_conn, ns, store.serialize_cdr(wrench_msg, WRENCH_TYPE))
+    except BaseException as err:
+        if created:
+            shutil.rmtree(p, ignore_errors=True)
+        if isinstance(err, WriterError | OSError):  # the path appeared meanwhile, a disk error
+            raise TskillError(f"{p}: cannot write the bag: {err}") from None
+        raise
+    return p

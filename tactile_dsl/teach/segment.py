@@ -1,0 +1,180 @@
+"""Segmenting a demonstration into P1–P3 by contact.
+
+The contact force is low-pass filtered (each force axis averaged over a centred window, so the
+norm of noise shrinks with the window's √length instead of biasing it), then thresholded with
+hysteresis: contact begins where the filtered |f| rises above ``f_on`` and ends where it falls
+below ``f_off`` < ``f_on``. Episodes and gaps shorter than ``min_duration`` are bounces and
+merged away. The thresholds adapt to the recording: above the free-motion noise floor (a robust
+spread estimate over the samples below the median) and a fraction of the peak contact force.
+
+Each contact episode k gives a P2 (apply force); before it, from the end of the previous retreat
+(or the start), its P1 (establish contact); after it, until the tool has backed away furthest
+before the next approach (or the end), its P3 (break contact).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..compiled import FloatArray
+from .demonstration import Demonstration, DemonstrationError
+
+__all__ = ["Episode", "Segmentation", "segment"]
+
+FILTER_S = 0.05  # the force filter's window [s]
+MIN_DURATION_S = 0.1  # shorter contacts or gaps are bounces [s]
+MIN_ON_N = 0.2  # the contact threshold is never below this [N]
+PEAK_FRACTION = 0.1  # ... nor below this fraction of the peak filtered force
+NOISE_SIGMAS = 8.0  # ... nor below the free-motion noise floor plus this many σ
+RAMP_S = 0.5  # a contact's force ramp is looked for this far from its threshold crossing [s]
+STILL_SPEED = 1e-3  # the tool counts as still below this speed [m/s] (trimming P1 and P3)
+STILL_TURN_RATE = 1e-2  # ... and this turn rate [rad/s]
+
+
+@dataclass(frozen=True)
+class Episode:
+    """Sample index ranges [start, end) of one P1–P2–P3 cycle."""
+
+    p1: tuple[int, int]
+    p2: tuple[int, int]
+    p3: tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    episodes: tuple[Episode, ...]
+    f_on: float  # [N]
+    f_off: float  # [N]
+    filtered: FloatArray  # (N,) the filtered |f| the thresholds act on [N]
+    noise_n: float  # the free-motion noise floor's σ of the filtered |f| [N]
+
+
+def _smooth(x: FloatArray, n: int) -> FloatArray:
+    """Centred moving average over n samples, per column, edges by reflection."""
+    if n <= 1:
+        return x.copy()
+    pad = n // 2
+    xp = np.pad(x, ((pad, pad), (0, 0)), mode="reflect")
+    c = np.cumsum(xp, axis=0)
+    c = np.vstack((np.zeros((1, x.shape[1])), c))
+    out: FloatArray = (c[n:] - c[:-n])[: len(x)] / n
+    return out
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) of the runs of True in ``mask``."""
+    d = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(), strict=True))
+
+
+def _hysteresis(f: FloatArray, on: float, off: float) -> np.ndarray:
+    """In contact from a sample above ``on`` until one below ``off`` (each sample takes the
+    state of the last threshold crossed, out of contact before any)."""
+    event = np.where(f > on, 1, np.where(f < off, 0, -1))
+    last = np.maximum.accumulate(np.where(event >= 0, np.arange(len(f)), -1))
+    state: np.ndarray = (last >= 0) & (event[np.maximum(last, 0)] == 1)
+    return state
+
+
+def _edge(f: FloatArray, idx: np.ndarray, base: float) -> float | None:
+    """Where the line fitted to ``f`` over the samples ``idx`` meets ``base`` (a sample index,
+    fractional), or None if the force does not change along it."""
+    if len(idx) < 5:
+        return None
+    x = idx.astype(float)
+    slope, icpt = np.polyfit(x, f[idx], 1)
+    if abs(slope) < 1e-9:
+        return None
+    return float((base - icpt) / slope)
+
+
+def _refine(
+    f: FloatArray, on: int, off: int, f_on: float, floor: float, dt: float
+) -> tuple[int, int]:
+    """Move a contact's threshold crossings towards where its force ramp, extrapolated as a
+    line, meets zero, so that the boundaries depend neither on the threshold nor much on the
+    noise (zero-mean noise, averaged, leaves the ramp's line where it is). The start never moves
+    before the last sample at the free-motion level (``floor``): a touch-down makes the force
+    jump, and the line of the press that follows meets zero before the contact began; the end
+    of a contact is eased off along a ramp to zero, under the noise."""
+    reach = max(2, round(RAMP_S / dt))
+    lo, hi = max(0, on - reach), min(len(f), off + reach)
+    band = (f >= f_on) & (f <= 2.0 * f_on)
+    rise = np.flatnonzero(band[on : min(off, on + reach)]) + on
+    fall = np.flatnonzero(band[max(on, off - reach) : off]) + max(on, off - reach)
+    free_before = np.flatnonzero(f[lo:on] <= floor)
+    first = lo + int(free_before[-1]) + 1 if len(free_before) else lo
+    start = _edge(f, rise, 0.0)
+    end = _edge(f, fall, 0.0)
+    new_on = on if start is None else int(np.clip(round(start), first, on))
+    new_off = off if end is None else int(np.clip(round(end) + 1, off, hi))
+    return new_on, max(new_off, new_on + 2)
+
+
+def segment(demo: Demonstration, min_duration: float = MIN_DURATION_S) -> Segmentation:
+    """Contact episodes of ``demo``; raises :class:`DemonstrationError` if there is none."""
+    dt = demo.dt
+    n_filter = max(1, round(FILTER_S / dt))
+    f = np.linalg.norm(_smooth(demo.wrench[:, :3], n_filter), axis=1)
+    peak = float(np.percentile(f, 99.5))
+    low = f[f <= np.median(f)]
+    base = float(np.median(low)) if len(low) else 0.0
+    sigma = float(1.4826 * np.median(np.abs(low - base))) if len(low) else 0.0
+    f_on = max(MIN_ON_N, PEAK_FRACTION * peak, base + NOISE_SIGMAS * sigma)
+    f_off = 0.5 * f_on + 0.5 * (base + 3.0 * sigma) if base + 3.0 * sigma < f_on else 0.8 * f_on
+    if peak < f_on:
+        raise DemonstrationError(
+            f"{demo.source}: no contact in the demonstration: the contact force never rises "
+            f"above {f_on:.2f} N (its peak is {peak:.2f} N, the noise {sigma:.2f} N): nothing to "
+            "teach P2 from"
+        )
+    state = _hysteresis(f, f_on, f_off)
+    k = max(1, round(min_duration / dt))
+    # bridge short gaps, then drop short contacts
+    for a, b in _runs(~state):
+        if a > 0 and b < len(state) and b - a < k:
+            state[a:b] = True
+    for a, b in _runs(state):
+        if b - a < k:
+            state[a:b] = False
+    contacts = _runs(state)
+    if not contacts:
+        raise DemonstrationError(
+            f"{demo.source}: no contact lasts {min_duration:g} s (the force rises above "
+            f"{f_on:.2f} N only in bounces): nothing to teach P2 from"
+        )
+    if contacts[0][0] == 0:
+        raise DemonstrationError(
+            f"{demo.source}: the demonstration starts in contact (|f| = {f[0]:.2f} N): P1 "
+            "(establishing contact) cannot be taught from it"
+        )
+    floor = base + 2.0 * sigma
+    contacts = [_refine(f, on, off, f_on, floor, dt) for on, off in contacts]
+    speed = np.linalg.norm(np.gradient(demo.position, dt, axis=0), axis=1)
+    moving = speed > STILL_SPEED
+    episodes: list[Episode] = []
+    start = 0
+    for i, (on, off) in enumerate(contacts):
+        nxt = contacts[i + 1][0] if i + 1 < len(contacts) else len(state)
+        # P3: until the tool has backed away furthest from where contact ended (the last time
+        # within 0.5 mm of that), before the next approach
+        away = np.linalg.norm(demo.position[off:nxt] - demo.position[off - 1], axis=1)
+        if len(away):
+            near_max = np.flatnonzero(away >= away.max() - 5e-4)
+            p3_end = off + int(near_max[-1]) + 1
+        else:
+            p3_end = off
+        if i + 1 == len(contacts):  # the last retreat: until the tool comes to rest
+            still = np.flatnonzero(moving[off:p3_end])
+            p3_end = off + int(still[-1]) + 2 if len(still) else p3_end
+            p3_end = min(p3_end, len(state))
+        # P1: from where the tool starts moving (the first approach) or from the previous P3
+        p1_start = start
+        if i == 0:
+            first = np.flatnonzero(moving[:on])
+            p1_start = max(0, int(first[0]) - 1) if len(first) else 0
+        episodes.append(Episode((p1_start, on), (on, off), (off, max(p3_end, off + 2))))
+        start = p3_end
+    return Segmentation(tuple(episodes), f_on, f_off, f, sigma)

@@ -1,0 +1,258 @@
+"""Teaching's acceptance: a recorded demonstration -> `tskill teach` -> `tskill validate` ->
+`tskill run` of the taught skill, which succeeds and reproduces the demonstration (position RMSE
+within a few mm, P2's mean contact force within ±1 N of the demonstration's); the same through a
+ROS 2 bag (MCAP) with other topic names; segmentation under sensor noise; the clear errors for
+recordings that cannot be taught from."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from tactile_dsl.cli.app import app
+from typer.testing import CliRunner
+
+from tactile_dsl.compiler import check_skill
+from tactile_dsl.recording import read_recording, write_csv
+from tactile_dsl.runner import RunOptions, run_skill
+from tactile_dsl.teach.demonstration import Demonstration, load_demonstration
+from tactile_dsl.teach.record import record
+from tactile_dsl.teach.rosbag import write_bag
+from tactile_dsl.teach.segment import segment
+from tactile_dsl.teach.teach import teach
+
+from ..conftest import ROOT
+
+DEMOS = ROOT / "demos"
+SKILLS = ROOT / "skills"
+
+
+@pytest.fixture(scope="module")
+def unscrew_demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("demo-unscrew")
+    r = record(DEMOS / "unscrew.operator.yaml", out)
+    assert r.summary["outcome"]["screw_out"] == 1.0  # the demonstration accomplishes the task
+    return out
+
+
+def _p2_mean_force(demo: Demonstration) -> float:
+    seg = segment(demo)
+    forces = np.concatenate([demo.force[a:b] for a, b in (e.p2 for e in seg.episodes)])
+    return float(forces.mean())
+
+
+def _first_episode_rmse(run_dir: Path, demo: Demonstration) -> float:
+    """Position RMSE [m] between the taught run and the demonstration over the demonstration's
+    first P1–P3 (both start from the scene's start pose at t = 0)."""
+    end = segment(demo).episodes[0].p3[1]
+    rec = read_recording(run_dir)
+    ran = np.column_stack([rec.column(c) for c in ("x", "y", "z")])
+    n = min(end, len(ran))
+    return float(np.sqrt(np.mean(np.sum((ran[:n] - demo.position[:n]) ** 2, axis=1))))
+
+
+def _teach_and_run(source: Path, tmp: Path, scene: str, **kw: object) -> tuple[dict, Path]:
+    result = teach(source, name=f"{scene}_taught", template=SKILLS / f"{scene}.yaml", **kw)
+    skill = tmp / f"{scene}_taught.yaml"
+    skill.write_text(result.text, encoding="utf-8")
+    check = check_skill(skill)
+    assert check.ok, [p.format() for p in check.problems]
+    run = run_skill(skill, RunOptions(out_dir=tmp / "run"))
+    return run.summary, tmp / "run"
+
+
+def test_unscrew_round_trip_succeeds_and_matches_the_demonstration(
+    unscrew_demo: Path, tmp_path: Path
+) -> None:
+    demo = load_demonstration(unscrew_demo)
+    s, run_dir = _teach_and_run(unscrew_demo, tmp_path, "unscrew")
+    assert s["success"], s["reason"]
+    assert s["outcome"]["screw_out"] == 1.0
+    rmse = _first_episode_rmse(run_dir, demo)
+    assert rmse < 3e-3, f"position RMSE {rmse * 1e3:.2f} mm"  # stated bound: 3 mm
+    demo_force = _p2_mean_force(demo)
+    assert abs(s["contact_force_n"]["mean_apply"] - demo_force) < 1.0, (
+        s["contact_force_n"]["mean_apply"],
+        demo_force,
+    )
+    assert s["limits"]["max_torque_ratio"] <= 1.0
+
+
+def test_the_same_round_trip_through_a_ros2_bag(unscrew_demo: Path, tmp_path: Path) -> None:
+    """A bag (MCAP) written from the recording, with non-default topics given by the flags, gives
+    the skill the recording gives, through the command line."""
+    demo = load_demonstration(unscrew_demo)
+    bag = write_bag(
+        tmp_path / "demo_bag",
+        demo,
+        pose_topic="/panda/tcp_pose",
+        wrench_topic="/panda/tcp_wrench",
+        storage="mcap",
+    )
+    assert any(p.suffix == ".mcap" for p in bag.iterdir())
+    out = tmp_path / "from_bag.yaml"
+    result = CliRunner().invoke(
+        app,
+        [
+            "teach",
+            str(bag),
+            "-o",
+            str(out),
+            "--template",
+            str(SKILLS / "unscrew.yaml"),
+            "--pose-topic",
+            "/panda/tcp_pose",
+            "--wrench-topic",
+            "/panda/tcp_wrench",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    assert check_skill(out).ok
+    from_bag = teach(
+        bag,
+        template=SKILLS / "unscrew.yaml",
+        pose_topic="/panda/tcp_pose",
+        wrench_topic="/panda/tcp_wrench",
+    )
+    from_rec = teach(unscrew_demo, template=SKILLS / "unscrew.yaml")
+    for a, b in zip(from_bag.primitives, from_rec.primitives, strict=True):
+        assert a.kind == b.kind
+        assert abs(a.duration - b.duration) < 2e-3
+        np.testing.assert_allclose(a.goal_position, b.goal_position, atol=2e-5)
+    s = run_skill(out, RunOptions(out_dir=tmp_path / "run")).summary
+    assert s["success"], s["reason"]
+    # an unknown topic: the clear error lists the topics the bag has
+    bad = CliRunner().invoke(app, ["teach", str(bag), "-o", str(tmp_path / "x.yaml")])
+    assert bad.exit_code == 1
+    assert "/panda/tcp_pose" in bad.output and "Traceback" not in bad.output
+
+
+def test_teaching_from_the_exported_csv_gives_the_same_primitives(
+    unscrew_demo: Path, tmp_path: Path
+) -> None:
+    csv = tmp_path / "demo.csv"
+    write_csv(read_recording(unscrew_demo), csv)
+    a = teach(csv, template=SKILLS / "unscrew.yaml")
+    b = teach(unscrew_demo, template=SKILLS / "unscrew.yaml")
+    for fa, fb in zip(a.primitives, b.primitives, strict=True):
+        np.testing.assert_allclose(fa.weights_position, fb.weights_position, rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(fa.goal_quaternion, fb.goal_quaternion, atol=1e-9)
+
+
+def test_segmentation_holds_under_sensor_noise(unscrew_demo: Path) -> None:
+    """Gaussian noise of σ = 2 N on each force axis and 0.05 Nm on each torque (seeded, at
+    1 kHz): the same 11 contact episodes; each P2 boundary within 0.4 s of the noise-free one
+    (0.26 s seen: the demonstration eases its 5 N on and off over ~1.5 s, and under this noise
+    where a ramp begins is uncertain by that much, against P2 segments of ~7.5 s); P2's taught
+    force within 0.2 N."""
+    clean = load_demonstration(unscrew_demo)
+    rng = np.random.default_rng(7)
+    noise = np.hstack(
+        [rng.normal(0.0, 2.0, (len(clean.t), 3)), rng.normal(0.0, 0.05, (len(clean.t), 3))]
+    )
+    noisy = replace(clean, wrench=clean.wrench + noise)
+    a, b = segment(clean), segment(noisy)
+    assert len(a.episodes) == len(b.episodes) == 11
+    worst = 0
+    for ea, eb in zip(a.episodes, b.episodes, strict=True):
+        for (s0, e0), (s1, e1) in zip((ea.p2,), (eb.p2,), strict=True):
+            worst = max(worst, abs(s0 - s1), abs(e0 - e1))
+    assert worst <= 400, f"a contact boundary moved {worst} ms"
+    # and P2's force model taught from it is the noise-free one's within 0.2 N
+    fz = [_p2_force(d)[2] for d in (clean, noisy)]
+    assert abs(fz[0] - fz[1]) < 0.2, fz
+
+
+def _p2_force(demo: Demonstration) -> list[float]:
+    from tactile_dsl.teach.teach import _fit_primitive
+
+    fit = _fit_primitive(demo, segment(demo).episodes[0].p2, "apply", "apply_force")
+    assert fit.force is not None and "wrench" in fit.force
+    return list(fit.force["wrench"])
+
+
+def _demo(n: int = 3000, dt: float = 1e-3, contact: bool = True) -> Demonstration:
+    t = np.arange(n) * dt
+    pos = np.column_stack([np.zeros(n), np.zeros(n), 0.02 * (1 - np.minimum(t / 1.0, 1.0))])
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    wrench = np.zeros((n, 6))
+    if contact:
+        wrench[(t > 1.0) & (t < 2.0), 2] = -5.0
+    return Demonstration("synthetic", t, pos, quat, wrench)
+
+
+@pytest.mark.parametrize(
+    ("case", "message"),
+    [
+        ("no_contact", "no contact in the demonstration"),
+        ("too_short", "too short to teach from"),
+        ("gap", "a gap of"),
+        ("nan", "not finite"),
+    ],
+)
+def test_bad_recordings_get_clear_errors(tmp_path: Path, case: str, message: str) -> None:
+    if case == "no_contact":
+        demo = _demo(contact=False)
+    elif case == "too_short":
+        demo = _demo(n=300)
+    else:
+        demo = _demo()
+    path = tmp_path / "demo.csv"
+    rows = np.column_stack([demo.t, demo.position, demo.quaternion, demo.wrench])
+    if case == "gap":
+        rows = np.delete(rows, slice(1500, 1700), axis=0)
+    if case == "nan":
+        rows[1234, 10] = np.nan
+    header = "t,x,y,z,qw,qx,qy,qz,fx,fy,fz,mx,my,mz"
+    np.savetxt(path, rows, delimiter=",", header=header, comments="")
+    out = tmp_path / "taught.yaml"
+    result = CliRunner().invoke(
+        app, ["teach", str(path), "-o", str(out), "--template", str(SKILLS / "unscrew.yaml")]
+    )
+    assert result.exit_code == 1, result.output
+    assert message in result.output, result.output
+    assert str(path) in result.output and "Traceback" not in result.output
+    assert not out.exists()
+
+
+def test_a_csv_without_the_columns_names_them(tmp_path: Path) -> None:
+    path = tmp_path / "x.csv"
+    path.write_text("t,x,y\n0,0,0\n", encoding="utf-8")
+    result = CliRunner().invoke(app, ["teach", str(path), "-o", str(tmp_path / "o.yaml")])
+    assert result.exit_code == 1
+    assert f"{path}:1: the CSV lacks the column(s) z, qw" in result.output
+
+
+def test_record_cli_writes_a_recording_run_and_teach_read(tmp_path: Path) -> None:
+    """`tskill record` with a short operator file: the recording, summary and plot are written,
+    and an operator-file mistake names the file, line and field."""
+    op = tmp_path / "op.yaml"
+    op.write_text(
+        (DEMOS / "unscrew.operator.yaml")
+        .read_text(encoding="utf-8")
+        .replace("  - repeat: 10\n", "  - repeat: 1\n"),
+        encoding="utf-8",
+    )
+    out = tmp_path / "rec"
+    result = CliRunner().invoke(
+        app, ["record", "--scene", "unscrew", "--operator", str(op), "--out", str(out), "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    s = json.loads(result.output)
+    assert s["completed"] and 0.2 < s["outcome"]["screw_turns"] < 0.5  # one stroke
+    assert {"recording.tsrec", "summary.json", "plot.png"} <= {p.name for p in out.iterdir()}
+    assert len(segment(load_demonstration(out)).episodes) == 1
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(op.read_text().replace("angular: [0, 0, 0.48]", "angular: [0, 0, 'fast']"))
+    r2 = CliRunner().invoke(
+        app, ["record", "--scene", "unscrew", "--operator", str(bad), "--out", str(out)]
+    )
+    assert r2.exit_code == 1
+    assert f"{bad}:" in r2.output and "angular" in r2.output and "Traceback" not in r2.output
+    r3 = CliRunner().invoke(
+        app, ["record", "--scene", "lever", "--operator", str(op), "--out", str(out)]
+    )
+    assert r3.exit_code == 1 and "is for the unscrew scene, not lever" in r3.output
