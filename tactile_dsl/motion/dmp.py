@@ -544,6 +544,8 @@ class QuaternionDmp:
             err = 2.0 * quat_log(quat_mul(g, quat_conj(q_)))
             return np.asarray((k.alpha_z * (k.beta_z * err - eta_) + f) / lam, dtype=np.float64)
 
+        if integration == "euler":
+            return self._euler_rollout(q0, g, scale, n, dt)
         for i in range(n):
             qs[i], omegas[i] = q, eta / lam
             s = math.exp(-k.alpha_s * i * dt / lam)
@@ -564,5 +566,58 @@ class QuaternionDmp:
                 q = quat_mul(quat_exp(0.5 * dt * (w1 + 2 * w2 + 2 * w3 + w4) / 6.0), q)
                 eta = eta + dt * (e1 + 2 * e2 + 2 * e3 + e4) / 6.0
             q = q / np.linalg.norm(q)
+        alphas: FloatArray = np.asarray(np.gradient(omegas, dt, axis=0), dtype=np.float64)
+        return DmpRollout(dt, qs, omegas, alphas)
+
+    def _euler_rollout(
+        self, q0: FloatArray, g: FloatArray, scale: FloatArray, n: int, dt: float
+    ) -> DmpRollout:
+        """The Euler integration, in scalar arithmetic: the forcing term of every step is
+        evaluated at once (it depends on the phase only), the quaternion algebra of the step in
+        plain floats (about 20 times faster than numpy on single quaternions)."""
+        k, lam = self.constants, self.duration
+        s_all = np.exp(-k.alpha_s * np.arange(n) * dt / lam)
+        forcing = (forcing_features(s_all, k) @ self.weights.T) * scale  # (n, 3)
+        az, bz = k.alpha_z, k.beta_z
+        gw, gx, gy, gz = (float(v) for v in g)
+        qw, qx, qy, qz = (float(v) for v in q0)
+        e0 = e1 = e2 = 0.0  # η
+        inv_lam, h = 1.0 / lam, 0.5 * dt / lam
+        out_q: list[tuple[float, float, float, float]] = []
+        out_w: list[tuple[float, float, float]] = []
+        for fx, fy, fz in forcing.tolist():
+            out_q.append((qw, qx, qy, qz))
+            out_w.append((e0 * inv_lam, e1 * inv_lam, e2 * inv_lam))
+            # err = 2 log(g ∗ q̄), the short way round
+            rw = gw * qw + gx * qx + gy * qy + gz * qz
+            rx = -gw * qx + gx * qw - gy * qz + gz * qy
+            ry = -gw * qy + gx * qz + gy * qw - gz * qx
+            rz = -gw * qz - gx * qy + gy * qx + gz * qw
+            if rw < 0.0:
+                rw, rx, ry, rz = -rw, -rx, -ry, -rz
+            nv = math.sqrt(rx * rx + ry * ry + rz * rz)
+            c = 2.0 * math.atan2(nv, rw) / nv if nv > 1e-12 else 2.0
+            d0 = (az * (bz * c * rx - e0) + fx) * inv_lam
+            d1 = (az * (bz * c * ry - e1) + fy) * inv_lam
+            d2 = (az * (bz * c * rz - e2) + fz) * inv_lam
+            # q ← exp(dt η / (2 λ)) ∗ q
+            ax, ay, azz = h * e0, h * e1, h * e2
+            na = math.sqrt(ax * ax + ay * ay + azz * azz)
+            if na > 1e-12:
+                sk = math.sin(na) / na
+                pw, px, py, pz = math.cos(na), ax * sk, ay * sk, azz * sk
+            else:
+                pw, px, py, pz = math.cos(na), ax, ay, azz
+            qw, qx, qy, qz = (
+                pw * qw - px * qx - py * qy - pz * qz,
+                pw * qx + px * qw + py * qz - pz * qy,
+                pw * qy - px * qz + py * qw + pz * qx,
+                pw * qz + px * qy - py * qx + pz * qw,
+            )
+            norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+            qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
+            e0, e1, e2 = e0 + dt * d0, e1 + dt * d1, e2 + dt * d2
+        qs = np.array(out_q)
+        omegas = np.array(out_w)
         alphas: FloatArray = np.asarray(np.gradient(omegas, dt, axis=0), dtype=np.float64)
         return DmpRollout(dt, qs, omegas, alphas)

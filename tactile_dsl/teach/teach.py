@@ -12,9 +12,10 @@ encoded, primitive by primitive, as the seed's policies:
   force had risen past P1's threshold (the template's ``force_above``, else the segmentation's)
   by half again: the replayed P1 meets its threshold on the way, at the demonstrated speed.
 - force (eqs. 8–9), P2 only: f = Ω (x_zf − x) where the contact force follows the position along
-  an axis that moved (≥ 2 mm) significantly (:func:`~tactile_dsl.force.profile.
-  fit_virtual_stiffness`), else a constant f_d, the median of the segment's contact force (the
-  turn of a screw is the motion's, through the rotational stiffness: no moments are taught).
+  an axis that moved (≥ 2 mm), significantly and explaining at least half the force's variance
+  (:func:`~tactile_dsl.force.profile.fit_virtual_stiffness`), else a constant f_d, the median
+  of the segment's low-pass filtered contact force (the turn of a screw is the motion's,
+  through the rotational stiffness: no moments are taught).
 
 The skill file is written in the language of hand-written skills, commented with what it was
 taught from. With a template skill, its tool, gains, transitions (by primitive kind), repeat
@@ -57,6 +58,7 @@ __all__ = ["PrimitiveFit", "TeachResult", "teach"]
 KINDS = ("establish_contact", "apply_force", "break_contact")
 DEFAULT_IDS = ("approach", "apply", "retreat")
 MIN_STIFFNESS_SPAN_M = 0.002  # an axis must move this far in contact for Ω to be taught [m]
+MIN_STIFFNESS_R2 = 0.5  # ... and Ω (x_zf − x) explain this share of the force's variance there
 FILTER_SAMPLES = 50  # P2's force is filtered over this many samples before its median
 P1_OVERSHOOT = 1.5  # P1 is taught until the contact force reached this times its threshold
 DEFAULT_STIFFNESS = (1000.0, 1000.0, 1000.0)  # [N/m] without gains in the recording/template
@@ -165,7 +167,11 @@ def _fit_primitive(
 def _fit_force(fit: PrimitiveFit, x: FloatArray, f: FloatArray, x_rep: FloatArray) -> None:
     model = fit_virtual_stiffness(x, f)
     moved = (x.max(axis=0) - x.min(axis=0)) >= MIN_STIFFNESS_SPAN_M
-    omega = np.where(moved, model.stiffness, 0.0)
+    # Ω where it explains the force: at 1 kHz any slope is "significant", so the model must also
+    # account for most of the force's variation along the axis (R² ≥ MIN_STIFFNESS_R2)
+    spread = f.std(axis=0)
+    r2 = 1.0 - (model.rmse / np.maximum(spread, 1e-9)) ** 2
+    omega = np.where(moved & (r2 >= MIN_STIFFNESS_R2), model.stiffness, 0.0)
     if np.any(omega > 0):
         xzf = np.where(omega > 0, model.zero_force_position, x.mean(axis=0))
         fit.force = {
