@@ -438,8 +438,9 @@ def record(
         typer.Option(
             "--operator",
             metavar="FILE",
-            help="Scripted operator file (demos/*.operator.yaml), or 'keyboard:FILE' for the "
-            "keyboard in MuJoCo's viewer (needs a display) with FILE's tool, gains and scene.",
+            help="Scripted operator file (demos/*.operator.yaml); 'keyboard:FILE' for the "
+            "keyboard in MuJoCo's viewer (needs a display), 'spacemouse:FILE' for a 3D mouse "
+            "(tskill[spacemouse]), with FILE's tool, gains and scene.",
         ),
     ],
     out: Annotated[Path, typer.Option("--out", help="Directory for the recording.")],
@@ -463,8 +464,11 @@ def record(
     if params:
         raise TskillError("tskill record takes only scene.NAME=VALUE settings")
     keyboard = operator.startswith("keyboard:")
-    path = operator.removeprefix("keyboard:")
-    result = record_session(path, out, scene_name=scene, settings=settings, keyboard=keyboard)
+    spacemouse = operator.startswith("spacemouse:")
+    path = operator.removeprefix("keyboard:").removeprefix("spacemouse:")
+    result = record_session(
+        path, out, scene_name=scene, settings=settings, keyboard=keyboard, spacemouse=spacemouse
+    )
     s = result.summary
     if json_:
         typer.echo(json.dumps(s, indent=2))

@@ -546,25 +546,20 @@ class QuaternionDmp:
 
         if integration == "euler":
             return self._euler_rollout(q0, g, scale, n, dt)
-        for i in range(n):
+        for i in range(n):  # RK4
             qs[i], omegas[i] = q, eta / lam
             s = math.exp(-k.alpha_s * i * dt / lam)
-            if integration == "euler":
-                e1 = deta(q, eta, s)
-                q = quat_mul(quat_exp(0.5 * dt * eta / lam), q)
-                eta = eta + dt * e1
-            else:
-                s_half = s * math.exp(-k.alpha_s * 0.5 * dt / lam)
-                s_next = s * math.exp(-k.alpha_s * dt / lam)
-                w1, e1 = eta / lam, deta(q, eta, s)
-                q2, eta2 = quat_mul(quat_exp(0.25 * dt * w1), q), eta + 0.5 * dt * e1
-                w2, e2 = eta2 / lam, deta(q2, eta2, s_half)
-                q3, eta3 = quat_mul(quat_exp(0.25 * dt * w2), q), eta + 0.5 * dt * e2
-                w3, e3 = eta3 / lam, deta(q3, eta3, s_half)
-                q4, eta4 = quat_mul(quat_exp(0.5 * dt * w3), q), eta + dt * e3
-                w4, e4 = eta4 / lam, deta(q4, eta4, s_next)
-                q = quat_mul(quat_exp(0.5 * dt * (w1 + 2 * w2 + 2 * w3 + w4) / 6.0), q)
-                eta = eta + dt * (e1 + 2 * e2 + 2 * e3 + e4) / 6.0
+            s_half = s * math.exp(-k.alpha_s * 0.5 * dt / lam)
+            s_next = s * math.exp(-k.alpha_s * dt / lam)
+            w1, e1 = eta / lam, deta(q, eta, s)
+            q2, eta2 = quat_mul(quat_exp(0.25 * dt * w1), q), eta + 0.5 * dt * e1
+            w2, e2 = eta2 / lam, deta(q2, eta2, s_half)
+            q3, eta3 = quat_mul(quat_exp(0.25 * dt * w2), q), eta + 0.5 * dt * e2
+            w3, e3 = eta3 / lam, deta(q3, eta3, s_half)
+            q4, eta4 = quat_mul(quat_exp(0.5 * dt * w3), q), eta + dt * e3
+            w4, e4 = eta4 / lam, deta(q4, eta4, s_next)
+            q = quat_mul(quat_exp(0.5 * dt * (w1 + 2 * w2 + 2 * w3 + w4) / 6.0), q)
+            eta = eta + dt * (e1 + 2 * e2 + 2 * e3 + e4) / 6.0
             q = q / np.linalg.norm(q)
         alphas: FloatArray = np.asarray(np.gradient(omegas, dt, axis=0), dtype=np.float64)
         return DmpRollout(dt, qs, omegas, alphas)

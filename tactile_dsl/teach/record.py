@@ -8,8 +8,9 @@ the stiffness K_C, as a human does through the device. The robot's motion x and 
 wrench f are recorded in the run recording's format (``tskill run`` writes the same), together
 with a summary (the task state reached) and a plot.
 
-Operators: the scripted one (:mod:`tactile_dsl.teach.operator`) and, where a display exists, the
-keyboard in MuJoCo's viewer (:class:`KeyboardOperator`).
+Operators: the scripted one (:mod:`tactile_dsl.teach.operator`), the keyboard in MuJoCo's viewer
+where a display exists (:class:`KeyboardOperator`), and a 3D mouse through the optional
+``pyspacemouse`` (:class:`SpaceMouseOperator`).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from ..runner import NONFINITE_ABORT_STEPS, OUTCOME_KEYS, OVER_LIMIT_STEPS, RowW
 from ..sim.scenes import Scene, build_scene
 from .operator import Command, Operator, load_operator
 
-__all__ = ["KeyboardOperator", "RecordResult", "ScriptedOperator", "record"]
+__all__ = ["KeyboardOperator", "RecordResult", "ScriptedOperator", "SpaceMouseOperator", "record"]
 
 DT = 1e-3
 RATE_HZ = 1000.0
@@ -150,6 +151,49 @@ class KeyboardOperator:
         return None if self.finished else (self.linear, self.angular, 0)
 
 
+class SpaceMouseOperator:
+    """A 3D mouse (3Dconnexion) as the joystick, through the optional ``pyspacemouse`` package
+    (``pip install 'tskill[spacemouse]'``; it needs the hidapi library): its deflections x, y,
+    z and roll, pitch, yaw in [−1, 1], past a dead band, scaled to at most ``speed`` [m/s] and
+    ``turn_rate`` [rad/s] along and about the task axes; its first button ends the session."""
+
+    def __init__(self, speed: float = 0.02, turn_rate: float = 0.5, deadband: float = 0.05) -> None:
+        try:
+            import pyspacemouse  # type: ignore[import-not-found, unused-ignore]
+        except ImportError:
+            raise TskillError(
+                "the 3D mouse operator needs the optional package pyspacemouse: "
+                "pip install 'tskill[spacemouse]' (and the hidapi library)"
+            ) from None
+        if not pyspacemouse.open():
+            raise TskillError("no 3D mouse found (pyspacemouse.open() failed)")
+        self._read = pyspacemouse.read
+        self.speed, self.turn_rate, self.deadband = speed, turn_rate, deadband
+        self.linear = np.zeros(3)
+        self.angular = np.zeros(3)
+        self.labels = ["3D mouse"]
+
+    def map_state(self, state: Any) -> bool:
+        """Set the velocities from a device state; False once its first button is pressed."""
+        for vec, names, rate in (
+            (self.linear, ("x", "y", "z"), self.speed),
+            (self.angular, ("roll", "pitch", "yaw"), self.turn_rate),
+        ):
+            for i, name in enumerate(names):
+                v = float(getattr(state, name))
+                v = (
+                    0.0
+                    if abs(v) < self.deadband
+                    else math.copysign((abs(v) - self.deadband) / (1.0 - self.deadband), v)
+                )
+                vec[i] = rate * max(-1.0, min(1.0, v))
+        buttons = list(getattr(state, "buttons", None) or getattr(state, "button", []) or [])
+        return not (buttons and buttons[0])
+
+    def command(self, t: float, force: float) -> tuple[FloatArray, FloatArray, int] | None:
+        return (self.linear, self.angular, 0) if self.map_state(self._read()) else None
+
+
 @dataclass(frozen=True)
 class RecordResult:
     summary: dict[str, Any]
@@ -163,10 +207,12 @@ def record(
     scene_name: str | None = None,
     settings: dict[str, float] | None = None,
     keyboard: bool = False,
+    spacemouse: bool = False,
     progress: Callable[[float, float, str], None] | None = None,
 ) -> RecordResult:
     """Record a teleoperation session: the scripted operator of ``operator_path`` (or, with
-    ``keyboard``, the keyboard in the viewer, the file then giving the tool, gains and scene)."""
+    ``keyboard``, the keyboard in the viewer, with ``spacemouse`` a 3D mouse, the file then
+    giving the tool, gains and scene)."""
     op = load_operator(operator_path)
     if scene_name is not None and scene_name != op.scene:
         raise TskillError(
@@ -179,6 +225,8 @@ def record(
         kb = KeyboardOperator()
         viewer = _open_keyboard_viewer(scene, kb)
         source = kb
+    elif spacemouse:
+        source = SpaceMouseOperator()
     else:
         source = ScriptedOperator(op)
     try:

@@ -302,3 +302,43 @@ def test_record_cli_writes_a_recording_run_and_teach_read(tmp_path: Path) -> Non
         app, ["record", "--scene", "lever", "--operator", str(op), "--out", str(out)]
     )
     assert r3.exit_code == 1 and "is for the unscrew scene, not lever" in r3.output
+
+
+def test_interactive_operators_map_their_inputs_and_fail_clearly_here(tmp_path: Path) -> None:
+    """The keyboard toggles velocities per axis; the 3D mouse's deflections map through a dead
+    band onto the task axes; here (no display, no pyspacemouse) both say why they cannot run."""
+    from types import SimpleNamespace
+
+    from tactile_dsl.teach.record import KeyboardOperator, SpaceMouseOperator
+
+    kb = KeyboardOperator(speed=0.01, turn_rate=0.5)
+    kb.key(ord("W"))
+    kb.key(ord("E"))
+    assert kb.linear.tolist() == [0.01, 0.0, 0.0] and kb.angular.tolist() == [0.0, 0.0, -0.5]
+    kb.key(ord("W"))  # pressed again: that axis stops
+    assert kb.linear.tolist() == [0.0, 0.0, 0.0]
+    kb.key(259)
+    assert kb.command(0.0, 0.0) is None
+    mouse = SpaceMouseOperator.__new__(SpaceMouseOperator)  # the mapping, without a device
+    mouse.speed, mouse.turn_rate, mouse.deadband = 0.02, 0.5, 0.05
+    mouse.linear, mouse.angular = np.zeros(3), np.zeros(3)
+    state = SimpleNamespace(x=1.0, y=-0.525, z=0.03, roll=0.0, pitch=0.0, yaw=-1.0, buttons=[0])
+    assert mouse.map_state(state)
+    np.testing.assert_allclose(mouse.linear, [0.02, -0.01, 0.0])
+    np.testing.assert_allclose(mouse.angular, [0.0, 0.0, -0.5])
+    assert not mouse.map_state(SimpleNamespace(**{**vars(state), "buttons": [1]}))
+    for op in ("keyboard", "spacemouse"):
+        r = CliRunner(env={"DISPLAY": ""}).invoke(
+            app,
+            [
+                "record",
+                "--scene",
+                "unscrew",
+                "--operator",
+                f"{op}:{DEMOS / 'unscrew.operator.yaml'}",
+                "--out",
+                str(tmp_path / op),
+            ],
+        )
+        assert r.exit_code == 1 and "Traceback" not in r.output
+        assert ("display" in r.output) if op == "keyboard" else ("pyspacemouse" in r.output)
