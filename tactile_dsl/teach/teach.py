@@ -172,6 +172,12 @@ def _fit_force(fit: PrimitiveFit, x: FloatArray, f: FloatArray, x_rep: FloatArra
     spread = f.std(axis=0)
     r2 = 1.0 - (model.rmse / np.maximum(spread, 1e-9)) ** 2
     omega = np.where(moved & (r2 >= MIN_STIFFNESS_R2), model.stiffness, 0.0)
+    # the language's stiffness model has no constant force on its other axes: it is taught only
+    # where its axes carry most of the demonstrated force
+    held = np.median(_smooth(f, FILTER_SAMPLES), axis=0)
+    stiff = omega > 0
+    if np.any(stiff) and float(held[stiff] @ held[stiff]) < float(held[~stiff] @ held[~stiff]):
+        omega[:] = 0.0
     if np.any(omega > 0):
         xzf = np.where(omega > 0, model.zero_force_position, x.mean(axis=0))
         fit.force = {
@@ -183,7 +189,7 @@ def _fit_force(fit: PrimitiveFit, x: FloatArray, f: FloatArray, x_rep: FloatArra
         # the median of the force low-pass filtered first: the held force, whatever the noise
         # (noise widens the plateau's peak, and the median of the widened distribution slides
         # towards the on and off ramps)
-        fd = np.median(_smooth(f, FILTER_SAMPLES), axis=0)
+        fd = held
         fit.force = {"wrench": [*(_r(v, 4) for v in fd), 0.0, 0.0, 0.0], "frame": "task"}
         rep = np.broadcast_to(fd, x_rep.shape)
     m = len(x_rep)
