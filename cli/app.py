@@ -451,6 +451,9 @@ def record(
     json_: Annotated[
         bool, typer.Option("--json", help="Print the summary as JSON on stdout.")
     ] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace a recording already in --out.")
+    ] = False,
 ) -> None:
     """Record a teleoperated demonstration: the operator steers the impedance-controlled Panda
     with velocity commands (the seed's haptic joystick); the motion and the contact wrench are
@@ -467,7 +470,13 @@ def record(
     spacemouse = operator.startswith("spacemouse:")
     path = operator.removeprefix("keyboard:").removeprefix("spacemouse:")
     result = record_session(
-        path, out, scene_name=scene, settings=settings, keyboard=keyboard, spacemouse=spacemouse
+        path,
+        out,
+        scene_name=scene,
+        settings=settings,
+        keyboard=keyboard,
+        spacemouse=spacemouse,
+        force=force,
     )
     s = result.summary
     if json_:
@@ -477,8 +486,8 @@ def record(
         table = Table(title=f"demonstration in the {s['scene']} scene", show_header=False)
         for key, value in s["outcome"].items():
             table.add_row(key, f"{value:g}")
-        force = s["contact_force_n"]
-        table.add_row("contact force", f"{force['mean_in_contact']:.2f} N (max {force['max']:.1f})")
+        f = s["contact_force_n"]
+        table.add_row("contact force", f"{f['mean_in_contact']:.2f} N (max {f['max']:.1f})")
         table.add_row("duration", f"{s['sim_time_s']:.3f} s (x{s['real_time_factor']} real time)")
         table.add_row("recording", str(out))
         console.print(table)
@@ -552,10 +561,14 @@ def teach(
         wrench_topic=wrench_topic,
     )
     check = check_document(parse_source_text(result.text, str(output)))
-    if not check.ok:  # ours, not the user's: the taught file must compile
-        raise RuntimeError(
-            "the taught skill does not compile:\n" + "\n".join(p.format() for p in check.problems)
+    if not check.ok:
+        # what was learned does not fit the template's sections (its force thresholds, limits)
+        source = f"the template {template}" if template is not None else "the defaults"
+        raise TskillError(
+            f"{recording}: what was taught does not fit {source}; nothing was written:\n"
+            + "\n".join(p.format() for p in check.errors)
         )
+
     try:
         output.parent.mkdir(parents=True, exist_ok=True)
         output.write_text(result.text, encoding="utf-8")

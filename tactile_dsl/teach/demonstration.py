@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 MIN_DURATION_S = 0.5  # shorter than this is not a demonstration of anything [s]
-GAP_FACTOR = 1.5  # a time step longer than this many nominal steps is a gap
+GAP_FACTOR = 2.5  # a time step longer than this many nominal steps is a gap (a lost sample)
 CSV_NEEDED = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "mx", "my", "mz")
 
 
@@ -64,7 +64,8 @@ class Demonstration:
 
     @property
     def dt(self) -> float:
-        return float(self.t[1] - self.t[0]) if len(self.t) > 1 else 0.0
+        """The sample period [s] (uniform once loaded: :func:`load_demonstration` resamples)."""
+        return float(np.median(np.diff(self.t))) if len(self.t) > 1 else 0.0
 
     @property
     def duration(self) -> float:
@@ -241,13 +242,44 @@ def load_demonstration(
     else:
         demo = _from_recording(p)
     demo = check_demonstration(demo)
+    return _uniform(
+        Demonstration(
+            demo.source,
+            demo.t,
+            demo.position,
+            _continuous(demo.quaternion),
+            demo.wrench,
+            demo.scene,
+            demo.tool,
+            demo.meta,
+        )
+    )
+
+
+def _uniform(demo: Demonstration) -> Demonstration:
+    """The demonstration on a uniform time base at its median sample period (linear
+    interpolation; normalised for the quaternions, which are sign-continuous); as it is when it
+    already is uniform to 1 µs."""
+    dt = demo.dt
+    t = demo.t
+    if np.all(np.abs(np.diff(t) - dt) <= 1e-6):
+        return demo
+    n = int(np.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
+    grid = t[0] + dt * np.arange(n)
+
+    def interp(a: FloatArray) -> FloatArray:
+        out: FloatArray = np.column_stack([np.interp(grid, t, a[:, k]) for k in range(a.shape[1])])
+        return out
+
+    q = interp(demo.quaternion)
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
     return Demonstration(
         demo.source,
-        demo.t,
-        demo.position,
-        _continuous(demo.quaternion),
-        demo.wrench,
+        grid - grid[0],
+        interp(demo.position),
+        q,
+        interp(demo.wrench),
         demo.scene,
         demo.tool,
-        demo.meta,
+        {**demo.meta, "resampled_from_irregular": True},
     )

@@ -156,11 +156,6 @@ class Operator:
     settings: dict[str, float]
     commands: tuple[Command, ...]
 
-    @property
-    def scripted_duration(self) -> float:
-        """Time of the commands with a duration, and the longest the others may take [s]."""
-        return sum(c.duration if c.duration is not None else c.max_duration for c in self.commands)
-
 
 def _compile_setup(doc: SourceDocument) -> tuple[ToolModel, ControllerGains, str, dict[str, float]]:
     """The tool, gains and scene through the skill compiler, on a skill made of the operator

@@ -26,7 +26,7 @@ from typing import Any, Protocol
 import mujoco
 import numpy as np
 
-from ..compiled import ControllerGains, FloatArray, ToolModel
+from ..compiled import ControllerGains, FloatArray
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..errors import TskillError
 from ..geometry import quat_to_matrix
@@ -208,6 +208,7 @@ def record(
     settings: dict[str, float] | None = None,
     keyboard: bool = False,
     spacemouse: bool = False,
+    force: bool = False,
     progress: Callable[[float, float, str], None] | None = None,
 ) -> RecordResult:
     """Record a teleoperation session: the scripted operator of ``operator_path`` (or, with
@@ -229,6 +230,10 @@ def record(
         source = SpaceMouseOperator()
     else:
         source = ScriptedOperator(op)
+    if (out_dir / RECORDING_NAME).exists() and not force:
+        raise TskillError(
+            f"{out_dir}: holds a recording already; give another --out, or --force to replace it"
+        )
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -331,7 +336,11 @@ class _Session:
                         f"{OVER_LIMIT_STEPS} ms at t = {t:.3f} s: {force:.1f} N"
                     )
                     break
-                cmd = self.source.command(t, force)
+                try:
+                    cmd = self.source.command(t, force)
+                except TskillError as exc:  # the operator's script did not go as written
+                    stopped = str(exc)
+                    break
                 if cmd is None:
                     break
                 linear, angular, index = cmd
@@ -422,7 +431,3 @@ def _gains_dict(g: ControllerGains) -> dict[str, Any]:
     else:
         out["damping"] = {"ratio": g.damping_ratio}
     return out
-
-
-def tool_model_dict(tool: ToolModel) -> dict[str, Any]:
-    return {"name": tool.name, "tip": [float(v) for v in tool.tip_position], "mass": tool.mass}

@@ -53,7 +53,7 @@ from rosbags.typesys.stores import ros2_humble as humble
 
 from ..compiled import FloatArray
 from ..errors import TskillError
-from .demonstration import Demonstration, DemonstrationError
+from .demonstration import GAP_FACTOR, Demonstration, DemonstrationError
 
 __all__ = [
     "DEFAULT_POSE_TOPIC",
@@ -230,6 +230,18 @@ def _series(
         raise DemonstrationError(
             f"{src}: the {count} messages on '{topic}' ({what}) all have the same time stamp; at "
             "least 2 distinct times are needed"
+        )
+    # a hole in a topic is a hole in the demonstration: resampling must not paper over it
+    steps = np.diff(stamp_ns)
+    typical = float(np.median(steps))
+    holes = steps > GAP_FACTOR * typical
+    if holes.any():
+        i = int(np.argmax(holes))
+        at = (stamp_ns[i] - stamp_ns[0]) / NS
+        raise DemonstrationError(
+            f"{src}: a gap of {steps[i] / NS:.4f} s on '{topic}' at t = {at:.3f} s (its messages "
+            f"are {typical / NS:.4f} s apart elsewhere; {int(holes.sum())} gap(s) in all): the "
+            "demonstration is incomplete"
         )
     return _Series(stamp_ns, values, frame_id, count)
 

@@ -119,10 +119,16 @@ def segment(demo: Demonstration, min_duration: float = MIN_DURATION_S) -> Segmen
     n_filter = max(1, round(FILTER_S / dt))
     f = np.linalg.norm(_smooth(demo.wrench[:, :3], n_filter), axis=1)
     peak = float(np.percentile(f, 99.5))
-    low = f[f <= np.median(f)]
+    # the free-motion level: the samples well below the peak, counted from the lowest fifth (a
+    # demonstration may be in contact most of the time); the threshold never above half the peak
+    p20 = float(np.percentile(f, 20))
+    low = f[f <= p20 + 0.25 * (peak - p20)]
     base = float(np.median(low)) if len(low) else 0.0
     sigma = float(1.4826 * np.median(np.abs(low - base))) if len(low) else 0.0
-    f_on = max(MIN_ON_N, PEAK_FRACTION * peak, base + NOISE_SIGMAS * sigma)
+    f_on = min(
+        max(MIN_ON_N, PEAK_FRACTION * peak, base + NOISE_SIGMAS * sigma),
+        max(MIN_ON_N, 0.5 * peak),
+    )
     f_off = 0.5 * f_on + 0.5 * (base + 3.0 * sigma) if base + 3.0 * sigma < f_on else 0.8 * f_on
     if peak < f_on:
         raise DemonstrationError(

@@ -60,6 +60,7 @@ DEFAULT_IDS = ("approach", "apply", "retreat")
 MIN_STIFFNESS_SPAN_M = 0.002  # an axis must move this far in contact for Ω to be taught [m]
 MIN_STIFFNESS_R2 = 0.5  # ... and Ω (x_zf − x) explain this share of the force's variance there
 FILTER_SAMPLES = 50  # P2's force is filtered over this many samples before its median
+SUCCESS_MARGIN = 0.8  # without a template: success at this share of what was demonstrated
 P1_OVERSHOOT = 1.5  # P1 is taught until the contact force reached this times its threshold
 DEFAULT_STIFFNESS = (1000.0, 1000.0, 1000.0)  # [N/m] without gains in the recording/template
 
@@ -265,9 +266,14 @@ def _referenced_params(obj: Any, out: set[str]) -> set[str]:
     return out
 
 
+def _default_p1_threshold(seg: Segmentation) -> float:
+    """P1's contact threshold without a template: the segmentation's own [N]."""
+    return _r(seg.f_on, 3)
+
+
 def _default_transitions(kind: str, seg: Segmentation) -> list[dict[str, Any]]:
     if kind == "establish_contact":
-        return [{"when": "force_above", "threshold": _r(max(seg.f_on, 0.5), 3)}]
+        return [{"when": "force_above", "threshold": _default_p1_threshold(seg)}]
     if kind == "apply_force":
         return [
             {"when": "completed"},
@@ -291,10 +297,14 @@ def _build_skill(
 ) -> str:
     doc: dict[str, Any] = {"skill": name, "version": "1.0.0"}
     t_prims: dict[str, dict[str, Any]] = {}
+    id_map: dict[str, str] = {}  # the template's primitive ids -> the taught ones, by kind
     if template is not None:
         sections = _template_sections(template)
+        by_kind = {f.kind: f.id for f in fits}
         for p in template.get("primitives", []):
             t_prims.setdefault(p.get("kind"), p)
+            if p.get("kind") in by_kind:
+                id_map[str(p.get("id"))] = by_kind[p["kind"]]
     else:
         sections = {}
     doc["description"] = sections.get(
@@ -325,6 +335,8 @@ def _build_skill(
             entry["force"] = fit.force
         tp = t_prims.get(fit.kind)
         transitions = tp.get("transitions") if tp is not None else None
+        if transitions:
+            transitions = [_map_target(tr, id_map, fit.id) for tr in transitions]
         if transitions is None and template is None:
             transitions = _default_transitions(fit.kind, seg)
         if transitions:
@@ -332,7 +344,11 @@ def _build_skill(
         prims.append(entry)
     doc["primitives"] = prims
     if template is not None and "repeat" in template:
-        doc["repeat"] = template["repeat"]
+        rep = dict(template["repeat"])
+        for key in ("first", "last"):
+            if key in rep:
+                rep[key] = id_map.get(str(rep[key]), rep[key])
+        doc["repeat"] = rep
     elif template is None and len(seg.episodes) > 1:
         doc["repeat"] = {
             "first": fits[0].id,
@@ -351,7 +367,8 @@ def _build_skill(
                 "template skill (--template FILE) with a success criterion"
             )
         metric, value = outcome
-        doc["success"] = {"metric": metric, "at_least": _r(0.95 * value, 3)}
+        # what the demonstration reached, with a margin: a replay is not the demonstration
+        doc["success"] = {"metric": metric, "at_least": _r(SUCCESS_MARGIN * value, 3)}
     sim = template.get("simulation") if template is not None else None
     if sim is None and demo.scene is not None:
         settings = demo.meta.get("settings") or {}
@@ -369,8 +386,6 @@ def _build_skill(
     )  # fmt: skip
     doc = {k: doc[k] for k in order if k in doc}
     head = [
-        "# yaml-language-server: $schema=../schemas/skill.schema.json",
-        "#",
         f"# Taught by `tskill teach` on {_dt.date.today().isoformat()} from the demonstration",
         f"#   {demo.source}",
         f"# ({demo.duration:.3f} s at {1.0 / demo.dt:.0f} Hz; contact from {seg.f_on:.2f} N to "
@@ -415,7 +430,9 @@ def teach(
             f"--episode {episode + 1} does not exist"
         )
     ep: Episode = seg.episodes[episode]
-    threshold = _p1_threshold(template_data)
+    threshold = (
+        _p1_threshold(template_data) if template_data is not None else _default_p1_threshold(seg)
+    )
     if threshold is not None:
         # P1 ends where the skill's own P1 transition would fire: the contact force reaching
         # the template's force_above threshold (if the demonstration reached it)
@@ -436,6 +453,8 @@ def teach(
     k_inv = _compliance(demo, template_data)
     on, off = ep.p2
     target = P1_OVERSHOOT * (threshold if threshold is not None else seg.f_on)
+    if template_data is not None:
+        _check_template(template_data, str(template), demo)
     past = np.flatnonzero(seg.filtered[on:off] >= target)
     p1_end = on + int(past[0]) + 1 if len(past) else on + int(np.argmax(seg.filtered[on:off])) + 1
     # (the force through a moving median: an impact's spike is inertia, not the set point's
@@ -461,6 +480,37 @@ def _moving_median(x: FloatArray, n: int) -> FloatArray:
     windows = np.lib.stride_tricks.sliding_window_view(xp, n, axis=0)  # (T, 3, n)
     out: FloatArray = np.median(windows, axis=2)
     return out
+
+
+def _map_target(tr: Any, id_map: dict[str, str], own: str) -> Any:
+    """A template transition with its `then` target renamed to the taught primitive of the
+    same kind; a target that becomes the transition's own primitive (the template had two of
+    that kind, one is taught) is dropped: the transition goes on to the next."""
+    if isinstance(tr, dict) and isinstance(tr.get("then"), str) and tr["then"] in id_map:
+        target = id_map[tr["then"]]
+        if target == own:
+            return {k: v for k, v in tr.items() if k != "then"}
+        return {**tr, "then": target}
+    return tr
+
+
+def _check_template(template: dict[str, Any], path: str, demo: Demonstration) -> None:
+    """A template for another scene (or tool) than the demonstration's is a mistake."""
+    sim = template.get("simulation") or {}
+    scene = sim.get("scene") if isinstance(sim, dict) else None
+    if scene is not None and demo.scene is not None and scene != demo.scene:
+        raise TskillError(
+            f"{path}: the template is for the {scene} scene, but the demonstration was "
+            f"recorded in the {demo.scene} scene"
+        )
+    tool = template.get("tool") or {}
+    theirs = demo.tool.get("tip") if demo.tool is not None else None
+    ours = tool.get("tip") if isinstance(tool, dict) else None
+    if ours is not None and theirs is not None and not np.allclose(ours, theirs):
+        raise TskillError(
+            f"{path}: the template's tool tip {list(ours)} is not the one the demonstration was "
+            f"recorded with, {list(theirs)}"
+        )
 
 
 def _p1_threshold(template: dict[str, Any] | None) -> float | None:

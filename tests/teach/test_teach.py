@@ -342,3 +342,99 @@ def test_interactive_operators_map_their_inputs_and_fail_clearly_here(tmp_path: 
         )
         assert r.exit_code == 1 and "Traceback" not in r.output
         assert ("display" in r.output) if op == "keyboard" else ("pyspacemouse" in r.output)
+
+
+def test_review_regressions_of_teaching(tmp_path: Path) -> None:
+    """A bag with a hole is an error (resampling would hide it); a demonstration in contact for
+    most of its length segments; an irregularly sampled CSV is resampled, not misread."""
+    # a bag whose two topics both miss 2 s
+    demo = _demo(n=6000)
+    keep = (demo.t < 2.0) | (demo.t > 4.0)
+    holey = Demonstration(
+        "holey", demo.t[keep], demo.position[keep], demo.quaternion[keep], demo.wrench[keep]
+    )
+    bag = write_bag(tmp_path / "holey", holey, storage="mcap")
+    with pytest.raises(Exception, match=r"a gap of 2\.0\d+ s on '/tskill/tool_pose' at t = 1\.99"):
+        load_demonstration(bag)
+    # in contact 80% of the time, with noise: one contact, found
+    n = 5000
+    t = np.arange(n) * 1e-3
+    wrench = np.zeros((n, 6))
+    wrench[(t > 0.5) & (t < 4.5), 2] = -5.0
+    wrench[:, :3] += np.random.default_rng(3).normal(0.0, 1.0, (n, 3))
+    pos = np.column_stack([np.zeros(n), np.zeros(n), np.maximum(0.0, 0.01 * (0.5 - t))])
+    long = Demonstration("long", t, pos, np.tile([1.0, 0, 0, 0], (n, 1)), wrench)
+    seg = segment(long)
+    assert len(seg.episodes) == 1
+    a, b = seg.episodes[0].p2
+    assert abs(t[a] - 0.5) < 0.05 and abs(t[b - 1] - 4.5) < 0.05, (t[a], t[b - 1])
+    # a CSV whose first step is 0.6 ms and whose steps jitter by ±0.3 ms: one uniform 1 ms base
+    d = _demo()
+    tt = d.t.copy()
+    tt[1:] += np.random.default_rng(4).uniform(-3e-4, 3e-4, len(tt) - 1)
+    tt[1] = 6e-4
+    path = tmp_path / "jitter.csv"
+    rows = np.column_stack([tt, d.position, d.quaternion, d.wrench])
+    np.savetxt(
+        path, rows, delimiter=",", header="t,x,y,z,qw,qx,qy,qz,fx,fy,fz,mx,my,mz", comments=""
+    )
+    loaded = load_demonstration(path)
+    assert abs(loaded.dt - 1e-3) < 1e-5
+    np.testing.assert_allclose(np.diff(loaded.t), loaded.dt, atol=1e-9)
+
+
+def test_template_mismatch_and_overwrite_are_user_errors(tmp_path: Path) -> None:
+    demo_dir = tmp_path / "lever"
+    record(DEMOS / "lever.operator.yaml", demo_dir)
+    r = CliRunner().invoke(
+        app,
+        [
+            "teach",
+            str(demo_dir),
+            "-o",
+            str(tmp_path / "x.yaml"),
+            "--template",
+            str(SKILLS / "cut.yaml"),
+        ],
+    )
+    assert r.exit_code == 1 and "is for the cut scene" in r.output, r.output
+    # a template whose transition names its own primitive id: mapped onto the taught one
+    tpl = tmp_path / "tpl.yaml"
+    tpl.write_text(
+        (SKILLS / "lever.yaml")
+        .read_text()
+        .replace(
+            "      - {when: completed}\n      # the light",
+            "      - {when: completed, then: open}\n      # the light",
+            1,
+        ),
+        encoding="utf-8",
+    )
+    assert check_skill(tpl).ok
+    r = CliRunner().invoke(
+        app, ["teach", str(demo_dir), "-o", str(tmp_path / "y.yaml"), "--template", str(tpl)]
+    )
+    assert r.exit_code == 0, r.output
+    assert check_skill(tmp_path / "y.yaml").ok
+    # without a template the taught skill meets its own criterion
+    nt = teach(demo_dir, name="lever_nt")
+    path = tmp_path / "lever_nt.yaml"
+    path.write_text(nt.text, encoding="utf-8")
+    s = run_skill(path, RunOptions(out_dir=tmp_path / "nt_run")).summary
+    assert s["success"], s["reason"]
+    # a second recording into the same directory is refused, and the first kept
+    before = (demo_dir / "recording.tsrec").stat().st_size
+    r = CliRunner().invoke(
+        app,
+        [
+            "record",
+            "--scene",
+            "lever",
+            "--operator",
+            str(DEMOS / "lever.operator.yaml"),
+            "--out",
+            str(demo_dir),
+        ],
+    )
+    assert r.exit_code == 1 and "holds a recording already" in r.output
+    assert (demo_dir / "recording.tsrec").stat().st_size == before
