@@ -1,0 +1,155 @@
+"""A real Panda through ``pylibfranka`` (the official Python bindings of libfranka, optional extra
+``tskill[franka]``), or through its simulated stand-in (:mod:`.franka_standin`) with the very
+same calls.
+
+The loop is libfranka's torque control as a read/write loop: ``Robot(ip)``,
+``set_collision_behavior`` and ``set_load`` from the skill, ``start_torque_control()``, then per
+1 kHz cycle ``readOnce()`` → (``RobotState``, ``Duration``) and ``writeOnce(Torques(tau))``; the
+last command carries ``motion_finished``. The robot compensates gravity itself
+(``compensates_gravity``). State mapping: ``q``, ``dq``, ``tau_J``; ``O_T_EE`` (column-major
+4×4, the end effector set to the tool tip) for the tip's pose; ``O_F_ext_hat_K``, the estimated
+external wrench on the robot in the base frame, negated into the wrench the tool exerts.
+
+Every libfranka error becomes a :class:`~tactile_dsl.backends.base.BackendError` that names it
+(``cartesian_reflex``, ``communication_constraints_violation``, …) and the robot is stopped.
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from ..compiled import FloatArray, ToolModel
+from .base import Backend, BackendError, BackendState
+
+__all__ = ["CollisionThresholds", "FrankaBackend", "collision_thresholds"]
+
+DEFAULT_TORQUE_THRESHOLDS = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)  # franka_control's [Nm]
+DEFAULT_FORCE_THRESHOLDS = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # [N, Nm]
+
+CollisionThresholds = tuple[list[float], list[float], list[float], list[float]]
+
+
+def collision_thresholds(max_contact_force: float, reflex_force: float) -> CollisionThresholds:
+    """``set_collision_behavior``'s lower and upper torque and force thresholds for a skill:
+    the defaults, with the Cartesian force thresholds raised to the skill's reflex force when
+    deliberate contact needs more (the skill's own force limit sits below them)."""
+    if not max_contact_force < reflex_force:
+        raise BackendError(
+            f"the skill's contact-force limit ({max_contact_force:g} N) must sit below the "
+            f"reflex threshold it sets ({reflex_force:g} N)"
+        )
+    force = [max(reflex_force, f) for f in DEFAULT_FORCE_THRESHOLDS[:3]]
+    moment = list(DEFAULT_FORCE_THRESHOLDS[3:])
+    torque = list(DEFAULT_TORQUE_THRESHOLDS)
+    return torque, torque, force + moment, force + moment
+
+
+def _franka_error(exc: BaseException) -> str:
+    """libfranka's message, which names the error (e.g. ["cartesian_reflex"])."""
+    text = str(exc).strip() or type(exc).__name__
+    return f"{type(exc).__name__}: {text}"
+
+
+class FrankaBackend(Backend):
+    name = "franka"
+    compensates_gravity = True
+
+    def __init__(
+        self,
+        address: str,
+        tool: ToolModel,
+        *,
+        thresholds: CollisionThresholds | None = None,
+        franka: ModuleType | None = None,
+    ) -> None:
+        """``franka``: the module with libfranka's classes (default: ``pylibfranka``; the tests
+        pass :mod:`~tactile_dsl.backends.franka_standin`)."""
+        super().__init__()
+        if franka is None:
+            try:
+                import pylibfranka as franka_module
+            except ImportError:
+                raise BackendError(
+                    "the franka backend needs pylibfranka: pip install 'tskill[franka]'"
+                ) from None
+            franka = franka_module
+        self.franka = franka
+        self.address = address
+        self.tool = tool
+        self.thresholds = thresholds or collision_thresholds(15.0, DEFAULT_FORCE_THRESHOLDS[0])
+        self._robot: Any = None
+        self._control: Any = None
+        self._t = 0.0
+        self._last = np.zeros(7)  # the last command sent [Nm]
+
+    def _start(self) -> None:
+        f = self.franka
+        try:
+            self._robot = f.Robot(self.address)
+        except Exception as exc:  # libfranka's NetworkException and the like
+            raise BackendError(
+                f"franka: cannot connect to the robot at {self.address}: {_franka_error(exc)}. "
+                "Check the network (a direct link, the robot's IP), that FCI is enabled in Desk "
+                "and the brakes are open."
+            ) from None
+        try:
+            lo_t, hi_t, lo_f, hi_f = self.thresholds
+            self._robot.set_collision_behavior(lo_t, hi_t, lo_f, hi_f)
+            t = self.tool
+            inertia = np.diag(np.asarray(t.inertia, float)).reshape(-1).tolist()
+            self._robot.set_load(float(t.mass), [float(v) for v in t.center_of_mass], inertia)
+            self._control = self._robot.start_torque_control()
+        except Exception as exc:
+            self._abort(exc, "starting torque control")
+
+    def _abort(self, exc: BaseException, doing: str) -> None:
+        self._running = False
+        self._stopped = True
+        try:
+            if self._robot is not None:
+                self._robot.stop()
+        except Exception:  # the robot is stopping anyway; the first error is the one to report
+            pass
+        raise BackendError(f"franka: the robot stopped while {doing}: {_franka_error(exc)}")
+
+    def _read(self, out: BackendState) -> None:
+        try:
+            state, period = self._control.readOnce()
+        except Exception as exc:
+            self._abort(exc, "reading its state")
+        self._t += period.to_sec()
+        out.t = self._t
+        out.q[:] = state.q
+        out.dq[:] = state.dq
+        out.tau_measured[:] = state.tau_J
+        m = np.asarray(state.O_T_EE, float).reshape(4, 4, order="F")
+        out.ee_position[:] = m[:3, 3]
+        out.ee_rotation[:] = m[:3, :3]
+        out.wrench[:] = state.O_F_ext_hat_K
+        out.wrench *= -1.0  # the wrench on the robot -> the wrench the tool exerts
+
+    def _write(self, tau: FloatArray) -> None:
+        self._last[:] = tau
+        cmd = self.franka.Torques(tau.tolist())
+        try:
+            self._control.writeOnce(cmd)
+        except Exception as exc:
+            self._abort(exc, "taking a torque command")
+
+    def _stop(self) -> None:
+        """The last command, repeated with ``motion_finished``, ends the motion (no torque step);
+        then the robot is stopped."""
+        try:
+            if self._control is not None:
+                last = self.franka.Torques(self._last.tolist())
+                last.motion_finished = True
+                self._control.writeOnce(last)
+        except Exception:  # a motion already aborted cannot be finished: stop it regardless
+            pass
+        finally:
+            self._control = None
+            if self._robot is not None:
+                self._robot.stop()

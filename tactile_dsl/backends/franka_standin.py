@@ -1,0 +1,247 @@
+"""A stand-in for ``pylibfranka`` backed by the MuJoCo simulation: the same names and call
+signatures as the official bindings' ``Robot``, ``ActiveControlBase``, ``Model``, ``Torques``,
+``Duration`` and ``RealtimeConfig``, and state objects carrying ``RobotState``'s field names
+(the real ``RobotState`` has no Python constructor), so that the Franka backend's own code path,
+the torque-control read/write loop, runs without a robot. A test checks these names and
+signatures against the installed ``pylibfranka``.
+
+What it models of the robot: it compensates gravity itself (the command is added to the
+gravity torque of the arm and its declared load, from pinocchio); it stops the motion with a
+``ControlException`` naming libfranka's error when the command's torque rate exceeds
+1000 Nm/s (``controller_torque_discontinuity``) or the estimated external force exceeds the
+upper Cartesian collision threshold (``cartesian_reflex``); a connection to an address with no
+simulated robot is refused like a real one (``NetworkException``).
+
+Register a simulated robot for an address with :func:`serve`.
+"""
+
+from __future__ import annotations
+
+import enum
+from typing import Any
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from ..compiled import FloatArray
+from ..panda_limits import MAX_TORQUE_RATE_NM_S
+from ..robot.panda import PinocchioPanda
+from ..sim.scenes import Scene
+
+__all__ = [
+    "ActiveControlBase",
+    "CommandException",
+    "ControlException",
+    "Duration",
+    "FrankaException",
+    "Model",
+    "NetworkException",
+    "RealtimeConfig",
+    "Robot",
+    "RobotState",
+    "Torques",
+    "serve",
+]
+
+_SERVED: dict[str, tuple[Scene, PinocchioPanda]] = {}
+DEFAULT_UPPER_FORCE = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # franka_control's defaults [N, Nm]
+
+
+def serve(address: str, scene: Scene, robot: PinocchioPanda) -> None:
+    """Make a simulated robot answer at ``address`` (``robot``: its dynamics, for the gravity
+    the real robot compensates by itself)."""
+    _SERVED[address] = (scene, robot)
+
+
+class FrankaException(RuntimeError):  # noqa: N818 (libfranka's names)
+    pass
+
+
+class NetworkException(FrankaException):
+    pass
+
+
+class ControlException(FrankaException):
+    pass
+
+
+class CommandException(FrankaException):
+    pass
+
+
+class RealtimeConfig(enum.Enum):
+    kEnforce = 0  # noqa: N815 (libfranka's names)
+    kIgnore = 1  # noqa: N815
+
+
+class Duration:
+    def __init__(self, seconds: float) -> None:
+        self._s = seconds
+
+    def to_sec(self) -> float:
+        return self._s
+
+
+class Torques:
+    def __init__(self, arg0: Any) -> None:
+        self.tau_J = [float(v) for v in arg0]
+        self.motion_finished = False
+
+
+class RobotState:
+    """The fields of libfranka's RobotState that a torque controller reads."""
+
+    def __init__(self) -> None:
+        self.q = [0.0] * 7
+        self.dq = [0.0] * 7
+        self.tau_J = [0.0] * 7
+        self.O_T_EE = [0.0] * 16  # column-major 4x4
+        self.O_F_ext_hat_K = [0.0] * 6  # the external wrench on the robot, base frame
+        self.K_F_ext_hat_K = [0.0] * 6
+        self.robot_mode = "kMove"
+        self.current_errors: list[str] = []
+        self.time = Duration(0.0)
+
+
+class ActiveControlBase:
+    def __init__(self, robot: Robot) -> None:
+        self._robot = robot
+        self._last = np.zeros(7)
+        self._finished = False
+
+    def readOnce(self) -> tuple[RobotState, Duration]:  # noqa: N802 (libfranka's name)
+        r = self._robot
+        r._fill_state()
+        return r._state, Duration(r._dt)
+
+    def writeOnce(self, arg0: Torques) -> None:  # noqa: N802
+        r = self._robot
+        if self._finished:
+            raise CommandException("libfranka: the motion has finished")
+        tau = np.asarray(arg0.tau_J, float)
+        if np.abs(tau - self._last).max() > MAX_TORQUE_RATE_NM_S * r._dt * 1.0001:
+            r._abort("controller_torque_discontinuity")
+        self._last[:] = tau
+        r._step(tau)
+        if arg0.motion_finished:
+            self._finished = True
+
+
+class Model:
+    def __init__(self, robot: Robot) -> None:
+        self._robot = robot
+
+    def _q(self, state: RobotState) -> FloatArray:
+        return np.asarray(state.q, float)
+
+    def coriolis(self, arg0: RobotState) -> list[float]:
+        p = self._robot._pin
+        q, dq = self._q(arg0), np.asarray(arg0.dq, float)
+        c = pin.nonLinearEffects(p.model, p.data, q, dq) - pin.computeGeneralizedGravity(
+            p.model, p.data, q
+        )
+        return [float(v) for v in c]
+
+    def gravity(self, arg0: RobotState) -> list[float]:
+        p = self._robot._pin
+        return [float(v) for v in pin.computeGeneralizedGravity(p.model, p.data, self._q(arg0))]
+
+    def mass(self, arg0: RobotState) -> list[float]:
+        p = self._robot._pin
+        m = pin.crba(p.model, p.data, self._q(arg0))
+        return [float(v) for v in np.asarray(m).reshape(-1, order="F")]
+
+    def zero_jacobian(self, *args: Any) -> list[float]:
+        state = args[-1]
+        p = self._robot._pin
+        q = self._q(state)
+        pin.computeJointJacobians(p.model, p.data, q)
+        pin.updateFramePlacement(p.model, p.data, p.tip_frame)
+        jac = pin.getFrameJacobian(p.model, p.data, p.tip_frame, pin.LOCAL_WORLD_ALIGNED)
+        return [float(v) for v in np.asarray(jac).reshape(-1, order="F")]
+
+
+class Robot:
+    def __init__(
+        self, robot_ip_address: str, realtime_config: RealtimeConfig = RealtimeConfig.kEnforce
+    ) -> None:
+        if robot_ip_address not in _SERVED:
+            raise NetworkException(
+                f"libfranka: Connection to FCI refused ({robot_ip_address}: no simulated robot "
+                "is served there)"
+            )
+        self._scene, self._pin = _SERVED[robot_ip_address]
+        self._dt = float(self._scene.model.opt.timestep)
+        self._state = RobotState()
+        self._upper_force = np.array(DEFAULT_UPPER_FORCE)
+        self._load: tuple[float, list[float], list[float]] | None = None
+        self._control: ActiveControlBase | None = None
+        self._wrench = np.zeros(6)
+        self._rot9 = np.zeros(9)
+        self._t = 0.0
+
+    # -- the robot's own state and physics
+    def _fill_state(self) -> None:
+        sc, s = self._scene, self._state
+        d = sc.data
+        s.q = d.qpos[:7].tolist()
+        s.dq = d.qvel[:7].tolist()
+        s.tau_J = d.qfrc_actuator[:7].tolist()
+        rot = d.site_xmat[sc.tip_site].reshape(3, 3)
+        pos = d.site_xpos[sc.tip_site]
+        m = np.eye(4)
+        m[:3, :3], m[:3, 3] = rot, pos
+        s.O_T_EE = m.reshape(-1, order="F").tolist()
+        sc.sensor.read(d, self._wrench)  # the tool on the world: the robot feels the opposite
+        s.O_F_ext_hat_K = (-self._wrench).tolist()
+        s.time = Duration(self._t)
+
+    def _abort(self, error: str) -> None:
+        self._control = None
+        raise ControlException(f'libfranka: Motion aborted by reflex! ["{error}"]')
+
+    def _step(self, tau: FloatArray) -> None:
+        sc = self._scene
+        d = sc.data
+        p = self._pin
+        gravity = pin.computeGeneralizedGravity(p.model, p.data, d.qpos[:7].copy())
+        sc.before_step(self._t)
+        d.ctrl[:] = tau + gravity
+        mujoco.mj_step(sc.model, d)
+        self._t += self._dt
+        sc.sensor.read(d, self._wrench)
+        if np.any(np.abs(self._wrench) > self._upper_force):
+            self._abort("cartesian_reflex")
+
+    # -- pylibfranka's Robot
+    def start_torque_control(self) -> ActiveControlBase:
+        if self._control is not None:
+            raise ControlException("libfranka: a motion is already running")
+        self._control = ActiveControlBase(self)
+        return self._control
+
+    def read_once(self) -> RobotState:
+        self._fill_state()
+        return self._state
+
+    def set_collision_behavior(
+        self,
+        lower_torque_thresholds: Any,
+        upper_torque_thresholds: Any,
+        lower_force_thresholds: Any,
+        upper_force_thresholds: Any,
+    ) -> None:
+        self._upper_force = np.asarray(upper_force_thresholds, float)
+
+    def set_load(self, arg0: Any, arg1: Any, arg2: Any) -> None:
+        self._load = (float(arg0), list(arg1), list(arg2))
+
+    def load_model(self) -> Model:
+        return Model(self)
+
+    def stop(self) -> None:
+        self._control = None
+
+    def automatic_error_recovery(self) -> None:
+        self._control = None

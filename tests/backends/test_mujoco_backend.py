@@ -1,0 +1,46 @@
+"""The MuJoCo backend passes the backend contract, in each task scene's start pose."""
+
+from __future__ import annotations
+
+import pytest
+
+from tactile_dsl.backends.base import Backend
+from tactile_dsl.backends.mujoco_backend import MuJoCoBackend
+from tactile_dsl.compiler import load_skill
+from tactile_dsl.sim.scenes import build_scene
+
+from ..conftest import ROOT
+from .contract import BackendContract
+
+SKILL = load_skill(ROOT / "skills" / "unscrew.yaml")
+
+
+class TestMuJoCoBackend(BackendContract):
+    tool = SKILL.tool
+
+    def make_backend(self) -> Backend:
+        return MuJoCoBackend(build_scene("unscrew", self.tool))
+
+    def test_metrics_are_the_scenes(self, backend: Backend) -> None:
+        backend.start()
+        assert set(backend.metrics()) == {"screw_turns", "screw_out"}
+        assert not backend.compensates_gravity
+
+
+@pytest.mark.parametrize("scene", ["lever", "cut"])
+def test_the_other_scenes_pass_the_contract_too(scene: str) -> None:
+    tool = load_skill(ROOT / "skills" / f"{scene}.yaml").tool
+
+    class Instance(BackendContract):
+        pass
+
+    inst = Instance()
+    inst.tool = tool
+    inst.make_backend = lambda: MuJoCoBackend(build_scene(scene, tool))  # type: ignore[method-assign]
+    for name in dir(BackendContract):
+        if name.startswith("test_"):
+            b = inst.make_backend()
+            try:
+                getattr(inst, name)(b)
+            finally:
+                b.stop()
