@@ -236,6 +236,7 @@ EXIT_FAILED = 3  # the skill ran but did not meet its success criterion
 
 class Backend(enum.StrEnum):
     mujoco = "mujoco"
+    franka = "franka"
 
 
 class PlotFormat(enum.StrEnum):
@@ -259,8 +260,31 @@ RunSetOption = Annotated[
 def run(
     file: Annotated[Path, typer.Argument(help="Skill file.", show_default=False)],
     backend: Annotated[
-        Backend, typer.Option(help="Where to run: mujoco (simulated Panda).")
+        Backend,
+        typer.Option(
+            help="Where to run: mujoco (the simulated Panda) or franka (a Panda through "
+            "pylibfranka, after a preflight)."
+        ),
     ] = Backend.mujoco,
+    robot_ip: Annotated[
+        str | None,
+        typer.Option(
+            "--robot-ip",
+            help="franka: the robot's address ('sim' for the simulated stand-in robot).",
+        ),
+    ] = None,
+    task_pose: Annotated[
+        str | None,
+        typer.Option(
+            "--task-pose",
+            metavar="x,y,z,qw,qx,qy,qz",
+            help="franka: the task frame in the robot's base frame [m, unit quaternion].",
+        ),
+    ] = None,
+    dry_run: Annotated[
+        bool,
+        typer.Option("--dry-run", help="franka: run the loop with zero torque commands."),
+    ] = False,
     set_: RunSetOption = None,
     out: Annotated[
         Path | None, typer.Option("--out", help="Run directory (default: runs/SKILL).")
@@ -287,7 +311,8 @@ def run(
 ) -> None:
     """Run a skill on the simulated Panda. Exit 0 when it met its success criterion, 3 when it
     ran but failed, 1 for invalid input."""
-    from tactile_dsl.runner import RunOptions, parse_disturbance, run_skill
+    from tactile_dsl.runner import RunOptions, RunResult, parse_disturbance
+    from tactile_dsl.runner import run_skill as run_in_simulation
 
     times = [parse_disturbance(d) for d in disturb or []]
     out_dir = out if out is not None else Path("runs") / file.stem
@@ -299,7 +324,30 @@ def run(
         disturb_at=times,
         viewer=viewer,
         plot_format=plot_format.value,
+        dry_run=dry_run,
     )
+    if backend is Backend.franka:
+        from tactile_dsl.hardware import parse_task_pose, run_on_robot
+
+        if robot_ip is None:
+            raise TskillError("--backend franka needs --robot-ip (the robot's address)")
+        pose = parse_task_pose(task_pose) if task_pose is not None else None
+
+        address = robot_ip
+
+        def run_skill(
+            file: Path, options: RunOptions, progress: Callable[[Progress], None] | None
+        ) -> RunResult:
+            return run_on_robot(file, options, address, task_pose=pose)
+    else:
+        if dry_run or robot_ip is not None or task_pose is not None:
+            raise TskillError("--robot-ip, --task-pose and --dry-run go with --backend franka")
+
+        def run_skill(
+            file: Path, options: RunOptions, progress: Callable[[Progress], None] | None
+        ) -> RunResult:
+            return run_in_simulation(file, options, progress)
+
     console = Console(highlight=False, stderr=json_)
     live_state: dict[str, Progress] = {}
     show_live = console.is_terminal and not json_
@@ -334,7 +382,44 @@ def run(
         typer.echo(json.dumps(s, indent=2))
     else:
         _summary_table(console, s, out_dir)
-    if not result.success:
+    if s["success"] is None:
+        typer.echo(f"tskill: {s['reason']}", err=True)  # ran to its end; judge the outcome
+    elif not result.success:
+        raise typer.Exit(EXIT_FAILED)
+
+
+@app.command()
+@guarded
+def preflight(
+    file: Annotated[Path, typer.Argument(help="Skill file.", show_default=False)],
+    set_: RunSetOption = None,
+    json_: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+) -> None:
+    """Simulate the skill with these parameters and check it succeeds within every limit of
+    the Panda (torque, joint limits and speeds, Cartesian speed, contact force below the reflex
+    threshold); record a pass, which `tskill run --backend franka` requires. Exit 0 passed, 3
+    failed."""
+    from rich.table import Table
+
+    from tactile_dsl.hardware import preflight as run_preflight
+
+    report = run_preflight(file, set_ or [])
+    if json_:
+        typer.echo(json.dumps(report.as_dict(), indent=2))
+    else:
+        table = Table(title=f"preflight of {file}: {'passed' if report.passed else 'FAILED'}")
+        for col in ("check", "value", "limit", "margin", ""):
+            table.add_column(col)
+        for c in report.checks:
+            table.add_row(
+                c["check"],
+                str(c.get("value", "")),
+                str(c.get("limit", "")),
+                f"{c['margin']} {c.get('unit', '')}" if "margin" in c else "",
+                "ok" if c["ok"] else "EXCEEDED",
+            )
+        _console().print(table)
+    if not report.passed:
         raise typer.Exit(EXIT_FAILED)
 
 

@@ -10,6 +10,7 @@ and the plot.
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import time
@@ -21,6 +22,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from .backends.base import Backend, BackendError
+from .backends.mujoco_backend import MuJoCoBackend
 from .compiled import CompiledSkill, PrimitiveKind
 from .compiler import load_skill
 from .control.impedance import ControllerInput, ImpedanceController
@@ -54,6 +57,7 @@ class RunOptions:
     disturb_at: list[float] = field(default_factory=list)  # contact-loss disturbances [s]
     viewer: bool = False
     plot_format: str = "png"
+    dry_run: bool = False  # run the loop, but command zero torque (a robot holds itself)
 
 
 @dataclass(frozen=True)
@@ -133,38 +137,77 @@ def run_skill(
     skill, scene = prepare(path, options)
     for t in options.disturb_at:
         scene.schedule_disturbance(t)
-    out = options.out_dir
+    _make_out_dir(options.out_dir)
+    backend = MuJoCoBackend(scene, viewer=options.viewer)
+    return _Run(skill, backend, options, progress).execute(path)
+
+
+def run_on_backend(
+    path: str | Path,
+    skill: CompiledSkill,
+    backend: Backend,
+    options: RunOptions,
+    progress: Callable[[Progress], None] | None = None,
+) -> RunResult:
+    """Run a compiled skill on any backend (the hardware path: see tactile_dsl.hardware)."""
+    _make_out_dir(options.out_dir)
+    return _Run(skill, backend, options, progress).execute(path)
+
+
+def _make_out_dir(out: Path | None) -> None:
     if out is not None:
         try:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise TskillError(f"{out}: cannot create the run directory: {exc.strerror}") from None
-    return _Run(skill, scene, options, progress).execute(path)
+
+
+def _no_metric() -> float:
+    """A backend that cannot measure the task (a real robot): the criterion cannot be checked."""
+    return math.nan
+
+
+def _timing(ns: np.ndarray) -> dict[str, float | int]:
+    """The loop's compute time per cycle (sensing done to command sent) [µs]."""
+    us = ns / 1e3
+    return {
+        "compute_p50_us": round(float(np.percentile(us, 50)), 2),
+        "compute_p99_us": round(float(np.percentile(us, 99)), 2),
+        "compute_p999_us": round(float(np.percentile(us, 99.9)), 2),
+        "compute_max_us": round(float(us.max()), 2),
+        "cycles_over_1ms": int((us > 1000.0).sum()),
+        "cycles": len(us),
+    }
 
 
 class _Run:
     def __init__(
         self,
         skill: CompiledSkill,
-        scene: Scene,
+        backend: Backend,
         options: RunOptions,
         progress: Callable[[Progress], None] | None,
     ) -> None:
-        self.skill, self.scene, self.options, self.progress = skill, scene, options, progress
-        self.ctl = ImpedanceController(build_pinocchio(skill.tool), skill.primitives[0].gains)
-        self.blender = Blender(skill, self.ctl, scene.perceived_position, scene.task_quaternion)
+        self.skill, self.backend, self.options, self.progress = skill, backend, options, progress
+        self.ctl = ImpedanceController(
+            build_pinocchio(skill.tool),
+            skill.primitives[0].gains,
+            compensate_gravity=not backend.compensates_gravity,
+        )
+        self.blender = Blender(skill, self.ctl, backend.task_position, backend.task_quaternion)
         self.metric_name = skill.success.metric
-        if self.metric_name not in scene.metrics():
+        self.metric_fns = backend.metric_functions()
+        if self.metric_fns and self.metric_name not in self.metric_fns:
             raise TskillError(
                 f"the skill's success metric '{self.metric_name}' is not reported by the "
-                f"{scene.name} scene (it reports {', '.join(scene.metrics())})"
+                f"{backend.describe().get('scene', backend.name)} scene (it reports "
+                f"{', '.join(self.metric_fns)})"
             )
 
     def execute(self, path: str | Path) -> RunResult:
-        skill, scene, ctl, blender = self.skill, self.scene, self.ctl, self.blender
-        m, d = scene.model, scene.data
-        task_cols = [f"task.{k}" for k in scene.metrics()]
-        viewer = _open_viewer(m, d) if self.options.viewer else None  # before any file is opened
+        skill, backend, ctl, blender = self.skill, self.backend, self.ctl, self.blender
+        task_cols = [f"task.{k}" for k in self.metric_fns]
+        state = backend.start()  # connects: a refusal leaves no files behind
         writer = None
         out = self.options.out_dir
         if out is not None:
@@ -172,34 +215,36 @@ class _Run:
                 "skill": skill.name,
                 "skill_file": str(path),
                 "source_sha256": skill.source_sha256,
-                "backend": "mujoco",
-                "scene": scene.name,
-                "settings": scene.settings,
+                **backend.describe(),
                 "primitives": [p.id for p in skill.primitives],
                 "kinds": [p.kind.value for p in skill.primitives],
                 "task_frame": {
                     "name": skill.task_frame,
-                    "position": scene.perceived_position.tolist(),
-                    "quaternion": scene.task_quaternion.tolist(),
+                    "position": backend.task_position.tolist(),
+                    "quaternion": backend.task_quaternion.tolist(),
                 },
                 "frame_of_data": "task",
                 "dt": DT,
             }
-            writer = RecordingWriter(out / RECORDING_NAME, header, [*BASE_COLUMNS, *task_cols])
-        # the joint state is read straight from MuJoCo's arrays (views: no copies per step)
-        inp = ControllerInput(q=d.qpos[:7], dq=d.qvel[:7])
-        inp.q_posture[:] = d.qpos[:7]
+            try:
+                writer = RecordingWriter(out / RECORDING_NAME, header, [*BASE_COLUMNS, *task_cols])
+            except BaseException:
+                backend.stop()
+                raise
+        # the joint state is read straight from the backend's arrays (views: no copies)
+        inp = ControllerInput(q=state.q, dq=state.dq, f_ext=state.wrench)
+        inp.q_posture[:] = state.q
         inp.feedforward = self.options.feedforward
-        wrench = np.zeros(6)
+        wrench = state.wrench
         quat = np.zeros(4)
-        rt = quat_to_matrix(scene.task_quaternion)
-        tp = scene.perceived_position
+        rot_flat = state.ee_rotation.reshape(-1)  # a view
+        rt = quat_to_matrix(backend.task_quaternion)
+        tp = backend.task_position
         lim = skill.limits
-        metric_fn = scene._metric_fns[self.metric_name]
-        x = d.site_xpos[scene.tip_site].copy()
-        mujoco.mju_mat2Quat(quat, d.site_xmat[scene.tip_site])
-        blender.start(0.0, x, quat, d.qpos[:7])
-        ctl.reset(d.qfrc_bias[:7].copy())  # the rate limit starts from holding the arm
+        metric_fn = self.metric_fns.get(self.metric_name, _no_metric)
+        mujoco.mju_mat2Quat(quat, rot_flat)
+        blender.start(0.0, state.ee_position.copy(), quat, state.q)
+        ctl.reset(backend.hold_torque())  # the rate limit starts from holding the arm
         applies = [p.kind is PrimitiveKind.APPLY_FORCE for p in skill.primitives]
         n_apply, sum_apply, sq_apply = 0, 0.0, 0.0  # P2's contact force statistics
         max_force = 0.0
@@ -208,19 +253,33 @@ class _Run:
         lo0, lo1, lo2 = (float(v) for v in lim.workspace_min)
         hi0, hi1, hi2 = (float(v) for v in lim.workspace_max)
         dx, local = np.zeros(3), np.zeros(3)
-        rows = None if writer is None else RowWriter(writer, scene, ctl, inp, wrench)
+        rows = (
+            None
+            if writer is None
+            else RowWriter(writer, backend, ctl, inp, wrench, list(self.metric_fns.values()))
+        )
+        compute_ns = np.zeros(n_max, dtype=np.int64)  # each cycle: read returned -> command sent
+        # the envelope of the motion, for the limits' margins (preflight)
+        q_lo, q_hi = state.q.copy(), state.q.copy()
+        dq_max, abs7 = np.zeros(7), np.zeros(7)
+        speed = [0.0, 0.0]  # tip [m/s], [rad/s]
+        twist = ctl.state.twist
+        dry_run = self.options.dry_run
+        zero = np.zeros(7)
+        perf = time.perf_counter_ns
         wall0 = time.perf_counter()
         k = steps = 0
+        gc.collect()
+        gc_was = gc.isenabled()
+        gc.disable()  # no collector pause inside the 1 kHz loop
         try:
             for k in range(n_max):
+                t0 = perf()
                 t = k / RATE_HZ  # k / 1000, not k * 1e-3: times read back as 31.298, not ...02
-                scene.before_step(t)
-                scene.sensor.read(d, wrench)  # contacts and the scene's forces on the tool
-                x = d.site_xpos[scene.tip_site]
-                rot = d.site_xmat[scene.tip_site].reshape(3, 3)
-                mujoco.mju_mat2Quat(quat, d.site_xmat[scene.tip_site])
-                metric = float(metric_fn(d))
-                inp.f_ext[:] = wrench
+                x = state.ee_position
+                rot = state.ee_rotation
+                mujoco.mju_mat2Quat(quat, rot_flat)
+                metric = float(metric_fn())
                 force = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
                 max_force = max(max_force, force)
                 if not blender.step(t, x, quat, rot, inp.q, wrench, metric, inp):
@@ -256,16 +315,23 @@ class _Run:
                         f"{ctl.consecutive_nonfinite} steps in a row",
                     )
                     break
-                d.ctrl[:] = tau
                 if rows is not None:
                     rows.write(t, local, quat, tau, blender.index, blender.mu, ctl.state.rho)
-                mujoco.mj_step(m, d)
-                steps += 1
-                if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-                    blender.fail(t, "the simulation diverged (MuJoCo reset a bad acceleration)")
+                np.minimum(q_lo, inp.q, out=q_lo)
+                np.maximum(q_hi, inp.q, out=q_hi)
+                np.abs(inp.dq, out=abs7)
+                np.maximum(dq_max, abs7, out=dq_max)
+                v0, v1, v2, w0, w1, w2 = twist.tolist()
+                speed[0] = max(speed[0], math.sqrt(v0 * v0 + v1 * v1 + v2 * v2))
+                speed[1] = max(speed[1], math.sqrt(w0 * w0 + w1 * w1 + w2 * w2))
+                compute_ns[k] = perf() - t0
+                try:
+                    backend.write(zero if dry_run else tau)
+                    steps += 1
+                    state = backend.read()
+                except BackendError as exc:
+                    blender.fail(t, str(exc))
                     break
-                if viewer is not None and k % 16 == 0:
-                    viewer.sync()
                 if self.progress is not None and k % 50 == 0:
                     p = blender.primitive
                     self.progress(
@@ -283,16 +349,25 @@ class _Run:
             else:
                 blender.fail(n_max * DT, f"limits.timeout: the skill ran {lim.timeout:g} s")
         finally:
+            if gc_was:
+                gc.enable()
+            backend.stop()
             if writer is not None:
                 writer.close()
-            if viewer is not None:
-                viewer.close()
-        sim_time = steps / RATE_HZ  # the steps simulated (and recorded)
+        sim_time = steps / RATE_HZ  # the steps run (and recorded)
         wall = time.perf_counter() - wall0
         blender.finish_phase(sim_time)
         mean = sum_apply / n_apply if n_apply else 0.0
         std = math.sqrt(max(sq_apply / n_apply - mean * mean, 0.0)) if n_apply else 0.0
         summary = self._summary(path, sim_time, wall, (mean, std), max_force)
+        summary["timing"] = _timing(compute_ns[: max(steps, 1)])
+        summary["motion"] = {
+            "q_min_rad": [round(v, 5) for v in q_lo.tolist()],
+            "q_max_rad": [round(v, 5) for v in q_hi.tolist()],
+            "dq_abs_max_rad_s": [round(v, 5) for v in dq_max.tolist()],
+            "tip_speed_max_m_s": round(speed[0], 5),
+            "tip_angular_speed_max_rad_s": round(speed[1], 5),
+        }
         if out is not None:
             (out / "summary.json").write_text(
                 json.dumps(summary, indent=2) + "\n", encoding="utf-8"
@@ -311,7 +386,7 @@ class _Run:
         max_force: float,
     ) -> dict[str, Any]:
         b, c, skill = self.blender, self.ctl.counters, self.skill
-        metrics = self.scene.metrics()
+        metrics = {name: float(fn()) for name, fn in self.metric_fns.items()}
         outcome = {}
         for name, value in metrics.items():
             key, scale = OUTCOME_KEYS.get(name, (name, 1.0))
@@ -331,16 +406,23 @@ class _Run:
                     "mu": ph.mu,
                 }
             )
+        success: bool | None = b.status == "success"
+        reason = b.reason
+        if not self.metric_fns and b.reason.startswith("all primitives ran"):
+            # a robot alone cannot measure the task: the skill ran to its end, judge the outcome
+            success = None
+            reason = (
+                f"all primitives ran; {skill.success.metric} cannot be measured on this backend"
+            )
         return {
             "skill": skill.name,
             "skill_file": str(path),
-            "backend": "mujoco",
-            "scene": self.scene.name,
-            "settings": self.scene.settings,
+            **self.backend.describe(),
             "params": {k: v for k, v in skill.params.items()},
             "feedforward": self.options.feedforward,
-            "success": b.status == "success",
-            "reason": b.reason,
+            "dry_run": self.options.dry_run,
+            "success": success,
+            "reason": reason,
             "outcome": outcome,
             "phases": phases,
             "attempts": {p.id: b.attempts[i] for i, p in enumerate(skill.primitives)},
@@ -373,24 +455,26 @@ class RowWriter:
     def __init__(
         self,
         writer: RecordingWriter,
-        scene: Scene,
+        frame: Any,
         ctl: ImpedanceController,
         inp: ControllerInput,
         wrench: np.ndarray,
+        task_state: list[Callable[[], float]],
     ) -> None:
+        """``frame`` has ``task_position`` and ``task_quaternion`` (a backend, or a scene's
+        perceived pose); ``task_state`` gives the task-state columns."""
         self.writer = writer
-        self.data = scene.data
-        self.rt = quat_to_matrix(scene.task_quaternion)
+        self.rt = quat_to_matrix(frame.task_quaternion)
         self.inp = inp
         self.ctl = ctl
         self.wrench = wrench
-        self.task_position = scene.perceived_position
-        self.metric_fns = list(scene._metric_fns.values())
+        self.task_position = frame.task_position
+        self.metric_fns = task_state
         self.vectors = np.zeros((7, 3))
         self._flat = self.vectors.reshape(-1)
         self._offset = self.vectors[6]
         self.out = writer.row[8:29].reshape(7, 3)  # a view: the product lands in the row
-        w, x, y, z = (float(c) for c in scene.task_quaternion)
+        w, x, y, z = (float(c) for c in frame.task_quaternion)
         self.task_conj = (w, -x, -y, -z)  # q̄ₜ
 
     def write(
@@ -425,17 +509,6 @@ class RowWriter:
         np.dot(self.vectors, self.rt, out=self.out)
         r[29:36] = tau
         r[36:39] = (primitive, mu, rho)
-        d = self.data
         for i, fn in enumerate(self.metric_fns):
-            r[39 + i] = fn(d)
+            r[39 + i] = fn()
         self.writer.commit()
-
-
-def _open_viewer(model: mujoco.MjModel, data: mujoco.MjData) -> Any:
-    import os
-
-    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        raise TskillError("--viewer needs a display (DISPLAY is not set); run without it")
-    import mujoco.viewer
-
-    return mujoco.viewer.launch_passive(model, data)

@@ -168,12 +168,13 @@ def test_a_long_contact_loss_is_recovered_on_arriving_at_the_last_contact_pose(
 ) -> None:
     """After a long loss the repeated P1 waits at g (2 mm into the last contact pose) and
     re-establishes contact by its own threshold once the workpiece is back."""
-    from tactile_dsl.runner import _Run, prepare
+    from tactile_dsl.backends.mujoco_backend import MuJoCoBackend
+    from tactile_dsl.runner import prepare, run_on_backend
 
     options = RunOptions(out_dir=tmp_path)
     skill, scene = prepare(UNSCREW, options)
     scene.schedule_disturbance(5.0, duration=4.0)  # the screw is away for 4 s
-    s = _Run(skill, scene, options, None).execute(UNSCREW).summary
+    s = run_on_backend(UNSCREW, skill, MuJoCoBackend(scene), options).summary
     assert s["contact_losses"] >= 1 and s["recoveries"] >= 1
     engage_after_loss = next(p for p in s["phases"] if p["id"] == "engage" and p["start_s"] > 5.0)
     assert engage_after_loss["outcome"] == "force_above"  # it pressed again once the screw was back

@@ -22,14 +22,25 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..compiled import FloatArray
 from ..errors import TskillError
 
-__all__ = ["Backend", "BackendError", "BackendState"]
+__all__ = ["Backend", "BackendError", "BackendState", "bind"]
+
+
+def bind(fn: Callable[[Any], float], arg: Any) -> Callable[[], float]:
+    """``fn`` with its argument fixed (a task metric of a simulation's data, say)."""
+
+    def call() -> float:
+        return float(fn(arg))
+
+    return call
 
 
 class BackendError(TskillError):
@@ -54,10 +65,23 @@ class Backend(ABC):
     dt: float = 1e-3  # the control period [s]
     compensates_gravity: bool = False
 
-    def __init__(self) -> None:
+    def __init__(
+        self,
+        task_position: FloatArray | None = None,
+        task_quaternion: FloatArray | None = None,
+    ) -> None:
         self.state = BackendState()
         self._running = False
         self._stopped = False
+        # the task frame's pose in the world, as perception reports it
+        self.task_position = (
+            np.zeros(3) if task_position is None else np.asarray(task_position, float)
+        )
+        self.task_quaternion = (
+            np.array([1.0, 0.0, 0.0, 0.0])
+            if task_quaternion is None
+            else np.asarray(task_quaternion, float)
+        )
 
     # ------------------------------------------------------------------ the contract
 
@@ -104,7 +128,15 @@ class Backend(ABC):
 
     def metrics(self) -> dict[str, float]:
         """The task state, where the backend can measure it (a simulation can; a robot not)."""
+        return {name: float(fn()) for name, fn in self.metric_functions().items()}
+
+    def metric_functions(self) -> dict[str, Callable[[], float]]:
+        """Each task-state quantity as a function to call every cycle (none on a robot)."""
         return {}
+
+    def describe(self) -> dict[str, Any]:
+        """For the run's header and summary: the backend, and its scene if it has one."""
+        return {"backend": self.name}
 
     def __enter__(self) -> Backend:
         return self

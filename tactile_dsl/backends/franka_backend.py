@@ -16,6 +16,7 @@ Every libfranka error becomes a :class:`~tactile_dsl.backends.base.BackendError`
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
@@ -64,10 +65,15 @@ class FrankaBackend(Backend):
         *,
         thresholds: CollisionThresholds | None = None,
         franka: ModuleType | None = None,
+        task_position: FloatArray | None = None,
+        task_quaternion: FloatArray | None = None,
+        metrics: dict[str, Callable[[], float]] | None = None,
     ) -> None:
         """``franka``: the module with libfranka's classes (default: ``pylibfranka``; the tests
-        pass :mod:`~tactile_dsl.backends.franka_standin`)."""
-        super().__init__()
+        pass :mod:`~tactile_dsl.backends.franka_standin`). ``metrics``: the task state where
+        something measures it (the stand-in's simulation does; a robot alone does not)."""
+        super().__init__(task_position, task_quaternion)
+        self._metrics = metrics or {}
         if franka is None:
             try:
                 import pylibfranka as franka_module
@@ -84,6 +90,12 @@ class FrankaBackend(Backend):
         self._control: Any = None
         self._t = 0.0
         self._last = np.zeros(7)  # the last command sent [Nm]
+
+    def metric_functions(self) -> dict[str, Callable[[], float]]:
+        return dict(self._metrics)
+
+    def describe(self) -> dict[str, Any]:
+        return {"backend": self.name, "robot": self.address}
 
     def _start(self) -> None:
         f = self.franka

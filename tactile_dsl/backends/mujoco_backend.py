@@ -3,12 +3,16 @@ per written command, gravity left to the controller (``compensates_gravity`` is 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import mujoco
 import numpy as np
 
 from ..compiled import FloatArray
+from ..errors import TskillError
 from ..sim.scenes import Scene
-from .base import Backend, BackendState
+from .base import Backend, BackendError, BackendState, bind
 
 __all__ = ["MuJoCoBackend"]
 
@@ -17,9 +21,11 @@ class MuJoCoBackend(Backend):
     name = "mujoco"
     compensates_gravity = False
 
-    def __init__(self, scene: Scene) -> None:
-        super().__init__()
+    def __init__(self, scene: Scene, *, viewer: bool = False) -> None:
+        super().__init__(scene.perceived_position, scene.task_quaternion)
         self.scene = scene
+        self._viewer = _open_viewer(scene) if viewer else None
+        self._k = 0
         d = scene.data
         # views of MuJoCo's arrays, made once
         self._qpos, self._qvel = d.qpos[:7], d.qvel[:7]
@@ -47,13 +53,36 @@ class MuJoCoBackend(Backend):
         sc.before_step(float(sc.data.time))
         self._ctrl[:] = tau
         mujoco.mj_step(sc.model, sc.data)
+        if sc.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+            raise BackendError("the simulation diverged (MuJoCo reset a bad acceleration)")
+        self._k += 1
+        if self._viewer is not None and self._k % 16 == 0:
+            self._viewer.sync()
 
     def _stop(self) -> None:
         self._ctrl[:] = 0.0
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    def metric_functions(self) -> dict[str, Callable[[], float]]:
+        d = self.scene.data
+        fns = self.scene._metric_fns
+        return {name: bind(fn, d) for name, fn in fns.items()}
+
+    def describe(self) -> dict[str, Any]:
+        return {"backend": self.name, "scene": self.scene.name, "settings": self.scene.settings}
 
     def hold_torque(self) -> FloatArray:
         out: FloatArray = np.array(self.scene.data.qfrc_bias[:7])
         return out
 
-    def metrics(self) -> dict[str, float]:
-        return self.scene.metrics()
+
+def _open_viewer(scene: Scene) -> Any:
+    import os
+
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise TskillError("--viewer needs a display (DISPLAY is not set); run without it")
+    import mujoco.viewer
+
+    return mujoco.viewer.launch_passive(scene.model, scene.data)

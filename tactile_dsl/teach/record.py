@@ -21,11 +21,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Protocol
 
 import mujoco
 import numpy as np
 
+from ..backends.base import bind
 from ..compiled import ControllerGains, FloatArray
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..errors import TskillError
@@ -305,7 +307,12 @@ class _Session:
         tip = sc.tip_site
         inp.x_d[:] = d.site_xpos[tip]
         inp.R_d[:] = d.site_xmat[tip].reshape(3, 3)
-        rows = RowWriter(writer, sc, ctl, inp, wrench)
+        d_ = sc.data
+        task_state = [bind(fn, d_) for fn in sc._metric_fns.values()]
+        frame = SimpleNamespace(
+            task_position=sc.perceived_position, task_quaternion=sc.task_quaternion
+        )
+        rows = RowWriter(writer, frame, ctl, inp, wrench, task_state)
         ctl.reset(d.qfrc_bias[:7].copy())
         dx, local, w_body, r_flat = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(9)
         q_d = np.zeros(4)

@@ -1,0 +1,134 @@
+"""The hardware path: the preflight (its checks and record), the Franka run through the
+pylibfranka stand-in, refused without a preflight of the same file and parameters, and the dry
+run with zero torque commands."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from tactile_dsl.cli.app import app
+from typer.testing import CliRunner
+
+from tactile_dsl.recording import read_recording
+
+from .conftest import ROOT
+
+UNSCREW = str(ROOT / "skills" / "unscrew.yaml")
+
+
+@pytest.fixture
+def store(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.setenv("TSKILL_PREFLIGHT_DIR", str(tmp_path / "preflight"))
+    return tmp_path / "preflight"
+
+
+def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_path: Path) -> None:
+    r = CliRunner().invoke(app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim"])
+    assert r.exit_code == 1 and "no passed preflight" in r.output and "Traceback" not in r.output
+    r = CliRunner().invoke(app, ["preflight", UNSCREW, "--json"])
+    assert r.exit_code == 0, r.output
+    report = json.loads(r.output)
+    assert report["passed"] and len(list(store.glob("*.json"))) == 1
+    margins = {c["check"]: c for c in report["checks"]}
+    assert margins["contact force against the reflex threshold"]["margin"] > 0
+    out = tmp_path / "run"
+    r = CliRunner().invoke(
+        app,
+        ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", "--out", str(out), "--json"],
+    )
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.output)
+    assert s["backend"] == "franka" and s["success"], s["reason"]
+    assert 4.0 <= s["contact_force_n"]["mean_apply"] <= 6.0
+    assert s["limits"]["max_torque_ratio"] <= 1.0
+    assert s["timing"]["cycles"] == round(s["sim_time_s"] * 1000)
+    # a different parameter is a different skill: its own preflight is needed
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            UNSCREW,
+            "--backend",
+            "franka",
+            "--robot-ip",
+            "sim",
+            "--set",
+            "params.press_force=6",
+        ],
+    )
+    assert r.exit_code == 1 and "--set params.press_force=6" in r.output
+
+
+def test_a_failing_skill_fails_its_preflight_and_is_not_recorded(store: Path) -> None:
+    r = CliRunner().invoke(app, ["preflight", UNSCREW, "--set", "params.press_force=1.5"])
+    assert r.exit_code == 3
+    assert "EXCEEDED" in r.output
+    assert not list(store.glob("*.json")) if store.exists() else True
+
+
+def test_the_dry_run_commands_zero_torque(store: Path, tmp_path: Path) -> None:
+    lever = str(ROOT / "skills" / "lever.yaml")
+    assert CliRunner().invoke(app, ["preflight", lever]).exit_code == 0
+    out = tmp_path / "dry"
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            lever,
+            "--backend",
+            "franka",
+            "--robot-ip",
+            "sim",
+            "--dry-run",
+            "--out",
+            str(out),
+            "--json",
+        ],
+    )
+    s = json.loads(r.output)
+    assert s["dry_run"] and not s["success"]  # nothing moved the lid
+    rec = read_recording(out)
+    xyz = np.column_stack([rec.column(c) for c in ("x", "y", "z")])
+    # the arm floats where it was (the robot compensates its gravity; nothing else is sent)
+    assert np.abs(xyz - xyz[0]).max() < 2e-3
+
+
+def test_a_robot_needs_a_task_pose_and_a_real_address_fails_clearly(
+    store: Path, tmp_path: Path
+) -> None:
+    assert CliRunner().invoke(app, ["preflight", UNSCREW]).exit_code == 0
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            UNSCREW,
+            "--backend",
+            "franka",
+            "--robot-ip",
+            "192.0.2.1",
+            "--out",
+            str(tmp_path / "a"),
+        ],
+    )
+    assert r.exit_code == 1 and "--task-pose" in r.output
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            UNSCREW,
+            "--backend",
+            "franka",
+            "--robot-ip",
+            "192.0.2.1",
+            "--task-pose",
+            "0.5,0,0.1,1,0,0,0",
+            "--out",
+            str(tmp_path / "b"),
+        ],
+    )
+    assert r.exit_code == 1, r.output  # no robot there: nothing ran, clearly said
+    assert "cannot connect to the robot at 192.0.2.1" in r.output and "Traceback" not in r.output
+    assert not (tmp_path / "b" / "recording.tsrec").exists()
