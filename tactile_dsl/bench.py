@@ -22,6 +22,7 @@ import gc
 import statistics
 import time
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -66,11 +67,68 @@ class BenchResult:
     replayed_mj_step_us: float  # bare mj_step along the closed loop's trajectory (its controls
     # replayed, the control-held step d.ctrl copy included) [µs]
     contact_force_n: float  # the pressing force at the frozen state [N], a sanity check
+    # the full Franka path through the pylibfranka stand-in: our share of each cycle, from
+    # readOnce's state mapped into the backend's arrays to the command handed to writeOnce [µs]
+    franka_path_control_step_p50_us: float
+    franka_path_control_step_p999_us: float
+    franka_path_control_step_max_us: float
+    # the whole cycle, the backend's state mapping and command and the stand-in's simulated
+    # robot (an mj_step and its sensing) included: an upper bound of our share [µs]
+    franka_path_cycle_p999_us: float
     repeats: int
     steps_per_repeat: int
 
     def as_dict(self) -> dict[str, float | int]:
         return asdict(self)
+
+
+def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
+    """Cycles of the Franka backend's loop through the stand-in (the arm turning its bit in free
+    space above the screw): per cycle, the time from the mapped state to the command, the
+    policy look-up and the control law included (the garbage collector off, as in a run)."""
+    from .backends import franka_standin
+    from .backends.franka_backend import FrankaBackend
+    from .sim.scenes import build_scene
+
+    turn = skill.primitive("press")
+    scene = build_scene("unscrew", skill.tool)
+    franka_standin.serve("bench", scene, build_pinocchio(skill.tool))
+    backend = FrankaBackend("bench", skill.tool, franka=franka_standin)
+    ctl = ImpedanceController(build_pinocchio(skill.tool), turn.gains, compensate_gravity=False)
+    policy = PrimitivePolicy(turn)
+    state = backend.start()
+    inp = ControllerInput(q=state.q, dq=state.dq, f_ext=state.wrench)
+    inp.q_posture[:] = state.q
+    q0 = np.zeros(4)
+    mujoco.mju_mat2Quat(q0, state.ee_rotation.reshape(-1))
+    policy.activate(state.ee_position.copy(), q0, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    ctl.reset(np.zeros(7))
+    samples = np.zeros(steps, dtype=np.int64)
+    cycles = np.zeros(steps, dtype=np.int64)
+    perf = time.perf_counter_ns
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for i in range(steps):
+            t0 = perf()
+            policy.command(i * 1e-3, ctl.state.R, False, inp)
+            tau = ctl.step(inp)
+            t1 = perf()
+            backend.write(tau)
+            state = backend.read()
+            samples[i] = t1 - t0
+            cycles[i] = perf() - t0
+    finally:
+        if was_enabled:
+            gc.enable()
+        backend.stop()
+    us, cyc = samples / 1e3, cycles / 1e3
+    return (
+        round(float(np.percentile(us, 50)), 3),
+        round(float(np.percentile(us, 99.9)), 3),
+        round(float(us.max()), 3),
+        round(float(np.percentile(cyc, 99.9)), 3),
+    )
 
 
 def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> BenchResult:
@@ -166,6 +224,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
     finally:
         if was_enabled:
             gc.enable()
+    franka = _franka_path(skill, repeats * steps)
     mj = statistics.median(mj_means)
     cs = statistics.median(ctl_means)
     cl = statistics.median(loop_means)
@@ -181,6 +240,10 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
         closed_loop_to_mj_step_ratio=round(cl / mj, 3),
         replayed_mj_step_us=round(rp, 3),
         contact_force_n=round(force, 3),
+        franka_path_control_step_p50_us=franka[0],
+        franka_path_control_step_p999_us=franka[1],
+        franka_path_control_step_max_us=franka[2],
+        franka_path_cycle_p999_us=franka[3],
         repeats=repeats,
         steps_per_repeat=steps,
     )

@@ -18,6 +18,8 @@ KEYS = {
     "closed_loop_step_us",
     "closed_loop_to_mj_step_ratio",
     "replayed_mj_step_us",
+    "franka_path_control_step_p999_us",
+    "franka_path_cycle_p999_us",
 }
 
 
@@ -29,6 +31,7 @@ def test_bench_measures_a_panda_pressing_a_table() -> None:
     assert 3.0 < r.contact_force_n < 8.0  # it really is pressing
     # the closed loop includes an mj_step and a control step
     assert r.closed_loop_step_us > max(r.replayed_mj_step_us, r.control_step_us)
+    assert r.franka_path_cycle_p999_us >= r.franka_path_control_step_p999_us > 0
 
 
 def test_bench_json_keys_are_stable() -> None:
