@@ -393,6 +393,9 @@ def run(
 def preflight(
     file: Annotated[Path, typer.Argument(help="Skill file.", show_default=False)],
     set_: RunSetOption = None,
+    no_feedforward: Annotated[
+        bool, typer.Option("--no-feedforward", help="As `tskill run --no-feedforward` will run.")
+    ] = False,
     json_: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
     """Simulate the skill with these parameters and check it succeeds within every limit of
@@ -403,7 +406,7 @@ def preflight(
 
     from tactile_dsl.hardware import preflight as run_preflight
 
-    report = run_preflight(file, set_ or [])
+    report = run_preflight(file, set_ or [], feedforward=not no_feedforward)
     if json_:
         typer.echo(json.dumps(report.as_dict(), indent=2))
     else:

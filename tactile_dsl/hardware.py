@@ -56,8 +56,11 @@ class PreflightReport:
         return {"key": self.key, "passed": self.passed, "checks": self.checks}
 
 
-def preflight_key(path: str | Path, overrides: list[str]) -> str:
-    """SHA-256 of the skill file's bytes and its overrides (order-independent)."""
+def preflight_key(path: str | Path, overrides: list[str], feedforward: bool = True) -> str:
+    """SHA-256 of the skill file's bytes, its overrides (order-independent), the control law's
+    options and tskill's version: any of them changes what the robot is asked to do."""
+    from . import __version__
+
     try:
         raw = Path(path).read_bytes()
     except OSError as exc:
@@ -65,6 +68,7 @@ def preflight_key(path: str | Path, overrides: list[str]) -> str:
     h = hashlib.sha256(raw)
     for o in sorted(overrides):
         h.update(b"\0" + o.encode("utf-8"))
+    h.update(f"\0feedforward={feedforward}\0tskill={__version__}".encode())
     return h.hexdigest()
 
 
@@ -85,12 +89,17 @@ def _check(name: str, value: float, limit: float, unit: str) -> dict[str, Any]:
 
 
 def preflight(
-    path: str | Path, overrides: list[str], out_dir: Path | None = None
+    path: str | Path,
+    overrides: list[str],
+    out_dir: Path | None = None,
+    feedforward: bool = True,
 ) -> PreflightReport:
     """Simulate the skill and check it against the robot's limits; record a pass."""
-    key = preflight_key(path, overrides)
+    key = preflight_key(path, overrides, feedforward)
     with tempfile.TemporaryDirectory() as tmp:
-        run = run_skill(path, RunOptions(list(overrides), out_dir=out_dir or Path(tmp) / "run"))
+        opts = RunOptions(list(overrides), out_dir=out_dir or Path(tmp) / "run")
+        opts.feedforward = feedforward
+        run = run_skill(path, opts)
     s = run.summary
     skill, _ = prepare(path, RunOptions(list(overrides)))
     lim, motion = s["limits"], s["motion"]
@@ -154,11 +163,12 @@ def preflight(
     return report
 
 
-def require_preflight(path: str | Path, overrides: list[str]) -> str:
-    key = preflight_key(path, overrides)
+def require_preflight(path: str | Path, overrides: list[str], feedforward: bool = True) -> str:
+    key = preflight_key(path, overrides, feedforward)
     record = _store() / f"{key}.json"
     if not record.exists():
         sets = "".join(f" --set {o}" for o in sorted(overrides))
+        sets += "" if feedforward else " --no-feedforward"
         raise TskillError(
             f"{path}: no passed preflight for this file with these parameters; the robot is not "
             f"moved. Run `tskill preflight {path}{sets}` first."
@@ -175,7 +185,17 @@ def run_on_robot(
 ) -> RunResult:
     """Run the skill on a Panda at ``robot_ip`` (``sim:`` for the simulated stand-in) after a
     passed preflight of the same file and parameters."""
-    require_preflight(path, options.overrides)
+    simulated = robot_ip == "sim"
+    if not simulated and any(o.startswith("scene.") for o in options.overrides):
+        raise TskillError(
+            "--set scene.* changes the simulation only: on a robot the preflight must see the "
+            "world the robot works in (use the skill's own simulation settings)"
+        )
+    if not simulated and (options.disturb_at or options.viewer):
+        raise TskillError("--disturb and --viewer belong to the simulation, not to a robot")
+    if simulated and task_pose is not None:
+        raise TskillError("--task-pose is for a robot; the stand-in takes the scene's task frame")
+    require_preflight(path, options.overrides, options.feedforward)
     skill, scene = prepare(path, options)
     for t in options.disturb_at:
         scene.schedule_disturbance(t)
@@ -183,7 +203,7 @@ def run_on_robot(
     thresholds = collision_thresholds(lim.max_contact_force, lim.reflex_force)
     metrics = None
     franka = None
-    if robot_ip.startswith("sim"):
+    if simulated:
         franka_standin.serve(robot_ip, scene, build_pinocchio(skill.tool))
         franka = franka_standin
         position, quaternion = scene.perceived_position, scene.task_quaternion
@@ -213,8 +233,11 @@ def parse_task_pose(text: str) -> tuple[float, ...]:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         raise TskillError(f"--task-pose {text!r}: seven numbers x,y,z,qw,qx,qy,qz") from None
-    if len(values) != 7 or not np.isclose(np.linalg.norm(values[3:]), 1.0, atol=1e-3):
+    ok = len(values) == 7 and all(np.isfinite(values))
+    if not ok or not np.isclose(np.linalg.norm(values[3:]), 1.0, atol=1e-3):
         raise TskillError(
-            f"--task-pose {text!r}: seven numbers x,y,z,qw,qx,qy,qz, a unit quaternion"
+            f"--task-pose {text!r}: seven finite numbers x,y,z [m] and qw,qx,qy,qz, a unit "
+            "quaternion"
         )
-    return values
+    q = np.asarray(values[3:]) / np.linalg.norm(values[3:])
+    return (*values[:3], *(float(v) for v in q))

@@ -207,7 +207,9 @@ class _Run:
     def execute(self, path: str | Path) -> RunResult:
         skill, backend, ctl, blender = self.skill, self.backend, self.ctl, self.blender
         task_cols = [f"task.{k}" for k in self.metric_fns]
-        state = backend.start()  # connects: a refusal leaves no files behind
+        # connect and configure, no control yet (a refusal leaves no files behind); all that is
+        # slow happens before start(), whose state the first command follows within 1 ms
+        state = backend.connect()
         writer = None
         out = self.options.out_dir
         if out is not None:
@@ -273,6 +275,7 @@ class _Run:
         gc_was = gc.isenabled()
         gc.disable()  # no collector pause inside the 1 kHz loop
         try:
+            state = backend.start()
             for k in range(n_max):
                 t0 = perf()
                 t = k / RATE_HZ  # k / 1000, not k * 1e-3: times read back as 31.298, not ...02
@@ -348,6 +351,10 @@ class _Run:
                     )
             else:
                 blender.fail(n_max * DT, f"limits.timeout: the skill ran {lim.timeout:g} s")
+        except KeyboardInterrupt:  # SIGINT: the robot stopped cleanly, the run recorded
+            blender.fail(steps / RATE_HZ, "interrupted (SIGINT): the robot was stopped")
+        except BackendError as exc:  # e.g. the robot refused to start torque control
+            blender.fail(steps / RATE_HZ, str(exc))
         finally:
             if gc_was:
                 gc.enable()
@@ -408,11 +415,13 @@ class _Run:
             )
         success: bool | None = b.status == "success"
         reason = b.reason
-        if not self.metric_fns and b.reason.startswith("all primitives ran"):
-            # a robot alone cannot measure the task: the skill ran to its end, judge the outcome
+        if not self.metric_fns and b.reason.startswith(("all primitives ran", "the repeated")):
+            # a robot alone cannot measure the task: the skill ran to its end (a repeated block
+            # all its max_count times), judge the outcome
             success = None
             reason = (
                 f"all primitives ran; {skill.success.metric} cannot be measured on this backend"
+                + (" (the repeated block ran its max_count times)" if skill.repeat else "")
             )
         return {
             "skill": skill.name,

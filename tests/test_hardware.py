@@ -132,3 +132,95 @@ def test_a_robot_needs_a_task_pose_and_a_real_address_fails_clearly(
     assert r.exit_code == 1, r.output  # no robot there: nothing ran, clearly said
     assert "cannot connect to the robot at 192.0.2.1" in r.output and "Traceback" not in r.output
     assert not (tmp_path / "b" / "recording.tsrec").exists()
+
+
+def test_review_regressions_of_the_hardware_path(
+    store: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The end effector must be set to the tool tip (else nothing moves); SIGINT stops the robot
+    with motion_finished and writes the summary; what changes the run changes the preflight's
+    key; simulation-only options are refused on a robot."""
+    from tactile_dsl.backends import franka_standin
+    from tactile_dsl.backends.base import BackendError
+    from tactile_dsl.backends.franka_backend import FrankaBackend
+    from tactile_dsl.compiler import load_skill
+    from tactile_dsl.robot.panda import build_pinocchio
+    from tactile_dsl.runner import RunOptions, run_on_backend
+    from tactile_dsl.sim.scenes import build_scene
+
+    skill = load_skill(UNSCREW)
+    scene = build_scene("unscrew", skill.tool)
+    franka_standin.serve("sim-ee", scene, build_pinocchio(skill.tool))
+    # Desk's Franka Hand left as the end effector: refused before any motion
+    monkeypatch.setattr(franka_standin.Robot, "set_EE", lambda self, arg0: None)
+    backend = FrankaBackend("sim-ee", skill.tool, franka=franka_standin)  # type: ignore[arg-type]
+    with pytest.raises(BackendError, match=r"end effector is 56\.6 mm and 0\.785 rad"):
+        backend.connect()
+    monkeypatch.undo()
+    # SIGINT in the loop: the run ends as a failure with its summary, the motion finished
+    controls: list[object] = []
+    real_start = franka_standin.Robot.start_torque_control
+
+    def start(self: franka_standin.Robot) -> franka_standin.ActiveControlBase:
+        c = real_start(self)
+        controls.append(c)
+        return c
+
+    monkeypatch.setattr(franka_standin.Robot, "start_torque_control", start)
+
+    def interrupt(p: object) -> None:
+        if getattr(p, "t", 0.0) > 0.5:
+            raise KeyboardInterrupt
+
+    backend = FrankaBackend(
+        "sim-ee",
+        skill.tool,
+        franka=franka_standin,  # type: ignore[arg-type]
+        task_position=scene.perceived_position,
+        task_quaternion=scene.task_quaternion,
+    )
+    out = tmp_path / "interrupted"
+    s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=out), interrupt).summary
+    assert s["success"] is False and "interrupted (SIGINT)" in s["reason"]
+    assert (out / "summary.json").exists() and controls and controls[0]._finished
+    # --no-feedforward is another run: its own preflight
+    assert CliRunner().invoke(app, ["preflight", UNSCREW]).exit_code == 0
+    r = CliRunner().invoke(
+        app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", "--no-feedforward"]
+    )
+    assert r.exit_code == 1 and "--no-feedforward" in r.output
+    # simulation-only options on a robot; a host merely starting with 'sim' is a robot
+    for extra in (["--set", "scene.friction_scale=2"], ["--disturb", "contact-loss@5"]):
+        r = CliRunner().invoke(
+            app,
+            [
+                "run",
+                UNSCREW,
+                "--backend",
+                "franka",
+                "--robot-ip",
+                "172.16.0.2",
+                "--task-pose",
+                "0.5,0,0.1,1,0,0,0",
+                *extra,
+            ],
+        )
+        assert r.exit_code == 1 and "simulation" in r.output, r.output
+    r = CliRunner().invoke(
+        app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim-panda.lab"]
+    )
+    assert r.exit_code == 1 and "--task-pose" in r.output
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            UNSCREW,
+            "--backend",
+            "franka",
+            "--robot-ip",
+            "x",
+            "--task-pose",
+            "inf,0,0,1,0,0,0",
+        ],
+    )
+    assert r.exit_code == 1 and "finite" in r.output

@@ -2,8 +2,10 @@
 
 A control cycle is ``state = backend.read()`` (on hardware it blocks until the robot's next
 state arrives), the controller's step on that state, then ``backend.write(tau)`` (the command
-for this cycle; a simulation advances its physics by one step). ``start()`` connects and returns
-the first state, ``stop()`` ends the session cleanly and may be called more than once.
+for this cycle; a simulation advances its physics by one step). ``connect()`` connects and
+configures and returns the state without control; ``start()`` starts control and returns the
+first state, which the first command must follow within one period; ``stop()`` ends the session
+cleanly and may be called more than once.
 
 State (:class:`BackendState`), SI units, world (robot base) frame, quaternions (w, x, y, z):
 ``t`` [s] since start, ``q`` [rad], ``dq`` [rad/s], ``tau_measured`` [Nm] (the joint torques the
@@ -73,6 +75,7 @@ class Backend(ABC):
         self.state = BackendState()
         self._running = False
         self._stopped = False
+        self._connected = False
         # the task frame's pose in the world, as perception reports it
         self.task_position = (
             np.zeros(3) if task_position is None else np.asarray(task_position, float)
@@ -85,10 +88,21 @@ class Backend(ABC):
 
     # ------------------------------------------------------------------ the contract
 
-    def start(self) -> BackendState:
-        """Connect and return the first state."""
+    def connect(self) -> BackendState:
+        """Connect and configure, and return the state without controlling the robot yet:
+        what is slow (activating the first primitive, opening files) belongs between
+        ``connect`` and ``start``, since the first command must follow ``start``'s state within
+        one control period."""
         if self._stopped:
             raise BackendError(f"{self.name}: the session has ended; start a new backend")
+        if not self._connected:
+            self._connect(self.state)
+            self._connected = True
+        return self.state
+
+    def start(self) -> BackendState:
+        """Start control (connecting first if needed) and return the first state."""
+        self.connect()
         if self._running:
             raise BackendError(f"{self.name}: already started")
         self._start()
@@ -115,8 +129,9 @@ class Backend(ABC):
 
     def stop(self) -> None:
         """End the session cleanly (idempotent)."""
-        if self._running:
+        if self._running or self._connected:
             self._running = False
+            self._connected = False
             self._stopped = True
             self._stop()
         self._stopped = True
@@ -145,6 +160,10 @@ class Backend(ABC):
         self.stop()
 
     # ------------------------------------------------------------------ for subclasses
+
+    @abstractmethod
+    def _connect(self, out: BackendState) -> None:
+        """Connect, configure, and write the current state into ``out`` (no control yet)."""
 
     @abstractmethod
     def _start(self) -> None: ...

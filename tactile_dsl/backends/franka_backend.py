@@ -27,6 +27,17 @@ from .base import Backend, BackendError, BackendState
 
 __all__ = ["CollisionThresholds", "FrankaBackend", "collision_thresholds"]
 
+
+def _tip_transform(tool: ToolModel) -> FloatArray:
+    """F_T_tip: the tool tip in the flange frame, 4×4."""
+    from ..geometry import quat_to_matrix
+
+    m = np.eye(4)
+    m[:3, :3] = quat_to_matrix(np.asarray(tool.tip_orientation, float))
+    m[:3, 3] = np.asarray(tool.tip_position, float)
+    return m
+
+
 DEFAULT_TORQUE_THRESHOLDS = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)  # franka_control's [Nm]
 DEFAULT_FORCE_THRESHOLDS = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # [N, Nm]
 
@@ -97,7 +108,7 @@ class FrankaBackend(Backend):
     def describe(self) -> dict[str, Any]:
         return {"backend": self.name, "robot": self.address}
 
-    def _start(self) -> None:
+    def _connect(self, out: BackendState) -> None:
         f = self.franka
         try:
             self._robot = f.Robot(self.address)
@@ -113,6 +124,41 @@ class FrankaBackend(Backend):
             t = self.tool
             inertia = np.diag(np.asarray(t.inertia, float)).reshape(-1).tolist()
             self._robot.set_load(float(t.mass), [float(v) for v in t.center_of_mass], inertia)
+            # the end effector at the tool tip: NE_T_EE = (F_T_NE)⁻¹ F_T_tip, the stiffness frame
+            # K at the end effector (O_F_ext_hat_K about the tip)
+            s0 = self._robot.read_once()
+            f_t_ne = np.asarray(s0.F_T_NE, float).reshape(4, 4, order="F")
+            ne_t_ee = np.linalg.solve(f_t_ne, _tip_transform(t))
+            self._robot.set_EE(ne_t_ee.reshape(-1, order="F").tolist())
+            self._robot.set_K(np.eye(4).reshape(-1).tolist())
+            state = self._robot.read_once()
+        except Exception as exc:
+            self._abort(exc, "being configured")
+        self._map(state, out)
+        self._check_end_effector(out)
+
+    def _check_end_effector(self, out: BackendState) -> None:
+        """The robot's O_T_EE must be the tool tip of our model, or every command is wrong."""
+        import pinocchio as pin
+
+        from ..robot.panda import build_pinocchio
+
+        robot = build_pinocchio(self.tool)
+        pin.forwardKinematics(robot.model, robot.data, out.q)
+        pin.updateFramePlacement(robot.model, robot.data, robot.tip_frame)
+        tip = robot.data.oMf[robot.tip_frame]
+        dx = float(np.linalg.norm(out.ee_position - tip.translation))
+        dr = float(np.linalg.norm(pin.log3(out.ee_rotation @ tip.rotation.T)))
+        if dx > 1e-3 or dr > 0.01:
+            self.stop()
+            raise BackendError(
+                f"franka: the robot's end effector is {dx * 1e3:.1f} mm and {dr:.3f} rad from the "
+                f"tool tip of the skill ({self.tool.name}): check the end-effector settings in "
+                "Desk and the skill's tool; nothing was moved"
+            )
+
+    def _start(self) -> None:
+        try:
             self._control = self._robot.start_torque_control()
         except Exception as exc:
             self._abort(exc, "starting torque control")
@@ -133,6 +179,9 @@ class FrankaBackend(Backend):
         except Exception as exc:
             self._abort(exc, "reading its state")
         self._t += period.to_sec()
+        self._map(state, out)
+
+    def _map(self, state: Any, out: BackendState) -> None:
         out.t = self._t
         out.q[:] = state.q
         out.dq[:] = state.dq

@@ -5,7 +5,8 @@ signatures as the official bindings' ``Robot``, ``ActiveControlBase``, ``Model``
 the torque-control read/write loop, runs without a robot. A test checks these names and
 signatures against the installed ``pylibfranka``.
 
-What it models of the robot: it compensates gravity itself (the command is added to the
+What it models of the robot: its end effector is Desk's (a Franka Hand) until ``set_EE`` moves
+it; it compensates gravity itself (the command is added to the
 gravity torque of the arm and its declared load, from pinocchio); it stops the motion with a
 ``ControlException`` naming libfranka's error when the command's torque rate exceeds
 1000 Nm/s (``controller_torque_discontinuity``) or the estimated external force exceeds the
@@ -49,8 +50,8 @@ DEFAULT_UPPER_FORCE = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # franka_control's d
 
 
 def serve(address: str, scene: Scene, robot: PinocchioPanda) -> None:
-    """Make a simulated robot answer at ``address`` (``robot``: its dynamics, for the gravity
-    the real robot compensates by itself)."""
+    """Make a simulated robot answer at ``address`` (``robot``: its dynamics and tool, for the
+    gravity the real robot compensates by itself and for its flange's pose)."""
     _SERVED[address] = (scene, robot)
 
 
@@ -89,10 +90,23 @@ class Torques:
         self.motion_finished = False
 
 
+def _hand() -> list[float]:
+    """F_T_NE of a Franka Hand, Desk's default end effector: 0.1034 m along the flange's z,
+    turned −45° about it (column-major 4×4)."""
+    c, s = np.cos(-np.pi / 4), np.sin(-np.pi / 4)
+    m = np.eye(4)
+    m[:2, :2] = [[c, -s], [s, c]]
+    m[2, 3] = 0.1034
+    return [float(v) for v in m.reshape(-1, order="F")]
+
+
 class RobotState:
     """The fields of libfranka's RobotState that a torque controller reads."""
 
     def __init__(self) -> None:
+        self.F_T_NE = _hand()  # flange -> nominal end effector (Desk's setting)
+        self.NE_T_EE = [float(v) for v in np.eye(4).reshape(-1)]  # set_EE
+        self.EE_T_K = [float(v) for v in np.eye(4).reshape(-1)]  # set_K
         self.q = [0.0] * 7
         self.dq = [0.0] * 7
         self.tau_J = [0.0] * 7
@@ -172,6 +186,12 @@ class Robot:
                 "is served there)"
             )
         self._scene, self._pin = _SERVED[robot_ip_address]
+        from ..geometry import quat_to_matrix
+
+        tool = self._pin.tool
+        self._f_t_tip = np.eye(4)
+        self._f_t_tip[:3, :3] = quat_to_matrix(np.asarray(tool.tip_orientation, float))
+        self._f_t_tip[:3, 3] = np.asarray(tool.tip_position, float)
         self._dt = float(self._scene.model.opt.timestep)
         self._state = RobotState()
         self._upper_force = np.array(DEFAULT_UPPER_FORCE)
@@ -188,11 +208,14 @@ class Robot:
         s.q = d.qpos[:7].tolist()
         s.dq = d.qvel[:7].tolist()
         s.tau_J = d.qfrc_actuator[:7].tolist()
-        rot = d.site_xmat[sc.tip_site].reshape(3, 3)
-        pos = d.site_xpos[sc.tip_site]
-        m = np.eye(4)
-        m[:3, :3], m[:3, 3] = rot, pos
-        s.O_T_EE = m.reshape(-1, order="F").tolist()
+        # the end effector the robot is configured with: flange ∗ F_T_NE ∗ NE_T_EE, the flange
+        # from the simulated tool tip
+        tip = np.eye(4)
+        tip[:3, :3], tip[:3, 3] = d.site_xmat[sc.tip_site].reshape(3, 3), d.site_xpos[sc.tip_site]
+        flange = tip @ np.linalg.inv(self._f_t_tip)
+        f_t_ne = np.asarray(s.F_T_NE, float).reshape(4, 4, order="F")
+        ne_t_ee = np.asarray(s.NE_T_EE, float).reshape(4, 4, order="F")
+        s.O_T_EE = (flange @ f_t_ne @ ne_t_ee).reshape(-1, order="F").tolist()
         sc.sensor.read(d, self._wrench)  # the tool on the world: the robot feels the opposite
         s.O_F_ext_hat_K = (-self._wrench).tolist()
         s.time = Duration(self._t)
@@ -236,6 +259,12 @@ class Robot:
 
     def set_load(self, arg0: Any, arg1: Any, arg2: Any) -> None:
         self._load = (float(arg0), list(arg1), list(arg2))
+
+    def set_EE(self, arg0: Any) -> None:  # noqa: N802 (libfranka's name)
+        self._state.NE_T_EE = [float(v) for v in arg0]
+
+    def set_K(self, arg0: Any) -> None:  # noqa: N802
+        self._state.EE_T_K = [float(v) for v in arg0]
 
     def load_model(self) -> Model:
         return Model(self)

@@ -35,8 +35,12 @@ class MuJoCoBackend(Backend):
         self._ctrl = d.ctrl
         self.dt = float(scene.model.opt.timestep)
 
-    def _start(self) -> None:
+    def _connect(self, out: BackendState) -> None:
         mujoco.mj_forward(self.scene.model, self.scene.data)
+        self._read(out)
+
+    def _start(self) -> None:
+        pass
 
     def _read(self, out: BackendState) -> None:
         d = self.scene.data
