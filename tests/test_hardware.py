@@ -69,7 +69,19 @@ def test_a_failing_skill_fails_its_preflight_and_is_not_recorded(store: Path) ->
     assert not list(store.glob("*.json")) if store.exists() else True
 
 
-def test_the_dry_run_commands_zero_torque(store: Path, tmp_path: Path) -> None:
+def test_the_dry_run_commands_zero_torque(
+    store: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from tactile_dsl.backends import franka_standin
+
+    sent: list[float] = []
+    real_write = franka_standin.ActiveControlBase.writeOnce
+
+    def write(self: franka_standin.ActiveControlBase, arg0: franka_standin.Torques) -> None:
+        sent.append(max(abs(v) for v in arg0.tau_J))
+        real_write(self, arg0)
+
+    monkeypatch.setattr(franka_standin.ActiveControlBase, "writeOnce", write)
     lever = str(ROOT / "skills" / "lever.yaml")
     assert CliRunner().invoke(app, ["preflight", lever]).exit_code == 0
     out = tmp_path / "dry"
@@ -90,6 +102,7 @@ def test_the_dry_run_commands_zero_torque(store: Path, tmp_path: Path) -> None:
     )
     s = json.loads(r.output)
     assert s["dry_run"] and not s["success"]  # nothing moved the lid
+    assert len(sent) > 1000 and max(sent) == 0.0  # every command sent was zero torque
     rec = read_recording(out)
     xyz = np.column_stack([rec.column(c) for c in ("x", "y", "z")])
     # the arm floats where it was (the robot compensates its gravity; nothing else is sent)
