@@ -29,6 +29,7 @@ import numpy as np
 from .backends import franka_standin
 from .backends.base import bind
 from .backends.franka_backend import FrankaBackend, collision_thresholds
+from .compiler import load_skill
 from .errors import TskillError
 from .panda_limits import (
     MAX_ANGULAR_SPEED_RAD_S,
@@ -38,7 +39,7 @@ from .panda_limits import (
     VELOCITY_MAX_RAD_S,
 )
 from .robot.panda import build_pinocchio
-from .runner import RunOptions, RunResult, prepare, run_on_backend, run_skill
+from .runner import RunOptions, RunResult, _split_overrides, prepare, run_on_backend, run_skill
 
 __all__ = ["PreflightReport", "preflight", "preflight_key", "run_on_robot"]
 
@@ -101,7 +102,8 @@ def preflight(
         opts.feedforward = feedforward
         run = run_skill(path, opts)
     s = run.summary
-    skill, _ = prepare(path, RunOptions(list(overrides)))
+    params, _ = _split_overrides(overrides)
+    skill = load_skill(path, params)  # (the run above compiled it already: no errors here)
     lim, motion = s["limits"], s["motion"]
     checks = [
         {"check": "skill succeeded", "value": s["success"], "ok": bool(s["success"])},

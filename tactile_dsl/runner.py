@@ -162,6 +162,15 @@ def _make_out_dir(out: Path | None) -> None:
             raise TskillError(f"{out}: cannot create the run directory: {exc.strerror}") from None
 
 
+def outcome_of(metrics: dict[str, float]) -> dict[str, float]:
+    """The summary's ``outcome``: the task metrics under their reported names and units."""
+    out = {}
+    for name, value in metrics.items():
+        key, scale = OUTCOME_KEYS.get(name, (name, 1.0))
+        out[key] = round(value * scale, 6)
+    return out
+
+
 def _no_metric() -> float:
     """A backend that cannot measure the task (a real robot): the criterion cannot be checked."""
     return math.nan
@@ -393,11 +402,7 @@ class _Run:
         max_force: float,
     ) -> dict[str, Any]:
         b, c, skill = self.blender, self.ctl.counters, self.skill
-        metrics = {name: float(fn()) for name, fn in self.metric_fns.items()}
-        outcome = {}
-        for name, value in metrics.items():
-            key, scale = OUTCOME_KEYS.get(name, (name, 1.0))
-            outcome[key] = round(value * scale, 6)
+        outcome = outcome_of({name: float(fn()) for name, fn in self.metric_fns.items()})
         per_id: dict[str, int] = {}
         phases = []
         for ph in b.phases:

@@ -101,6 +101,9 @@ class FrankaBackend(Backend):
         self._control: Any = None
         self._t = 0.0
         self._last = np.zeros(7)  # the last command sent [Nm]
+        self._pose = np.zeros(16)  # O_T_EE as read; views of its translation and rotation:
+        self._pose_t = self._pose[12:15]
+        self._pose_r = self._pose.reshape(4, 4, order="F")[:3, :3]
 
     def metric_functions(self) -> dict[str, Callable[[], float]]:
         return dict(self._metrics)
@@ -186,9 +189,9 @@ class FrankaBackend(Backend):
         out.q[:] = state.q
         out.dq[:] = state.dq
         out.tau_measured[:] = state.tau_J
-        m = np.asarray(state.O_T_EE, float).reshape(4, 4, order="F")
-        out.ee_position[:] = m[:3, 3]
-        out.ee_rotation[:] = m[:3, :3]
+        self._pose[:] = state.O_T_EE  # column-major 4×4, into a kept buffer
+        out.ee_position[:] = self._pose_t
+        out.ee_rotation[:] = self._pose_r
         out.wrench[:] = state.O_F_ext_hat_K
         out.wrench *= -1.0  # the wrench on the robot -> the wrench the tool exerts
 

@@ -533,6 +533,8 @@ class QuaternionDmp:
         g = np.asarray(g, float) / np.linalg.norm(g)
         scale = forcing_scale(2.0 * quat_log(quat_mul(g, quat_conj(q0))), self.fixed_scale)
         n = round(lam * (1.0 + settle) / dt) + 1
+        if integration == "euler":
+            return self._euler_rollout(q0, g, scale, n, dt)
         qs = np.zeros((n, 4))
         omegas = np.zeros((n, 3))
         q = q0.copy()
@@ -544,8 +546,6 @@ class QuaternionDmp:
             err = 2.0 * quat_log(quat_mul(g, quat_conj(q_)))
             return np.asarray((k.alpha_z * (k.beta_z * err - eta_) + f) / lam, dtype=np.float64)
 
-        if integration == "euler":
-            return self._euler_rollout(q0, g, scale, n, dt)
         for i in range(n):  # RK4
             qs[i], omegas[i] = q, eta / lam
             s = math.exp(-k.alpha_s * i * dt / lam)

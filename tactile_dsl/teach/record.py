@@ -34,7 +34,7 @@ from ..errors import TskillError
 from ..geometry import quat_to_matrix
 from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
 from ..robot.panda import build_pinocchio
-from ..runner import NONFINITE_ABORT_STEPS, OUTCOME_KEYS, OVER_LIMIT_STEPS, RowWriter
+from ..runner import NONFINITE_ABORT_STEPS, OVER_LIMIT_STEPS, RowWriter, outcome_of
 from ..sim.scenes import Scene, build_scene
 from .operator import Command, Operator, load_operator
 
@@ -392,10 +392,7 @@ class _Session:
                 self.viewer.close()
         wall = time.perf_counter() - wall0
         sim_time = writer.rows_written / RATE_HZ
-        outcome = {}
-        for name, value in sc.metrics().items():
-            key, scale = OUTCOME_KEYS.get(name, (name, 1.0))
-            outcome[key] = round(value * scale, 6)
+        outcome = outcome_of(sc.metrics())
         summary = {
             "operator": op.path,
             "backend": "mujoco",
