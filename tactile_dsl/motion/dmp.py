@@ -47,6 +47,7 @@ __all__ = [
     "DmpRollout",
     "PositionDmp",
     "QuaternionDmp",
+    "QuaternionIntegration",
     "UnitRollout",
     "basis_centres",
     "basis_widths",
@@ -262,14 +263,17 @@ class UnitRollout:
     a: FloatArray  # (T, 1) A, the unforced unit step response
     ad: FloatArray  # (T, 1) [1/s]
     add: FloatArray  # (T, 1) [1/s²]
+    b: FloatArray  # (T, D) B = ξ − A, the response to the forcing alone
+    bd: FloatArray  # (T, D) [1/s]
+    bdd: FloatArray  # (T, D) [1/s²]
 
     def scaled(
         self, span: FloatArray, scale: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """x − x0, ẋ, ẍ for x0 + span A + scale B (span, scale: (D,)), B = ξ − A."""
-        y = self.a * span + (self.y - self.a) * scale
-        yd = self.ad * span + (self.yd - self.ad) * scale
-        ydd = self.add * span + (self.ydd - self.add) * scale
+        """x − x0, ẋ, ẍ for x0 + span A + scale B (span, scale: (D,))."""
+        y = self.a * span + self.b * scale
+        yd = self.ad * span + self.bd * scale
+        ydd = self.add * span + self.bdd * scale
         return y, yd, ydd
 
 
@@ -329,6 +333,7 @@ def unit_rollout(
     yd = zs / duration
     ydd = np.gradient(yd, dt, axis=0)
     parts = (ys[:, :-1], yd[:, :-1], ydd[:, :-1], ys[:, -1:], yd[:, -1:], ydd[:, -1:])
+    parts += tuple(p - a for p, a in zip(parts[:3], parts[3:], strict=True))
     out = tuple(np.ascontiguousarray(p) for p in parts)
     for a in out:
         a.flags.writeable = False
@@ -526,57 +531,104 @@ class QuaternionDmp:
     ) -> DmpRollout:
         """Integrate from q0 to g; Euler as in the seed, or RK4 on the Lie algebra (the stages'
         angular velocities combined as in RK4, each applied through the exponential map)."""
-        k, lam = self.constants, self.duration
-        c = basis_centres(k.n_basis, k.alpha_s)
-        d = basis_widths(c)
+        run = QuaternionIntegration(self, dt, integration, settle)
+        run.reset(q0, g)
+        run.advance(run.n)
+        return DmpRollout(dt, run.x.copy(), run.xd.copy(), run.xdd.copy())
+
+
+class QuaternionIntegration:
+    """A :class:`QuaternionDmp`'s rollout integrated a chunk of rows at a time into buffers
+    allocated once, so that a long rollout whose goal is known only when a primitive starts can
+    be spread over many control periods (:class:`~tactile_dsl.motion.trajectory.PrimitiveMotion`).
+
+    Row i of ``x`` (unit quaternions), ``xd`` (angular velocity [rad/s]) and ``xdd`` (angular
+    acceleration [rad/s²], central differences of ``xd`` as :func:`numpy.gradient`) is time i·dt.
+    ``ready`` rows are final; :meth:`advance` integrates more. The result does not depend on how
+    the rows are chunked.
+    """
+
+    def __init__(
+        self, dmp: QuaternionDmp, dt: float, integration: Integration, settle: float
+    ) -> None:
+        self.dmp = dmp
+        self.dt = dt
+        self.integration: Integration = integration
+        k = dmp.constants
+        self.n = round(dmp.duration * (1.0 + settle) / dt) + 1
+        self.x = np.zeros((self.n, 4))
+        self.xd = np.zeros((self.n, 3))
+        self.xdd = np.zeros((self.n, 3))
+        self._c = basis_centres(k.n_basis, k.alpha_s)
+        self._d = basis_widths(self._c)
+        self._g = (1.0, 0.0, 0.0, 0.0)
+        self._scale = np.ones(3)
+        self._q = (1.0, 0.0, 0.0, 0.0)
+        self._eta = (0.0, 0.0, 0.0)
+        self.rows = 0  # rows of x and xd integrated
+        self.ready = 0  # rows of x, xd and xdd final
+
+    def reset(self, q0: FloatArray, g: FloatArray) -> None:
+        """Start a rollout from q0 to g (no rows integrated yet)."""
         q0 = np.asarray(q0, float) / np.linalg.norm(q0)
         g = np.asarray(g, float) / np.linalg.norm(g)
-        scale = forcing_scale(2.0 * quat_log(quat_mul(g, quat_conj(q0))), self.fixed_scale)
-        n = round(lam * (1.0 + settle) / dt) + 1
-        if integration == "euler":
-            return self._euler_rollout(q0, g, scale, n, dt)
-        qs = np.zeros((n, 4))
-        omegas = np.zeros((n, 3))
-        q = q0.copy()
-        eta = np.zeros(3)
-
-        def deta(q_: FloatArray, eta_: FloatArray, s: float) -> FloatArray:
-            psi = np.exp(-((s - c) ** 2) / (2.0 * d**2))
-            f = scale * (self.weights @ psi) / max(float(psi.sum()), 1e-300) * s
-            err = 2.0 * quat_log(quat_mul(g, quat_conj(q_)))
-            return np.asarray((k.alpha_z * (k.beta_z * err - eta_) + f) / lam, dtype=np.float64)
-
-        for i in range(n):  # RK4
-            qs[i], omegas[i] = q, eta / lam
-            s = math.exp(-k.alpha_s * i * dt / lam)
-            s_half = s * math.exp(-k.alpha_s * 0.5 * dt / lam)
-            s_next = s * math.exp(-k.alpha_s * dt / lam)
-            w1, e1 = eta / lam, deta(q, eta, s)
-            q2, eta2 = quat_mul(quat_exp(0.25 * dt * w1), q), eta + 0.5 * dt * e1
-            w2, e2 = eta2 / lam, deta(q2, eta2, s_half)
-            q3, eta3 = quat_mul(quat_exp(0.25 * dt * w2), q), eta + 0.5 * dt * e2
-            w3, e3 = eta3 / lam, deta(q3, eta3, s_half)
-            q4, eta4 = quat_mul(quat_exp(0.5 * dt * w3), q), eta + dt * e3
-            w4, e4 = eta4 / lam, deta(q4, eta4, s_next)
-            q = quat_mul(quat_exp(0.5 * dt * (w1 + 2 * w2 + 2 * w3 + w4) / 6.0), q)
-            eta = eta + dt * (e1 + 2 * e2 + 2 * e3 + e4) / 6.0
-            q = q / np.linalg.norm(q)
-        alphas: FloatArray = np.asarray(np.gradient(omegas, dt, axis=0), dtype=np.float64)
-        return DmpRollout(dt, qs, omegas, alphas)
-
-    def _euler_rollout(
-        self, q0: FloatArray, g: FloatArray, scale: FloatArray, n: int, dt: float
-    ) -> DmpRollout:
-        """The Euler integration, in scalar arithmetic: the forcing term of every step is
-        evaluated at once (it depends on the phase only), the quaternion algebra of the step in
-        plain floats (about 20 times faster than numpy on single quaternions)."""
-        k, lam = self.constants, self.duration
-        s_all = np.exp(-k.alpha_s * np.arange(n) * dt / lam)
-        forcing = (forcing_features(s_all, k) @ self.weights.T) * scale  # (n, 3)
-        az, bz = k.alpha_z, k.beta_z
-        gw, gx, gy, gz = (float(v) for v in g)
+        self._scale = forcing_scale(
+            2.0 * quat_log(quat_mul(g, quat_conj(q0))), self.dmp.fixed_scale
+        )
         qw, qx, qy, qz = (float(v) for v in q0)
-        e0 = e1 = e2 = 0.0  # η
+        gw, gx, gy, gz = (float(v) for v in g)
+        self._q, self._g = (qw, qx, qy, qz), (gw, gx, gy, gz)
+        self._eta = (0.0, 0.0, 0.0)
+        self.rows = self.ready = 0
+
+    def advance(self, rows: int) -> int:
+        """Integrate up to ``rows`` more rows; returns the number of final rows."""
+        a = self.rows
+        b = min(self.n, a + rows)
+        if b > a:
+            if self.integration == "euler":
+                self._euler(a, b)
+            else:
+                self._rk4(a, b)
+            self.rows = b
+            self._differentiate()
+        return self.ready
+
+    def until(self, ready: int) -> None:
+        """Integrate until at least ``ready`` rows are final."""
+        while self.ready < min(ready, self.n):
+            self.advance(max(ready - self.rows + 1, 1))
+
+    def _differentiate(self) -> None:
+        """xdd for the rows whose neighbours are known (np.gradient's formulas, first order at
+        the ends)."""
+        a, n, dt = self.ready, self.n, self.dt
+        b = n if self.rows == n else max(self.rows - 1, 0)
+        if b <= a:
+            return
+        xd, xdd = self.xd, self.xdd
+        lo = max(a, 1)
+        hi = min(b, n - 1)
+        if hi > lo:
+            np.subtract(xd[lo + 1 : hi + 1], xd[lo - 1 : hi - 1], out=xdd[lo:hi])
+            xdd[lo:hi] *= 0.5 / dt
+        if a == 0 and n > 1:
+            xdd[0] = (xd[1] - xd[0]) / dt
+        if b == n and n > 1:
+            xdd[n - 1] = (xd[n - 1] - xd[n - 2]) / dt
+        self.ready = b
+
+    def _euler(self, a: int, b: int) -> None:
+        """The Euler integration of rows [a, b), in scalar arithmetic: the chunk's forcing terms
+        at once (they depend on the phase only), the quaternion algebra of each step in plain
+        floats (about 20 times faster than numpy on single quaternions)."""
+        k, lam, dt = self.dmp.constants, self.dmp.duration, self.dt
+        s = np.exp(-k.alpha_s * np.arange(a, b) * dt / lam)
+        forcing = (forcing_features(s, k) @ self.dmp.weights.T) * self._scale  # (b - a, 3)
+        az, bz = k.alpha_z, k.beta_z
+        gw, gx, gy, gz = self._g
+        qw, qx, qy, qz = self._q
+        e0, e1, e2 = self._eta  # η
         inv_lam, h = 1.0 / lam, 0.5 * dt / lam
         out_q: list[tuple[float, float, float, float]] = []
         out_w: list[tuple[float, float, float]] = []
@@ -612,7 +664,40 @@ class QuaternionDmp:
             norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
             qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
             e0, e1, e2 = e0 + dt * d0, e1 + dt * d1, e2 + dt * d2
-        qs = np.array(out_q)
-        omegas = np.array(out_w)
-        alphas: FloatArray = np.asarray(np.gradient(omegas, dt, axis=0), dtype=np.float64)
-        return DmpRollout(dt, qs, omegas, alphas)
+        self.x[a:b] = out_q
+        self.xd[a:b] = out_w
+        self._q, self._eta = (qw, qx, qy, qz), (e0, e1, e2)
+
+    def _rk4(self, a: int, b: int) -> None:
+        """RK4 on the Lie algebra for rows [a, b): the stages' angular velocities combined as in
+        RK4, each applied through the exponential map."""
+        k, lam, dt = self.dmp.constants, self.dmp.duration, self.dt
+        c, d, w, scale = self._c, self._d, self.dmp.weights, self._scale
+        g = np.array(self._g)
+        q = np.array(self._q)
+        eta = np.array(self._eta)
+
+        def deta(q_: FloatArray, eta_: FloatArray, s: float) -> FloatArray:
+            psi = np.exp(-((s - c) ** 2) / (2.0 * d**2))
+            f = scale * (w @ psi) / max(float(psi.sum()), 1e-300) * s
+            err = 2.0 * quat_log(quat_mul(g, quat_conj(q_)))
+            return np.asarray((k.alpha_z * (k.beta_z * err - eta_) + f) / lam, dtype=np.float64)
+
+        for i in range(a, b):
+            self.x[i], self.xd[i] = q, eta / lam
+            s = math.exp(-k.alpha_s * i * dt / lam)
+            s_half = s * math.exp(-k.alpha_s * 0.5 * dt / lam)
+            s_next = s * math.exp(-k.alpha_s * dt / lam)
+            w1, e1 = eta / lam, deta(q, eta, s)
+            q2, eta2 = quat_mul(quat_exp(0.25 * dt * w1), q), eta + 0.5 * dt * e1
+            w2, e2 = eta2 / lam, deta(q2, eta2, s_half)
+            q3, eta3 = quat_mul(quat_exp(0.25 * dt * w2), q), eta + 0.5 * dt * e2
+            w3, e3 = eta3 / lam, deta(q3, eta3, s_half)
+            q4, eta4 = quat_mul(quat_exp(0.5 * dt * w3), q), eta + dt * e3
+            w4, e4 = eta4 / lam, deta(q4, eta4, s_next)
+            q = quat_mul(quat_exp(0.5 * dt * (w1 + 2 * w2 + 2 * w3 + w4) / 6.0), q)
+            eta = eta + dt * (e1 + 2 * e2 + 2 * e3 + e4) / 6.0
+            q = q / np.linalg.norm(q)
+        qw, qx, qy, qz = (float(v) for v in q)
+        e0, e1_, e2_ = (float(v) for v in eta)
+        self._q, self._eta = (qw, qx, qy, qz), (e0, e1_, e2_)

@@ -11,7 +11,16 @@ frame at the start of the primitive for tool-frame offsets. Position, eq. (6) be
 from the identity to the relative goal Δ. For offsets Δ is fixed, so p is tabulated once; for
 an absolute goal, Δ is known at activation, and for a DMP without learned weights p is the
 geodesic p(t) = exp(ξ(t) r / 2), r = 2 log Δ (exact: identical per-axis forcing keeps the motion
-on the geodesic); with learned weights p is integrated at activation.
+on the geodesic); with learned weights p is integrated from the start of the primitive.
+
+Activation only fixes x0, g and the frames (a few hundred scalar operations); the tables are
+filled as they are read, :data:`ROWS_PER_STEP` rows at a time whenever fewer than
+:data:`LEAD_ROWS` lie ahead of the row read (once every 32 control steps; rows a primitive never
+reaches, because a transition ends it early, are never filled), and a row asked for out of turn
+is filled on demand. Each fill is a handful of matrix products: the world quaternions are
+p(t) times one 4×4 matrix, their rotation matrices p ⊗ p times one 16×9 matrix, both fixed at
+activation. Filling whole tables at activation (4000 to 16000 rows) took 1 to 6 ms: on a robot, a
+missed 1 kHz cycle every time a primitive starts.
 """
 
 from __future__ import annotations
@@ -22,39 +31,62 @@ from typing import Any
 import numpy as np
 
 from ..compiled import FloatArray, MotionPolicy
-from ..geometry import quat_to_matrix
+from ..geometry import quat_conjugate, quat_product, quat_rotation_vector, quat_to_matrix
 from .dmp import (
     DmpConstants,
     QuaternionDmp,
+    QuaternionIntegration,
     forcing_scale,
     minimum_jerk_weights,
-    quat_conj,
     quat_exp,
     quat_log,
-    quat_mul,
     unit_rollout,
 )
 
 __all__ = ["MotionSample", "PrimitiveMotion", "quat_to_matrix"]
 
 CONTROL_DT = 1e-3  # [s]
+_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 SETTLE = 1.0  # tables run on for this many durations after λ, while the DMP settles on g
+ROWS_PER_STEP = 32  # rows filled at most per control step ...
+LEAD_ROWS = 8  # ... when fewer than this many rows ahead of the row read are filled
 
 
-def _quats_to_matrices(q: FloatArray) -> FloatArray:
-    """(T, 4) unit quaternions -> (T, 3, 3) rotation matrices."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    out = np.empty((len(q), 3, 3))
-    out[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    out[:, 0, 1] = 2 * (x * y - z * w)
-    out[:, 0, 2] = 2 * (x * z + y * w)
-    out[:, 1, 0] = 2 * (x * y + z * w)
-    out[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    out[:, 1, 2] = 2 * (y * z - x * w)
-    out[:, 2, 0] = 2 * (x * z - y * w)
-    out[:, 2, 1] = 2 * (y * z + x * w)
-    out[:, 2, 2] = 1 - 2 * (x * x + y * y)
+def _left_matrix(a: FloatArray) -> FloatArray:
+    """L(a), 4×4: L(a) p = a ∗ p."""
+    w, x, y, z = (float(v) for v in a)
+    return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
+
+
+def _right_matrix(b: FloatArray) -> FloatArray:
+    """R(b), 4×4: R(b) p = p ∗ b."""
+    w, x, y, z = (float(v) for v in b)
+    return np.array([[w, -x, -y, -z], [x, w, z, -y], [y, -z, w, x], [z, y, -x, w]])
+
+
+def _rotation_quadratic() -> FloatArray:
+    """Q (3, 3, 4, 4): the rotation matrix of a unit quaternion q is R_ij = qᵀ Q_ij q."""
+    out = np.zeros((3, 3, 4, 4))
+    w, x, y, z = range(4)
+    terms = {
+        (0, 0): ((1, w, w), (1, x, x), (-1, y, y), (-1, z, z)),
+        (0, 1): ((2, x, y), (-2, w, z)),
+        (0, 2): ((2, x, z), (2, w, y)),
+        (1, 0): ((2, x, y), (2, w, z)),
+        (1, 1): ((1, w, w), (-1, x, x), (1, y, y), (-1, z, z)),
+        (1, 2): ((2, y, z), (-2, w, x)),
+        (2, 0): ((2, x, z), (-2, w, y)),
+        (2, 1): ((2, y, z), (2, w, x)),
+        (2, 2): ((1, w, w), (-1, x, x), (-1, y, y), (1, z, z)),
+    }
+    for (i, j), products in terms.items():
+        for c, k, m in products:
+            out[i, j, k, m] += c
+    out.flags.writeable = False
     return out
+
+
+_ROTATION_QUADRATIC = _rotation_quadratic()
 
 
 @dataclass(slots=True)
@@ -94,6 +126,17 @@ class PrimitiveMotion:
         if policy.mode == "offset":
             r = policy.rotation if policy.rotation is not None else np.zeros(3)
             self._p_fixed = self._relative_rollout(np.asarray(r, float))
+        # ... and for goals with learned weights, integrated from each activation on
+        self._p_run = (
+            QuaternionIntegration(
+                QuaternionDmp(self._w_rot, self.duration, self.constants, d.scale_orientation),
+                dt,
+                d.integration,
+                SETTLE,
+            )
+            if self._w_rot is not None
+            else None
+        )
         n = self.n_steps
         self._pos = np.zeros((n, 3))
         self._vel = np.zeros((n, 6))
@@ -105,6 +148,16 @@ class PrimitiveMotion:
         self.goal_quaternion = np.array([1.0, 0, 0, 0])
         self.start_position = np.zeros(3)
         self.start_quaternion = np.array([1.0, 0, 0, 0])
+        # what an activation fixes, for the rows filled after it
+        self.filled = 0  # rows [0, filled) of the tables are those of the current activation
+        self._source: str = "fixed"  # p(t) from: "fixed" (offsets), "geodesic", "integrated"
+        self._r = np.zeros(3)  # the geodesic's rotation vector [rad]
+        self._move = np.zeros(3)  # g − x0, world [m]
+        self._shape = np.zeros((3, 3))  # diag(forcing scale) R_Fᵀ: B(t) rows -> world [m]
+        self._frame_t = np.eye(3)  # R_Fᵀ, for row vectors in F's axes
+        self._to_world = np.eye(4)  # (L(q_F) R(q̄_F ∗ q0))ᵀ: p(t) rows -> q(t) rows
+        self._to_matrix = np.zeros((16, 9))  # (p ⊗ p) rows -> R(q(t)) rows
+        self._turn_axis = np.array([0.0, 0.0, 1.0])  # R_Fᵀ (q0's z axis): log p -> tool turn
 
     # ------------------------------------------------------------------ set-up (not per step)
 
@@ -134,8 +187,8 @@ class PrimitiveMotion:
         goal_position: FloatArray | None = None,
         goal_quaternion: FloatArray | None = None,
     ) -> None:
-        """Fix x0 and g (world frame) and fill the tables. ``goal_position`` and
-        ``goal_quaternion`` override g, as the blending does after a contact loss (Alg. 1
+        """Fix x0 and g (world frame) and fill the first rows of the tables. ``goal_position``
+        and ``goal_quaternion`` override g, as the blending does after a contact loss (Alg. 1
         line 10: g ← the last pose in contact)."""
         pol = self.policy
         x0 = np.asarray(x0_position, float)
@@ -148,40 +201,94 @@ class PrimitiveMotion:
             if goal_quaternion is not None:
                 qg = np.asarray(goal_quaternion, float)
             else:
-                qg = q0 if pol.orientation is None else quat_mul(qt, pol.orientation)
+                qg = q0 if pol.orientation is None else quat_product(qt, pol.orientation)
             if pol.mode == "goal" and pol.position is not None:
                 g = np.asarray(task_position, float) + rt @ pol.position
             else:
                 g = x0.copy()
-            delta = quat_mul(quat_mul(quat_conj(qt), qg), quat_mul(quat_conj(q0), qt))
-            p, wp, ap = self._relative_rollout(2.0 * quat_log(delta))
+            qt_conj = quat_conjugate(qt)
+            delta = quat_product(quat_product(qt_conj, qg), quat_product(quat_conjugate(q0), qt))
+            if self._p_run is not None:
+                self._source = "integrated"
+                self._p_run.reset(_IDENTITY, delta)
+            else:
+                self._source = "geodesic"
+                self._r[:] = quat_rotation_vector(delta)
         else:
             frame_rot, frame_q = (rt, qt) if pol.frame == "task" else (quat_to_matrix(q0), q0)
             off = pol.position if pol.position is not None else np.zeros(3)
             g = x0 + frame_rot @ off
-            assert self._p_fixed is not None
-            p, wp, ap = self._p_fixed
+            self._source = "fixed"
         if goal_position is not None:
             g = np.asarray(goal_position, float).copy()
-        span_f = frame_rot.T @ (g - x0)  # (3,) in F's axes
-        y, yd, ydd = self._unit_pos.scaled(span_f, forcing_scale(span_f, self._pos_fixed))
-        self._pos[:] = x0 + y @ frame_rot.T
-        self._vel[:, :3] = yd @ frame_rot.T
-        self._acc[:, :3] = ydd @ frame_rot.T
-        # q(t) = q_F ∗ p(t) ∗ q̄_F ∗ q0; ω and α rotate from F's axes to the world's
-        left = np.broadcast_to(frame_q, p.shape)
-        right = quat_mul(quat_conj(frame_q), q0)
-        self._quat[:] = quat_mul(quat_mul(left, p), np.broadcast_to(right, p.shape))
-        self._rot[:] = _quats_to_matrices(self._quat)
-        # the commanded turn about the tool's own axis, for the null-space posture of joint 7
-        turn = 2.0 * quat_log(quat_mul(self._quat, np.broadcast_to(quat_conj(q0), p.shape)))
-        self._tool_turn[:] = turn @ quat_to_matrix(q0)[:, 2]
-        self._vel[:, 3:] = wp @ frame_rot.T
-        self._acc[:, 3:] = ap @ frame_rot.T
+        span = frame_rot.T @ (g - x0)  # in F's axes
+        self._move[:] = g - x0
+        self._shape[:] = forcing_scale(span, self._pos_fixed)[:, None] * frame_rot.T
+        self._frame_t[:] = frame_rot.T
+        # q(t) = q_F ∗ p(t) ∗ q̄_F ∗ q0, linear in p; R(q(t)) quadratic in p
+        m = _left_matrix(frame_q) @ _right_matrix(quat_product(quat_conjugate(frame_q), q0))
+        self._to_world[:] = m.T
+        q_mat = np.einsum("ijkl,ka,lb->abij", _ROTATION_QUADRATIC, m, m)
+        self._to_matrix[:] = q_mat.reshape(16, 9)
+        # the turn about the tool's start axis: q(t) ∗ q̄0 = q_F ∗ p ∗ q̄_F, a rotation by R_F log p
+        self._turn_axis[:] = frame_rot.T @ quat_to_matrix(q0)[:, 2]
         self.start_position[:] = x0
         self.start_quaternion[:] = q0
         self.goal_position[:] = g
-        self.goal_quaternion[:] = self._quat[-1]
+        # the goal orientation: the last row's (rows are filled from the first step on)
+        if self._source == "fixed":
+            assert self._p_fixed is not None
+            p_end = self._p_fixed[0][-1]
+        elif self._source == "geodesic":
+            assert self._unit_rot is not None
+            p_end = quat_exp(0.5 * float(self._unit_rot.y[-1, 0]) * self._r)
+        else:  # the goal the integrated DMP converges on
+            p_end = delta
+        self.goal_quaternion[:] = m @ p_end
+        self.filled = 0
+
+    def _fill_to(self, rows: int) -> None:
+        """Fill the tables' rows up to ``rows`` (in order)."""
+        b = min(rows, self.n_steps)
+        if b > self.filled:
+            self._fill_rows(self.filled, b)
+            self.filled = b
+
+    def _fill_rows(self, a: int, b: int) -> None:
+        """Rows [a, b) of the tables from what the activation fixed."""
+        if self._source == "fixed":
+            assert self._p_fixed is not None
+            p, wp, ap = (arr[a:b] for arr in self._p_fixed)
+        elif self._source == "geodesic":
+            assert self._unit_rot is not None
+            u = self._unit_rot
+            p = quat_exp(0.5 * u.y[a:b] * self._r)
+            wp, ap = u.yd[a:b] * self._r, u.ydd[a:b] * self._r
+        else:
+            assert self._p_run is not None
+            self._p_run.until(b)
+            p, wp, ap = self._p_run.x[a:b], self._p_run.xd[a:b], self._p_run.xdd[a:b]
+        # x(t) = x0 + (g − x0) A(t) + R_F (scale ∘ B(t)) (eq. 6 is linear in x0 and g)
+        u = self._unit_pos
+        for table, shape_rows, step_rows in (
+            (self._pos, u.b[a:b], u.a[a:b]),
+            (self._vel[:, :3], u.bd[a:b], u.ad[a:b]),
+            (self._acc[:, :3], u.bdd[a:b], u.add[a:b]),
+        ):
+            rows = table[a:b]
+            np.matmul(shape_rows, self._shape, out=rows)
+            rows += step_rows * self._move
+        self._pos[a:b] += self.start_position
+        np.matmul(p, self._to_world, out=self._quat[a:b])
+        pp = (p[:, :, None] * p[:, None, :]).reshape(b - a, 16)
+        np.matmul(pp, self._to_matrix, out=self._rot[a:b].reshape(b - a, 9))
+        np.matmul(quat_log(p), 2.0 * self._turn_axis, out=self._tool_turn[a:b])
+        np.matmul(wp, self._frame_t, out=self._vel[a:b, 3:])
+        np.matmul(ap, self._frame_t, out=self._acc[a:b, 3:])
+
+    def complete(self) -> None:
+        """Fill the rest of the tables now (off-line use: plots, tests)."""
+        self._fill_to(self.n_steps)
 
     # ------------------------------------------------------------------ the 1 kHz part
 
@@ -190,9 +297,18 @@ class PrimitiveMotion:
         k = int(t / self.dt + 0.5)
         return self.n_steps - 1 if k >= self.n_steps else 0 if k < 0 else k
 
+    def advance(self, k: int) -> None:
+        """Once per control step, before row ``k`` is read: when fewer than
+        :data:`LEAD_ROWS` rows beyond ``k`` are filled, fill the next :data:`ROWS_PER_STEP`
+        (at least up to ``k``)."""
+        if self.filled <= k + LEAD_ROWS and self.filled < self.n_steps:
+            self._fill_to(max(self.filled + ROWS_PER_STEP, k + 1))
+
     def sample(self, t: float, out: MotionSample) -> None:
         """Write the desired motion at time ``t`` since activation into ``out``."""
         k = self.index(t)
+        if k >= self.filled:
+            self._fill_to(k + 1)
         out.position[:] = self._pos[k]
         out.quaternion[:] = self._quat[k]
         out.velocity[:] = self._vel[k]
@@ -200,7 +316,9 @@ class PrimitiveMotion:
 
     def bind(self, k: int, inp: Any) -> None:
         """Point ``inp``'s x_d, R_d, ẋ_d, ẍ_d at row ``k`` of the tables (read-only views, no
-        copies: the controller only reads them; the tables change only at activation)."""
+        copies: the controller only reads them; a filled row changes only at activation)."""
+        if k >= self.filled:
+            self._fill_to(k + 1)
         inp.x_d = self._pos[k]
         inp.R_d = self._rot[k]
         inp.v_d = self._vel[k]
@@ -208,8 +326,12 @@ class PrimitiveMotion:
 
     def tool_turn_at(self, k: int) -> float:
         """Rotation about the start tool axis commanded by row ``k`` [rad] (joint 7's share)."""
+        if k >= self.filled:
+            self._fill_to(k + 1)
         return float(self._tool_turn[k])
 
     def quaternion_at(self, k: int) -> FloatArray:
+        if k >= self.filled:
+            self._fill_to(k + 1)
         row: FloatArray = self._quat[k]
         return row

@@ -49,6 +49,7 @@ class PrimitivePolicy:
         """Write x_d, R_d, ẋ_d, ẍ_d and f_d at time ``t`` [s] since activation into ``inp``;
         returns the table row used."""
         k = self.motion.index(t)
+        self.motion.advance(k)
         self.motion.bind(k, inp)
         self.force.evaluate(inp.x_d, tool_rotation, in_contact, inp.f_d)
         return k

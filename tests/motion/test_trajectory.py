@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from tactile_dsl.compiler import compile_skill, load_skill
+from tactile_dsl.control.impedance import ControllerInput
 from tactile_dsl.motion.dmp import QuaternionDmp, quat_conj, quat_exp, quat_log, quat_mul
-from tactile_dsl.motion.trajectory import MotionSample, PrimitiveMotion, quat_to_matrix
+from tactile_dsl.motion.trajectory import (
+    ROWS_PER_STEP,
+    MotionSample,
+    PrimitiveMotion,
+    quat_to_matrix,
+)
 
 from ..conftest import TURNING
 
@@ -60,6 +67,7 @@ def test_offset_rotation_keeps_its_winding_and_turns_about_the_task_axis() -> No
     axis = quat_to_matrix(task_q)[:, 2]
     w = out.velocity[3:]
     np.testing.assert_allclose(w / np.linalg.norm(w), axis, atol=1e-9)
+    motion.complete()
     total = sum(np.linalg.norm(motion._vel[k, 3:]) for k in range(motion.n_steps)) * motion.dt
     assert total == pytest.approx(2.6, rel=2e-3)
 
@@ -73,6 +81,7 @@ def test_rotation_beyond_pi_is_not_wrapped() -> None:
     turn = compile_skill(text, overrides=["params.stroke_angle=4.0"]).primitive("turn")
     motion = PrimitiveMotion(turn.motion)
     motion.activate(np.zeros(3), Q_DOWN, np.zeros(3), np.array([1.0, 0, 0, 0]))
+    motion.complete()
     total = float(np.sum(motion._vel[:, 5]) * motion.dt)
     assert total == pytest.approx(4.0, rel=2e-3)  # turned 4 rad counter-clockwise, not −2.28
 
@@ -122,6 +131,7 @@ def test_tables_are_consistent_with_their_derivatives() -> None:
     motion = PrimitiveMotion(turn.motion)
     task_q = quat_exp(np.array([0.0, 0.5 * math.radians(20.0), 0.0]))
     motion.activate(np.array([0.4, 0.1, 0.2]), quat_mul(task_q, Q_DOWN), np.zeros(3), task_q)
+    motion.complete()
     dt = motion.dt
     q = motion._quat
     # Euler integration: the velocity of row k carries the pose from row k to row k + 1
@@ -135,3 +145,52 @@ def test_tables_are_consistent_with_their_derivatives() -> None:
     assert motion.tool_turn_at(motion.n_steps - 1) == pytest.approx(
         float(turn.motion.rotation @ (quat_to_matrix(task_q).T @ tool_z)) * 1.0, rel=1e-3
     )
+
+
+def _learned_turn() -> PrimitiveMotion:
+    rows = "[[0.5, 1, 0, 2, 0], [0, 0, 3, 1, 0], [1, -1, 0, 0, 2]]"
+    text = TURNING.read_text().replace(
+        "      duration: 5.0\n",
+        "      duration: 5.0\n"
+        f"      dmp: {{basis_functions: 5, weights: {{orientation: {rows}}}}}\n",
+    )
+    turn = compile_skill(text).primitive("turn")
+    turn = dataclasses.replace(turn, motion=dataclasses.replace(turn.motion, mode="goal"))
+    return PrimitiveMotion(turn.motion)
+
+
+@pytest.mark.parametrize("which", ["engage", "turn", "release", "learned"])
+def test_tables_filled_step_by_step_equal_tables_filled_at_once(which: str) -> None:
+    """The 1 kHz loop fills the tables a bounded number of rows per step while it reads them;
+    what it reads is what filling them at once gives, also after a re-activation whose goal the
+    blending overrides (no row of the previous activation is ever read)."""
+    skill = load_skill(TURNING)
+    motion = (
+        _learned_turn() if which == "learned" else PrimitiveMotion(skill.primitive(which).motion)
+    )
+    reference = _learned_turn() if which == "learned" else PrimitiveMotion(motion.policy)
+    task_q = quat_exp(np.array([0.02, 0.5 * math.radians(20.0), 0.0]))
+    x0 = np.array([0.45, 0.02, 0.25])
+    q0 = quat_mul(quat_mul(task_q, quat_exp(np.array([0.03, -0.02, 0.2]))), Q_DOWN)
+    inp = ControllerInput()
+    for goal in (None, (x0 + [0.0, 0.0, -0.01], quat_mul(quat_exp(np.array([0, 0, 0.3])), q0))):
+        args = (x0, q0, np.zeros(3), task_q) + (goal or ())
+        motion.activate(*args)
+        reference.activate(*args)
+        reference.complete()
+        assert motion.filled == 0  # activation itself fills nothing
+        for k in range(motion.n_steps):
+            before = motion.filled
+            motion.advance(k)
+            assert motion.filled - before <= ROWS_PER_STEP
+            motion.bind(k, inp)
+            if k % 97 == 0 or k == motion.n_steps - 1:
+                np.testing.assert_allclose(inp.x_d, reference._pos[k], rtol=0, atol=1e-12)
+                np.testing.assert_allclose(inp.R_d, reference._rot[k], rtol=0, atol=1e-12)
+                np.testing.assert_allclose(inp.v_d, reference._vel[k], rtol=0, atol=1e-12)
+                np.testing.assert_allclose(inp.a_d, reference._acc[k], rtol=0, atol=1e-9)
+                assert motion.tool_turn_at(k) == pytest.approx(reference.tool_turn_at(k), abs=1e-12)
+        # the goal orientation is where the tables end (to the DMP's residual for learned weights)
+        assert _angle(motion.goal_quaternion, motion.quaternion_at(motion.n_steps - 1)) < 1e-5
+        move = float(np.linalg.norm(motion.goal_position - x0))
+        np.testing.assert_allclose(motion.goal_position, reference._pos[-1], atol=1e-4 * move)
