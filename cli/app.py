@@ -244,6 +244,11 @@ class PlotFormat(enum.StrEnum):
     svg = "svg"
 
 
+class DynamicsChoice(enum.StrEnum):
+    pinocchio = "pinocchio"
+    libfranka = "libfranka"
+
+
 RunSetOption = Annotated[
     list[str] | None,
     typer.Option(
@@ -285,6 +290,13 @@ def run(
         bool,
         typer.Option("--dry-run", help="franka: run the loop with zero torque commands."),
     ] = False,
+    dynamics: Annotated[
+        DynamicsChoice | None,
+        typer.Option(
+            help="franka: the controller's dynamics model, pinocchio's (default) or the "
+            "robot's own (libfranka's Model)."
+        ),
+    ] = None,
     set_: RunSetOption = None,
     out: Annotated[
         Path | None, typer.Option("--out", help="Run directory (default: runs/SKILL).")
@@ -338,10 +350,18 @@ def run(
         def run_skill(
             file: Path, options: RunOptions, progress: Callable[[Progress], None] | None
         ) -> RunResult:
-            return run_on_robot(file, options, address, task_pose=pose)
+            return run_on_robot(
+                file,
+                options,
+                address,
+                task_pose=pose,
+                dynamics="libfranka" if dynamics is DynamicsChoice.libfranka else "pinocchio",
+            )
     else:
-        if dry_run or robot_ip is not None or task_pose is not None:
-            raise TskillError("--robot-ip, --task-pose and --dry-run go with --backend franka")
+        if dry_run or robot_ip is not None or task_pose is not None or dynamics is not None:
+            raise TskillError(
+                "--robot-ip, --task-pose, --dynamics and --dry-run go with --backend franka"
+            )
 
         def run_skill(
             file: Path, options: RunOptions, progress: Callable[[Progress], None] | None

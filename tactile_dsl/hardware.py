@@ -28,7 +28,7 @@ import numpy as np
 
 from .backends import franka_standin
 from .backends.base import bind
-from .backends.franka_backend import FrankaBackend, collision_thresholds
+from .backends.franka_backend import DynamicsSource, FrankaBackend, collision_thresholds
 from .compiler import load_skill
 from .errors import TskillError
 from .panda_limits import (
@@ -184,9 +184,11 @@ def run_on_robot(
     robot_ip: str,
     *,
     task_pose: tuple[float, ...] | None = None,
+    dynamics: DynamicsSource = "pinocchio",
 ) -> RunResult:
-    """Run the skill on a Panda at ``robot_ip`` (``sim:`` for the simulated stand-in) after a
-    passed preflight of the same file and parameters."""
+    """Run the skill on a Panda at ``robot_ip`` (``sim`` for the simulated stand-in) after a
+    passed preflight of the same file and parameters; ``dynamics``: the controller's model,
+    pinocchio's or the robot's own (libfranka's ``Model``)."""
     simulated = robot_ip == "sim"
     if not simulated and any(o.startswith("scene.") for o in options.overrides):
         raise TskillError(
@@ -226,6 +228,7 @@ def run_on_robot(
         task_position=position,
         task_quaternion=quaternion,
         metrics=metrics,
+        dynamics=dynamics,
     )
     return run_on_backend(path, skill, backend, options)
 

@@ -219,6 +219,9 @@ class _Run:
         # connect and configure, no control yet (a refusal leaves no files behind); all that is
         # slow happens before start(), whose state the first command follows within 1 ms
         state = backend.connect()
+        dynamics = backend.dynamics()  # the robot's own model, where it offers one and it is asked
+        if dynamics is not None:
+            ctl.use_dynamics(dynamics)
         writer = None
         out = self.options.out_dir
         if out is not None:

@@ -45,6 +45,18 @@ def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_p
     assert 4.0 <= s["contact_force_n"]["mean_apply"] <= 6.0
     assert s["limits"]["max_torque_ratio"] <= 1.0
     assert s["timing"]["cycles"] == round(s["sim_time_s"] * 1000)
+    # the same with the robot's own dynamics model (libfranka's Model) in the controller
+    r = CliRunner().invoke(
+        app,
+        ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", "--dynamics", "libfranka"]
+        + ["--out", str(tmp_path / "run-model"), "--json"],
+    )
+    assert r.exit_code == 0, r.output
+    m = json.loads(r.output)
+    assert m["success"] and m["dynamics"] == "libfranka", m["reason"]
+    assert abs(m["contact_force_n"]["mean_apply"] - s["contact_force_n"]["mean_apply"]) < 0.2
+    r = CliRunner().invoke(app, ["run", UNSCREW, "--dynamics", "libfranka"])
+    assert r.exit_code == 1 and "go with --backend franka" in r.output
     # a different parameter is a different skill: its own preflight is needed
     r = CliRunner().invoke(
         app,

@@ -16,8 +16,9 @@ cycle: a caller keeps references, not copies, and the loop allocates nothing.
 
 ``compensates_gravity``: True when the robot adds its own gravity compensation to the command
 (a Panda does), so the controller must leave it out; :meth:`Backend.hold_torque` is the command
-that holds the arm where it is. ``write`` refuses a command that is not finite or not 7 values,
-so that a NaN never reaches a motor.
+that holds the arm where it is. :meth:`Backend.dynamics` may offer the robot's own model of its
+dynamics (after ``connect``) for the controller to use instead of pinocchio's. ``write`` refuses
+a command that is not finite or not 7 values, so that a NaN never reaches a motor.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import numpy as np
 
 from ..compiled import FloatArray
 from ..errors import TskillError
+from ..robot.dynamics import Dynamics
 
 __all__ = ["Backend", "BackendError", "BackendState", "bind"]
 
@@ -140,6 +142,11 @@ class Backend(ABC):
         """The command that holds the arm still at its current state (gravity, unless the robot
         compensates it itself)."""
         return np.zeros(7)
+
+    def dynamics(self) -> Dynamics | None:
+        """The robot's own dynamics model for the controller, once connected; None: the
+        controller uses pinocchio's."""
+        return None
 
     def metrics(self) -> dict[str, float]:
         """The task state, where the backend can measure it (a simulation can; a robot not)."""

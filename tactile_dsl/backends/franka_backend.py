@@ -10,6 +10,11 @@ last command carries ``motion_finished``. The robot compensates gravity itself
 4×4, the end effector set to the tool tip) for the tip's pose; ``O_F_ext_hat_K``, the estimated
 external wrench on the robot in the base frame, negated into the wrench the tool exerts.
 
+Dynamics: pinocchio's model of the arm and the skill's tool by default; with
+``dynamics="libfranka"`` the robot's own (``Robot.load_model()``: ``mass``, ``coriolis`` and
+``zero_jacobian`` of the end effector, evaluated at the last ``RobotState``), the tip's pose from
+``O_T_EE`` (:class:`FrankaModelDynamics`).
+
 Every libfranka error becomes a :class:`~tactile_dsl.backends.base.BackendError` that names it
 (``cartesian_reflex``, ``communication_constraints_violation``, …) and the robot is stopped.
 """
@@ -18,14 +23,23 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from types import ModuleType
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from ..compiled import FloatArray, ToolModel
+from ..robot.dynamics import Dynamics
 from .base import Backend, BackendError, BackendState
 
-__all__ = ["CollisionThresholds", "FrankaBackend", "collision_thresholds"]
+__all__ = [
+    "CollisionThresholds",
+    "DynamicsSource",
+    "FrankaBackend",
+    "FrankaModelDynamics",
+    "collision_thresholds",
+]
+
+DynamicsSource = Literal["pinocchio", "libfranka"]
 
 
 def _tip_transform(tool: ToolModel) -> FloatArray:
@@ -79,11 +93,19 @@ class FrankaBackend(Backend):
         task_position: FloatArray | None = None,
         task_quaternion: FloatArray | None = None,
         metrics: dict[str, Callable[[], float]] | None = None,
+        dynamics: DynamicsSource = "pinocchio",
     ) -> None:
         """``franka``: the module with libfranka's classes (default: ``pylibfranka``; the tests
         pass :mod:`~tactile_dsl.backends.franka_standin`). ``metrics``: the task state where
-        something measures it (the stand-in's simulation does; a robot alone does not)."""
+        something measures it (the stand-in's simulation does; a robot alone does not).
+        ``dynamics``: the controller's model, pinocchio's or the robot's own."""
         super().__init__(task_position, task_quaternion)
+        if dynamics not in ("pinocchio", "libfranka"):
+            raise BackendError(f"dynamics must be 'pinocchio' or 'libfranka', not {dynamics!r}")
+        self.dynamics_source: DynamicsSource = dynamics
+        self._model: Any = None
+        self._dynamics: FrankaModelDynamics | None = None
+        self.robot_state: Any = None  # the last RobotState read
         self._metrics = metrics or {}
         if franka is None:
             try:
@@ -109,7 +131,10 @@ class FrankaBackend(Backend):
         return dict(self._metrics)
 
     def describe(self) -> dict[str, Any]:
-        return {"backend": self.name, "robot": self.address}
+        return {"backend": self.name, "robot": self.address, "dynamics": self.dynamics_source}
+
+    def dynamics(self) -> Dynamics | None:
+        return self._dynamics
 
     def _connect(self, out: BackendState) -> None:
         f = self.franka
@@ -135,10 +160,15 @@ class FrankaBackend(Backend):
             self._robot.set_EE(ne_t_ee.reshape(-1, order="F").tolist())
             self._robot.set_K(np.eye(4).reshape(-1).tolist())
             state = self._robot.read_once()
+            if self.dynamics_source == "libfranka":
+                self._model = self._robot.load_model()
         except Exception as exc:
             self._abort(exc, "being configured")
         self._map(state, out)
         self._check_end_effector(out)
+        if self._model is not None:
+            self._dynamics = FrankaModelDynamics(self, self._model)
+            self._dynamics.update(out.q, out.dq)
 
     def _check_end_effector(self, out: BackendState) -> None:
         """The robot's O_T_EE must be the tool tip of our model, or every command is wrong."""
@@ -185,6 +215,7 @@ class FrankaBackend(Backend):
         self._map(state, out)
 
     def _map(self, state: Any, out: BackendState) -> None:
+        self.robot_state = state
         out.t = self._t
         out.q[:] = state.q
         out.dq[:] = state.dq
@@ -217,3 +248,36 @@ class FrankaBackend(Backend):
             self._control = None
             if self._robot is not None:
                 self._robot.stop()
+
+
+class FrankaModelDynamics(Dynamics):
+    """libfranka's model of the robot, evaluated at the state the backend read last: M from
+    ``mass`` and J from ``zero_jacobian`` (column-major, read into transposed buffers, so that
+    M and J are views and nothing is allocated), the bias C q̇ from ``coriolis`` (the robot
+    compensates gravity itself), the tip's pose from ``O_T_EE`` (the end effector is the tool
+    tip)."""
+
+    name = "libfranka"
+
+    def __init__(self, backend: FrankaBackend, model: Any) -> None:
+        super().__init__(includes_gravity=False)
+        self.backend = backend
+        self.model = model
+        self._mass_t = np.zeros((7, 7))  # column-major 7×7 read row by row: Mᵀ (= M)
+        self._jac_t = np.zeros((7, 6))  # column-major 6×7 read row by row: Jᵀ
+        self._mass_flat = self._mass_t.reshape(-1)
+        self._jac_flat = self._jac_t.reshape(-1)
+        self.M = self._mass_t.T
+        self.J = self._jac_t.T
+        self.x = backend._pose_t
+        self.R = backend._pose_r
+
+    def update(self, q: FloatArray, dq: FloatArray) -> None:
+        """At the backend's last state (``q`` and ``dq`` are that state's)."""
+        state, model = self.backend.robot_state, self.model
+        try:
+            self._mass_flat[:] = model.mass(state)
+            self._jac_flat[:] = model.zero_jacobian(state)
+            self.bias[:] = model.coriolis(state)
+        except Exception as exc:
+            self.backend._abort(exc, "evaluating its dynamics model")

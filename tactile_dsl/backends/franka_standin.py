@@ -143,6 +143,10 @@ class ActiveControlBase:
 
 
 class Model:
+    """The robot's dynamics at a state, from pinocchio's model of the arm and its tool. As
+    libfranka's, ``zero_jacobian`` is that of the end effector the robot is configured with
+    (flange ∗ F_T_NE ∗ NE_T_EE): a wrong ``set_EE`` gives a wrong Jacobian here too."""
+
     def __init__(self, robot: Robot) -> None:
         self._robot = robot
 
@@ -167,12 +171,19 @@ class Model:
         return [float(v) for v in np.asarray(m).reshape(-1, order="F")]
 
     def zero_jacobian(self, *args: Any) -> list[float]:
+        """(state) or (frame, state); the end effector's, base-frame axes, column-major."""
         state = args[-1]
         p = self._robot._pin
         q = self._q(state)
         pin.computeJointJacobians(p.model, p.data, q)
-        pin.updateFramePlacement(p.model, p.data, p.tip_frame)
-        jac = pin.getFrameJacobian(p.model, p.data, p.tip_frame, pin.LOCAL_WORLD_ALIGNED)
+        pin.updateFramePlacement(p.model, p.data, p.flange_frame)
+        jac = pin.getFrameJacobian(p.model, p.data, p.flange_frame, pin.LOCAL_WORLD_ALIGNED)
+        flange = p.data.oMf[p.flange_frame]
+        f_t_ee = np.asarray(state.F_T_NE, float).reshape(4, 4, order="F") @ np.asarray(
+            state.NE_T_EE, float
+        ).reshape(4, 4, order="F")
+        r = flange.rotation @ f_t_ee[:3, 3]  # flange -> end effector, base axes
+        jac[:3] += np.cross(jac[3:].T, r).T  # v_ee = v_flange + ω × r
         return [float(v) for v in np.asarray(jac).reshape(-1, order="F")]
 
 
@@ -232,6 +243,7 @@ class Robot:
         sc.before_step(self._t)
         d.ctrl[:] = tau + gravity
         mujoco.mj_step(sc.model, d)
+        mujoco.mj_kinematics(sc.model, d)  # O_T_EE of the new q (mj_step leaves the old poses)
         self._t += self._dt
         sc.sensor.read(d, self._wrench)
         if np.any(np.abs(self._wrench) > self._upper_force):

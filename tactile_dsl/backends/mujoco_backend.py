@@ -59,6 +59,9 @@ class MuJoCoBackend(Backend):
         mujoco.mj_step(sc.model, sc.data)
         if sc.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
             raise BackendError("the simulation diverged (MuJoCo reset a bad acceleration)")
+        # mj_step leaves the poses at the state it started from: bring them to the new q, as a
+        # robot's pose and joint angles are of one instant (the contact wrench stays the step's)
+        mujoco.mj_kinematics(sc.model, sc.data)
         self._k += 1
         if self._viewer is not None and self._k % 16 == 0:
             self._viewer.sync()

@@ -23,8 +23,9 @@
 - eq. (16), shaping: with d = −nᵀ x̃ the deviation beyond x_d along the force direction,
   ρ_frc = 1 for d ≤ 0 (f_dᵀ x̃ > 0), ½ (1 − cos(π (d/δ_frc − 1))) for 0 ≤ d ≤ δ_frc, 0 beyond:
   continuous at both ends (1 at d = 0, 0 at d = δ_frc).
-- τ_g and C q̇ from pinocchio (on hardware the robot compensates gravity itself:
-  ``compensate_gravity=False``).
+- M, C q̇ (+ τ_g), the tip's pose and J from a :class:`~tactile_dsl.robot.dynamics.Dynamics`:
+  pinocchio by default, libfranka's model on request on a robot (which compensates gravity
+  itself: ``compensate_gravity=False``, the bias without τ_g).
 - a null-space posture term for the 7th degree of freedom, through the dynamically consistent
   null-space projector I − Jᵀ J̄ᵀ, J̄ = M⁻¹ Jᵀ Λ.
 
@@ -44,7 +45,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..compiled import ControllerGains, FloatArray
+from ..errors import TskillError
 from ..panda_limits import CONTROL_PERIOD_S, MAX_TORQUE_RATE_NM_S, TAU_MAX_NM
+from ..robot.dynamics import Dynamics, PinocchioDynamics
 from ..robot.panda import PinocchioPanda
 
 __all__ = [
@@ -123,8 +126,8 @@ class ControllerInput:
 class ControllerState:
     """What the last step computed, for logging and transitions (written in place)."""
 
-    # tip position [m] and orientation: views of the controller's own pinocchio data, valid
-    # until its next step
+    # tip position [m] and orientation: views of the dynamics' arrays, valid until its next
+    # step
     x: FloatArray = field(default_factory=lambda: np.zeros(3))
     R: FloatArray = field(default_factory=lambda: np.eye(3))
     twist: FloatArray = field(default_factory=lambda: np.zeros(6))  # tip twist [m/s, rad/s]
@@ -140,7 +143,7 @@ class ImpedanceController:
 
     def __init__(
         self,
-        robot: PinocchioPanda,
+        robot: PinocchioPanda | Dynamics,
         gains: ControllerGains,
         *,
         dt: float = CONTROL_PERIOD_S,
@@ -148,7 +151,8 @@ class ImpedanceController:
         tau_max: tuple[float, ...] = TAU_MAX_NM,
         max_torque_step: float = MAX_TORQUE_RATE_NM_S * CONTROL_PERIOD_S,
     ) -> None:
-        self.robot = robot
+        """``robot``: the dynamics, or the pinocchio model to take them from (with τ_g in the
+        bias where ``compensate_gravity``)."""
         self.dt = dt
         self.compensate_gravity = compensate_gravity
         self.tau_max = np.asarray(tau_max, float)
@@ -186,23 +190,37 @@ class ImpedanceController:
         self._f = np.zeros(6)  # the task-space wrench commanded [N, Nm]
         self._tmp6 = np.zeros(6)
         self._tmp7 = np.zeros(7)
-        self._J_prev: FloatArray | None = None  # the last step's J, for J̇ q̇
+        self._J_prev = np.zeros((6, 7))  # the last step's J, for J̇ q̇ ...
+        self._have_J_prev = False  # ... once there is one
         self._inv_dt = 1.0 / dt
         self._R_err = np.zeros((3, 3))
         self._inv_tau_max = 1.0 / self.tau_max
         self._neg_tau_max = -self.tau_max
-        # views into pinocchio's data, valid for its life (each pass writes them in place)
-        pdata = robot.data
-        self._M = pdata.M
-        self._nle = pdata.nle
-        tip = pdata.oMf[robot.tip_frame]
-        self.state.x = tip.translation
-        self.state.R = tip.rotation
+        self.use_dynamics(
+            PinocchioDynamics(robot, compensate_gravity)
+            if isinstance(robot, PinocchioPanda)
+            else robot
+        )
         self._tau = self.state.tau  # computed and limited in place
         self._tau_ns = np.zeros(7)
         self._abs7 = np.zeros(7)
         self._diff7 = np.zeros(7)
         self.set_gains(gains)
+
+    def use_dynamics(self, dynamics: Dynamics) -> None:
+        """Take M, the bias, the tip's pose and J from ``dynamics`` (before the first step, e.g.
+        once a robot has connected and its model is loaded)."""
+        if dynamics.includes_gravity != self.compensate_gravity:
+            has = "include" if dynamics.includes_gravity else "leave out"
+            wants = "compensates it" if self.compensate_gravity else "leaves it to the robot"
+            raise TskillError(f"the {dynamics.name} dynamics {has} gravity; the controller {wants}")
+        self.dynamics = dynamics
+        # references to its arrays, which every update overwrites in place
+        self._M = dynamics.M
+        self._bias = dynamics.bias
+        self.state.x = dynamics.x
+        self.state.R = dynamics.R
+        self._have_J_prev = False
 
     def set_gains(self, gains: ControllerGains) -> None:
         """Switch gains (e.g. at a primitive change); the force integral is kept."""
@@ -225,7 +243,7 @@ class ImpedanceController:
         """Forget the force integral and, optionally, set the command the rate limit starts from."""
         self._integral = 0.0
         self._filtered = None
-        self._J_prev = None
+        self._have_J_prev = False
         if tau is not None:
             self._tau_prev[:] = tau
             self._have_prev = True
@@ -238,7 +256,7 @@ class ImpedanceController:
             self._filtered,
             self._tau_prev.copy(),
             self._have_prev,
-            None if self._J_prev is None else self._J_prev.copy(),
+            self._J_prev.copy() if self._have_J_prev else None,
         )
 
     def restore(self, memory: ControllerMemory) -> None:
@@ -246,7 +264,9 @@ class ImpedanceController:
         self._filtered = memory.filtered
         self._tau_prev[:] = memory.tau_prev
         self._have_prev = memory.have_prev
-        self._J_prev = None if memory.J_prev is None else memory.J_prev.copy()
+        self._have_J_prev = memory.J_prev is not None
+        if memory.J_prev is not None:
+            self._J_prev[:] = memory.J_prev
 
     def reset_force_integral(self) -> None:
         """At the start of a primitive: a new force phase, with its own integral and filter."""
@@ -260,31 +280,28 @@ class ImpedanceController:
         controller and is overwritten by the next step.
 
         Written for speed (each numpy call costs ~0.4 µs, so calls are what is counted): the
-        pinocchio passes the law needs, M⁻¹ Jᵀ through a kept Eigen LLT factorisation, Λ^½ and
+        dynamics updated in place, M⁻¹ Jᵀ through a kept Eigen LLT factorisation, Λ^½ and
         Λ through a kept eigen-decomposition, and the task-space wrench of eqs. (11) and
         (13)–(15) as one product f = G s of a gain matrix G = [Λ | diag K | D | diag c] with
         s = [u; x̃; x̃̇; f_d], where u = fade (ẍ_d − J̇ q̇) − J M⁻¹ τ_ns and c holds the force
         terms' scalar factors.
         """
         q, dq = inp.q, inp.dq
-        model, data, fid = self.robot.model, self.robot.data, self.robot.tip_frame
-        # the passes the law needs (computeAllTerms would add the CoM and energies)
-        pin.computeJointJacobians(model, data, q)  # forward kinematics and joint Jacobians
-        pin.crba(model, data, q)  # M (pinocchio 4 fills it whole)
-        pin.nonLinearEffects(model, data, q, dq)  # C q̇ + g
-        pin.updateFramePlacement(model, data, fid)
-        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)  # (6, 7), fresh
-        st = self.state  # st.x and st.R are views of the tip's placement, updated by the passes
+        dyn = self.dynamics
+        dyn.update(q, dq)
+        J = dyn.J
+        st = self.state  # st.x and st.R are views of the tip's pose, updated by the dynamics
         np.dot(J, dq, out=st.twist)
         # J̇ q̇ by a backward difference of J over one step: (J − J_prev) q̇ = twist − J_prev q̇
         jd = self._Jdqd
-        if self._J_prev is None:
-            jd[:] = 0.0
-        else:
+        if self._have_J_prev:
             np.dot(self._J_prev, dq, out=jd)
             np.subtract(st.twist, jd, out=jd)
             jd *= self._inv_dt
-        self._J_prev = J  # getFrameJacobian returns a new array each step: kept, not copied
+        else:
+            jd[:] = 0.0
+        self._J_prev[:] = J
+        self._have_J_prev = True
 
         # M_C = Λ = (J M⁻¹ Jᵀ + εI)⁻¹, the damped inverse; M⁻¹ Jᵀ by a Cholesky solve
         self._llt7.compute(self._M)
@@ -375,16 +392,14 @@ class ImpedanceController:
         tau = self._tau
         np.dot(J.T, self._f, out=tau)
         tau += tau_ns
-        tau += self._nle  # C q̇ + g
-        if not self.compensate_gravity:
-            tau -= pin.computeGeneralizedGravity(model, data, q)
+        tau += self._bias  # C q̇ (+ g)
         return self._limit(tau)
 
     def _hold(self) -> FloatArray:
         """A step whose inputs or result are not finite: the previous command is held."""
         self.counters.nonfinite_steps += 1
         self.consecutive_nonfinite += 1
-        self._J_prev = None  # the J history may be broken too
+        self._have_J_prev = False  # the J history may be broken too
         out = self.state.tau
         out[:] = self._tau_prev if self._have_prev else 0.0
         return out

@@ -15,6 +15,7 @@ from tactile_dsl.backends import franka_standin
 from tactile_dsl.backends.base import Backend, BackendError
 from tactile_dsl.backends.franka_backend import FrankaBackend, collision_thresholds
 from tactile_dsl.compiler import load_skill
+from tactile_dsl.robot.dynamics import PinocchioDynamics
 from tactile_dsl.robot.panda import build_pinocchio
 from tactile_dsl.sim.scenes import build_scene
 
@@ -138,3 +139,33 @@ def test_collision_thresholds_sit_above_the_skill_force_limit() -> None:
     assert hi_f[:3] == [60.0] * 3 and hi_t == [20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0]
     with pytest.raises(BackendError, match="must sit below"):
         collision_thresholds(30.0, 25.0)
+
+
+def test_libfranka_dynamics_through_the_standin_equal_pinocchio_s() -> None:
+    """On request the controller takes the robot's own model: column-major M and J read into
+    views, C q̇ without gravity, the tip's pose from O_T_EE, all at the state read last."""
+    assert _standin_backend("sim-model-0").dynamics() is None  # pinocchio's unless asked
+    backend = _standin_backend("sim-model", dynamics="libfranka")
+    state = backend.connect()
+    dyn = backend.dynamics()
+    assert dyn is not None and dyn.name == "libfranka" and not dyn.includes_gravity
+    assert backend.describe()["dynamics"] == "libfranka"
+    ref = PinocchioDynamics(build_pinocchio(SKILL.tool), includes_gravity=False)
+    arrays = (dyn.M, dyn.bias, dyn.J, dyn.x, dyn.R)
+    state = backend.start()
+    tau = np.zeros(7)
+    for k in range(300):  # a slow push on joints 1, 4 and 7: the arm moves
+        tau[[0, 3, 6]] = min(k, 100) * 0.005
+        dyn.update(state.q, state.dq)
+        ref.update(state.q, state.dq)
+        np.testing.assert_allclose(dyn.M, ref.M, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(dyn.J, ref.J, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(dyn.bias, ref.bias, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(dyn.x, ref.x, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(dyn.R, ref.R, rtol=0, atol=1e-6)
+        backend.write(tau)
+        state = backend.read()
+    assert float(np.abs(state.dq).max()) > 0.05  # it moved, and the bias was not zero
+    assert float(np.abs(dyn.bias).max()) > 1e-4
+    assert all(a is b for a, b in zip(arrays, (dyn.M, dyn.bias, dyn.J, dyn.x, dyn.R), strict=True))
+    backend.stop()
