@@ -416,17 +416,29 @@ def preflight(
     no_feedforward: Annotated[
         bool, typer.Option("--no-feedforward", help="As `tskill run --no-feedforward` will run.")
     ] = False,
+    task_pose: Annotated[
+        str | None,
+        typer.Option(
+            "--task-pose",
+            metavar="x,y,z,qw,qx,qy,qz",
+            help="The workpiece's task frame in the robot's base frame [m, unit quaternion], "
+            "as the run on the robot will be given it (default: where the scene puts it).",
+        ),
+    ] = None,
     json_: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
-    """Simulate the skill with these parameters and check it succeeds within every limit of
-    the Panda (torque, joint limits and speeds, Cartesian speed, contact force below the reflex
-    threshold); record a pass, which `tskill run --backend franka` requires. Exit 0 passed, 3
-    failed."""
+    """Simulate the skill with these parameters, its workpiece at the task pose, and check it
+    succeeds within every limit of the Panda (joint torques and torque rate, external joint
+    torques and contact wrench below the reflex thresholds, joint limits and speeds, Cartesian
+    speeds, the loop's compute time); record a pass, which `tskill run --backend franka`
+    requires. Exit 0 passed, 3 failed."""
     from rich.table import Table
 
+    from tactile_dsl.hardware import parse_task_pose
     from tactile_dsl.hardware import preflight as run_preflight
 
-    report = run_preflight(file, set_ or [], feedforward=not no_feedforward)
+    pose = parse_task_pose(task_pose) if task_pose is not None else None
+    report = run_preflight(file, set_ or [], feedforward=not no_feedforward, task_pose=pose)
     if json_:
         typer.echo(json.dumps(report.as_dict(), indent=2))
     else:

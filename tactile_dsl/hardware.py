@@ -1,23 +1,41 @@
 """Running on a real Panda safely: the preflight, its record, and the Franka run.
 
-``preflight``: the skill, with the same parameters, simulated on the MuJoCo Panda; it passes when
-the skill succeeds and no limit is exceeded, and reports the margin to each: joint torques and
-the torque rate (as commanded), joint positions and velocities, the tool's Cartesian speeds,
-and the contact force against the reflex threshold the skill sets. A passed preflight is
-recorded under a key, the SHA-256 of the skill file's bytes and of its overrides, in
-``$TSKILL_PREFLIGHT_DIR`` (default ``~/.cache/tskill/preflight``).
+``preflight``: the skill, with the same parameters, simulated on the MuJoCo Panda, with its
+workpiece where the robot will find it (``task_pose``) or where its scene puts it; it passes when
+the skill succeeds and no limit is exceeded, and reports the margin to each:
+
+- joint torques as commanded (|τ| ≤ τ_max, none clipped);
+- the torque rate: the controller limits every command to 1000 Nm/s, so what is checked is how
+  often it had to (at most :data:`RATE_LIMITED_SHARE` of the steps: a law that keeps outrunning
+  the robot's rate is not ready for it), with the largest rate the law asked for;
+- the external torque on each joint (Jᵀ of the tool's contact wrench) against the upper joint
+  collision threshold the Franka backend sets, and the contact force and moment against the
+  Cartesian reflex thresholds;
+- joint positions (:data:`JOINT_MARGIN_RAD` inside the limits) and velocities, the tool's
+  Cartesian speeds;
+- the loop's compute time per cycle on this machine: its 99th percentile within
+  :data:`LOOP_P99_LIMIT_US`, half the 1 ms period (libfranka needs the rest); its 99.9th
+  percentile, maximum and cycles over 1 ms are reported.
+
+A passed preflight is recorded under a key, the SHA-256 of the skill file's bytes, its overrides
+and the control options, in ``$TSKILL_PREFLIGHT_DIR`` (default ``~/.cache/tskill/preflight``),
+with every task pose it passed at.
 
 ``run_on_robot``: refuses to move a robot unless a preflight of the same file and parameters
-passed; connects through the Franka backend (``pylibfranka``; the address ``sim:`` serves the
-stand-in with the skill's simulated scene behind it, which exercises the same code path); with
-``dry_run`` the loop runs and records, but every command is zero torque on top of the robot's
-gravity compensation.
+passed, on a robot at a task pose within :data:`POSE_TOLERANCE_M` and
+:data:`POSE_TOLERANCE_RAD` of the one given; connects through the Franka backend
+(``pylibfranka``; the address ``sim`` serves the stand-in with the skill's simulated scene behind
+it, which exercises the same code path); with ``dry_run`` the loop runs and records, but every
+command is zero torque on top of the robot's gravity compensation.
 """
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import hashlib
 import json
+import math
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -44,6 +62,10 @@ from .runner import RunOptions, RunResult, _split_overrides, prepare, run_on_bac
 __all__ = ["PreflightReport", "preflight", "preflight_key", "run_on_robot"]
 
 JOINT_MARGIN_RAD = 0.05  # a joint must stay this far inside its limits [rad]
+RATE_LIMITED_SHARE = 0.005  # at most this share of the steps may have their torque rate limited
+LOOP_P99_LIMIT_US = 500.0  # the loop's compute time per cycle, 99th percentile [µs]
+POSE_TOLERANCE_M = 0.002  # a robot's task pose this close to a preflighted one is covered [m]
+POSE_TOLERANCE_RAD = 0.02  # ... and this close in orientation [rad]
 
 
 @dataclass
@@ -94,27 +116,60 @@ def preflight(
     overrides: list[str],
     out_dir: Path | None = None,
     feedforward: bool = True,
+    task_pose: tuple[float, ...] | None = None,
 ) -> PreflightReport:
-    """Simulate the skill and check it against the robot's limits; record a pass."""
+    """Simulate the skill (its workpiece at ``task_pose``, world frame [m, (w, x, y, z)], if
+    given) and check it against the robot's limits; record a pass."""
     key = preflight_key(path, overrides, feedforward)
     with tempfile.TemporaryDirectory() as tmp:
         opts = RunOptions(list(overrides), out_dir=out_dir or Path(tmp) / "run")
         opts.feedforward = feedforward
+        opts.task_pose = task_pose
         run = run_skill(path, opts)
     s = run.summary
     params, _ = _split_overrides(overrides)
     skill = load_skill(path, params)  # (the run above compiled it already: no errors here)
-    lim, motion = s["limits"], s["motion"]
+    lim, motion, timing = s["limits"], s["motion"], s["timing"]
+    upper_torque, _, _, upper_force = collision_thresholds(
+        skill.limits.max_contact_force, skill.limits.reflex_force
+    )
+    steps = max(int(timing["cycles"]), 1)
+    rate_check = _check(
+        "steps whose torque rate the controller limited (1000 Nm/s)",
+        lim["torque_rate_clipped_steps"],
+        round(RATE_LIMITED_SHARE * steps),
+        "steps",
+    )
+    rate_check["demanded_max_nm_s"] = lim["max_torque_rate_demanded_nm_s"]
+    loop_check = _check(
+        "loop compute time per cycle, 99th percentile",
+        timing["compute_p99_us"],
+        LOOP_P99_LIMIT_US,
+        "µs",
+    )
+    loop_check.update(
+        p999_us=timing["compute_p999_us"],
+        max_us=timing["compute_max_us"],
+        cycles_over_1ms=timing["cycles_over_1ms"],
+    )
     checks = [
         {"check": "skill succeeded", "value": s["success"], "ok": bool(s["success"])},
         _check("torque |τ|/τ_max", lim["max_torque_ratio"], 1.0, "-"),
         _check("steps with τ clipped to τ_max", lim["torque_clipped_steps"], 0, "steps"),
+        rate_check,
         _check(
             "contact force against the reflex threshold",
             s["contact_force_n"]["max"],
             skill.limits.reflex_force,
             "N",
         ),
+        _check(
+            "contact moment against the reflex threshold",
+            motion["contact_moment_max_nm"],
+            min(upper_force[3:]),
+            "Nm",
+        ),
+        loop_check,
         _check("tool speed", motion["tip_speed_max_m_s"], MAX_TRANSLATIONAL_SPEED_M_S, "m/s"),
         _check(
             "tool angular speed",
@@ -144,36 +199,106 @@ def preflight(
                 "rad/s",
             )
         )
-    # (the commanded torque rate is limited to 1 Nm per cycle by the controller itself; its
-    # clipped steps are reported, not failed)
+        checks.append(
+            _check(
+                f"joint {j + 1} external torque against its collision threshold",
+                motion["tau_ext_abs_max_nm"][j],
+                upper_torque[j],
+                "Nm",
+            )
+        )
     passed = all(c["ok"] for c in checks)
     report = PreflightReport(key, passed, checks, s)
     if passed:
-        store = _store()
-        try:
-            store.mkdir(parents=True, exist_ok=True)
-            (store / f"{key}.json").write_text(
-                json.dumps(
-                    {"skill_file": str(path), "overrides": sorted(overrides), **report.as_dict()},
-                    indent=2,
-                )
-                + "\n",
-                encoding="utf-8",
-            )
-        except OSError as exc:
-            raise TskillError(f"{store}: cannot record the preflight: {exc.strerror}") from None
+        frame = s["task_frame"]
+        simulated = [float(v) for v in (*frame["position"], *frame["quaternion"])]
+        _record(key, path, overrides, report, simulated, scene_own=task_pose is None)
     return report
 
 
-def require_preflight(path: str | Path, overrides: list[str], feedforward: bool = True) -> str:
+def _record(
+    key: str,
+    path: str | Path,
+    overrides: list[str],
+    report: PreflightReport,
+    pose: list[float],
+    scene_own: bool,
+) -> None:
+    """Write the pass, adding the task pose it simulated (x, y, z, qw, qx, qy, qz; whether it
+    was the scene's own) to those the record already holds."""
+    store = _store()
+    record = store / f"{key}.json"
+    poses: list[dict[str, Any]] = []
+    with contextlib.suppress(OSError, ValueError, AttributeError, TypeError):  # none yet
+        loaded = json.loads(record.read_text(encoding="utf-8")).get("task_poses", [])
+        poses = [p for p in loaded if isinstance(p, dict) and {"pose", "scene_own"} <= set(p)]
+    same = [p for p in poses if _within(pose, p["pose"]) and p["scene_own"] == scene_own]
+    if not same:
+        poses.append({"pose": pose, "scene_own": scene_own})
+    body = {
+        "skill_file": str(path),
+        "overrides": sorted(overrides),
+        **report.as_dict(),
+        "task_poses": poses,
+    }
+    try:
+        store.mkdir(parents=True, exist_ok=True)
+        record.write_text(json.dumps(body, indent=2) + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise TskillError(f"{store}: cannot record the preflight: {exc.strerror}") from None
+
+
+def _pose_distance(a: list[float], b: list[float]) -> tuple[float, float]:
+    """Position [m] and rotation [rad] between two poses (x, y, z, qw, qx, qy, qz)."""
+    dx = float(np.linalg.norm(np.subtract(a[:3], b[:3])))
+    dot = abs(float(np.dot(a[3:], b[3:])))
+    return dx, 2.0 * math.acos(min(1.0, dot))
+
+
+def _within(a: list[float], b: list[float]) -> bool:
+    dx, dr = _pose_distance(a, b)
+    return dx <= POSE_TOLERANCE_M and dr <= POSE_TOLERANCE_RAD
+
+
+def require_preflight(
+    path: str | Path,
+    overrides: list[str],
+    feedforward: bool = True,
+    task_pose: tuple[float, ...] | None = None,
+) -> str:
+    """The key of a passed preflight of this file and parameters, at ``task_pose`` (within
+    tolerance) if given, else at the scene's own; raises if there is none."""
     key = preflight_key(path, overrides, feedforward)
     record = _store() / f"{key}.json"
+    sets = "".join(f" --set {o}" for o in sorted(overrides))
+    sets += "" if feedforward else " --no-feedforward"
+    pose_arg = "" if task_pose is None else " --task-pose " + ",".join(f"{v:g}" for v in task_pose)
+    command = f"Run `tskill preflight {path}{sets}{pose_arg}` first."
     if not record.exists():
-        sets = "".join(f" --set {o}" for o in sorted(overrides))
-        sets += "" if feedforward else " --no-feedforward"
         raise TskillError(
             f"{path}: no passed preflight for this file with these parameters; the robot is not "
-            f"moved. Run `tskill preflight {path}{sets}` first."
+            f"moved. {command}"
+        )
+    try:
+        poses = list(json.loads(record.read_text(encoding="utf-8"))["task_poses"])
+        known = [(list(map(float, p["pose"])), bool(p["scene_own"])) for p in poses]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise TskillError(f"{record}: unreadable preflight record ({exc}); run it again") from None
+    if task_pose is None:
+        if not any(own for _, own in known):
+            raise TskillError(
+                f"{path}: the preflights of this file were at given task poses, not at the "
+                f"scene's own; the robot is not moved. {command}"
+            )
+        return key
+    wanted = [float(v) for v in task_pose]
+    if not any(_within(wanted, p) for p, _ in known):
+        dx, dr = min(_pose_distance(wanted, p) for p, _ in known)
+        raise TskillError(
+            f"{path}: no passed preflight at this task pose (the nearest preflighted one is "
+            f"{dx * 1e3:.1f} mm and {math.degrees(dr):.1f}° away; within "
+            f"{POSE_TOLERANCE_M * 1e3:g} mm and {math.degrees(POSE_TOLERANCE_RAD):.1f}° counts); "
+            f"the robot is not moved. {command}"
         )
     return key
 
@@ -197,9 +322,14 @@ def run_on_robot(
         )
     if not simulated and (options.disturb_at or options.viewer):
         raise TskillError("--disturb and --viewer belong to the simulation, not to a robot")
-    if simulated and task_pose is not None:
-        raise TskillError("--task-pose is for a robot; the stand-in takes the scene's task frame")
-    require_preflight(path, options.overrides, options.feedforward)
+    if not simulated and task_pose is None:
+        raise TskillError(
+            "--task-pose x,y,z,qw,qx,qy,qz is needed on a robot: the workpiece's task frame in "
+            "the robot's base frame, as perception or a calibration gives it"
+        )
+    require_preflight(path, options.overrides, options.feedforward, task_pose)
+    if simulated and task_pose is not None:  # the stand-in's workpiece where it is said to be
+        options = dataclasses.replace(options, task_pose=task_pose)
     skill, scene = prepare(path, options)
     for t in options.disturb_at:
         scene.schedule_disturbance(t)
@@ -213,12 +343,8 @@ def run_on_robot(
         position, quaternion = scene.perceived_position, scene.task_quaternion
         d = scene.data
         metrics = {name: bind(fn, d) for name, fn in scene._metric_fns.items()}
-    elif task_pose is None:
-        raise TskillError(
-            "--task-pose x,y,z,qw,qx,qy,qz is needed on a robot: the workpiece's task frame in "
-            "the robot's base frame, as perception or a calibration gives it"
-        )
     else:
+        assert task_pose is not None
         position, quaternion = np.array(task_pose[:3]), np.array(task_pose[3:])
     backend = FrankaBackend(
         robot_ip,

@@ -58,6 +58,8 @@ class RunOptions:
     viewer: bool = False
     plot_format: str = "png"
     dry_run: bool = False  # run the loop, but command zero torque (a robot holds itself)
+    # the workpiece's task frame in the world [m, (w, x, y, z)], instead of the scene's own
+    task_pose: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -118,7 +120,10 @@ def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene
             "(or lever, cut) to run it on the MuJoCo backend"
         )
     settings = {**skill.scene_settings, **scene_overrides}
-    scene = build_scene(skill.scene, skill.tool, settings)
+    pose = None
+    if options.task_pose is not None:
+        pose = (np.array(options.task_pose[:3]), np.array(options.task_pose[3:]))
+    scene = build_scene(skill.scene, skill.tool, settings, pose)
     if options.seed:
         # perception is not perfect: the workpiece's reported pose is off by up to 0.5 mm
         # (the workpiece stays where it is; only what the policy is told changes)
@@ -276,6 +281,8 @@ class _Run:
         # the envelope of the motion, for the limits' margins (preflight)
         q_lo, q_hi = state.q.copy(), state.q.copy()
         dq_max, abs7 = np.zeros(7), np.zeros(7)
+        tau_ext, tau_ext_max = np.zeros(7), np.zeros(7)  # |Jᵀ w|: the contact on each joint
+        moment_max = 0.0
         speed = [0.0, 0.0]  # tip [m/s], [rad/s]
         twist = ctl.state.twist
         dry_run = self.options.dry_run
@@ -336,6 +343,11 @@ class _Run:
                 np.maximum(q_hi, inp.q, out=q_hi)
                 np.abs(inp.dq, out=abs7)
                 np.maximum(dq_max, abs7, out=dq_max)
+                np.dot(wrench, ctl.dynamics.J, out=tau_ext)
+                np.abs(tau_ext, out=tau_ext)
+                np.maximum(tau_ext_max, tau_ext, out=tau_ext_max)
+                m0, m1, m2 = wrench[3], wrench[4], wrench[5]
+                moment_max = max(moment_max, math.sqrt(m0 * m0 + m1 * m1 + m2 * m2))
                 v0, v1, v2, w0, w1, w2 = twist.tolist()
                 speed[0] = max(speed[0], math.sqrt(v0 * v0 + v1 * v1 + v2 * v2))
                 speed[1] = max(speed[1], math.sqrt(w0 * w0 + w1 * w1 + w2 * w2))
@@ -386,6 +398,8 @@ class _Run:
             "dq_abs_max_rad_s": [round(v, 5) for v in dq_max.tolist()],
             "tip_speed_max_m_s": round(speed[0], 5),
             "tip_angular_speed_max_rad_s": round(speed[1], 5),
+            "tau_ext_abs_max_nm": [round(v, 5) for v in tau_ext_max.tolist()],
+            "contact_moment_max_nm": round(moment_max, 5),
         }
         if out is not None:
             (out / "summary.json").write_text(
@@ -436,6 +450,10 @@ class _Run:
             "skill_file": str(path),
             **self.backend.describe(),
             "params": {k: v for k, v in skill.params.items()},
+            "task_frame": {  # where the policy was told the workpiece is (world frame)
+                "position": [round(v, 6) for v in self.backend.task_position.tolist()],
+                "quaternion": [round(v, 6) for v in self.backend.task_quaternion.tolist()],
+            },
             "feedforward": self.options.feedforward,
             "dry_run": self.options.dry_run,
             "success": success,
@@ -454,6 +472,7 @@ class _Run:
             "limits": {
                 "torque_clipped_steps": c.torque_clipped_steps,
                 "torque_rate_clipped_steps": c.torque_rate_clipped_steps,
+                "max_torque_rate_demanded_nm_s": round(c.max_torque_step_demanded / DT, 1),
                 "max_torque_ratio": round(c.max_torque_ratio, 4),
                 "nonfinite_steps": c.nonfinite_steps,
             },

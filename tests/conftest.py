@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# no test writes into the user's preflight records (~/.cache/tskill/preflight): a test that
+# wants a store of its own sets the variable itself; what it restores to is this
+os.environ["TSKILL_PREFLIGHT_DIR"] = tempfile.mkdtemp(prefix="tskill-test-preflight-")
 
 ROOT = Path(__file__).resolve().parent.parent
 SKILLS = sorted((ROOT / "skills").glob("*.yaml"))

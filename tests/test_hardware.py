@@ -124,7 +124,8 @@ def test_the_dry_run_commands_zero_torque(
 def test_a_robot_needs_a_task_pose_and_a_real_address_fails_clearly(
     store: Path, tmp_path: Path
 ) -> None:
-    assert CliRunner().invoke(app, ["preflight", UNSCREW]).exit_code == 0
+    r = CliRunner().invoke(app, ["preflight", UNSCREW])
+    assert r.exit_code == 0, r.output
     r = CliRunner().invoke(
         app,
         [
@@ -149,7 +150,7 @@ def test_a_robot_needs_a_task_pose_and_a_real_address_fails_clearly(
             "--robot-ip",
             "192.0.2.1",
             "--task-pose",
-            "0.5,0,0.1,1,0,0,0",
+            "0.5,0,0.2,1,0,0,0",  # where the scene has it: the preflight above covers it
             "--out",
             str(tmp_path / "b"),
         ],
@@ -177,11 +178,11 @@ def test_review_regressions_of_the_hardware_path(
     scene = build_scene("unscrew", skill.tool)
     franka_standin.serve("sim-ee", scene, build_pinocchio(skill.tool))
     # Desk's Franka Hand left as the end effector: refused before any motion
-    monkeypatch.setattr(franka_standin.Robot, "set_EE", lambda self, arg0: None)
-    backend = FrankaBackend("sim-ee", skill.tool, franka=franka_standin)  # type: ignore[arg-type]
-    with pytest.raises(BackendError, match=r"end effector is 56\.6 mm and 0\.785 rad"):
-        backend.connect()
-    monkeypatch.undo()
+    with monkeypatch.context() as patch:  # (undo() would also drop the preflight store)
+        patch.setattr(franka_standin.Robot, "set_EE", lambda self, arg0: None)
+        backend = FrankaBackend("sim-ee", skill.tool, franka=franka_standin)  # type: ignore[arg-type]
+        with pytest.raises(BackendError, match=r"end effector is 56\.6 mm and 0\.785 rad"):
+            backend.connect()
     # SIGINT in the loop: the run ends as a failure with its summary, the motion finished
     controls: list[object] = []
     real_start = franka_standin.Robot.start_torque_control
@@ -209,7 +210,8 @@ def test_review_regressions_of_the_hardware_path(
     assert s["success"] is False and "interrupted (SIGINT)" in s["reason"]
     assert (out / "summary.json").exists() and controls and controls[0]._finished
     # --no-feedforward is another run: its own preflight
-    assert CliRunner().invoke(app, ["preflight", UNSCREW]).exit_code == 0
+    r = CliRunner().invoke(app, ["preflight", UNSCREW])
+    assert r.exit_code == 0, r.output
     r = CliRunner().invoke(
         app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", "--no-feedforward"]
     )
@@ -249,3 +251,103 @@ def test_review_regressions_of_the_hardware_path(
         ],
     )
     assert r.exit_code == 1 and "finite" in r.output
+
+
+def test_a_preflight_at_the_task_pose_covers_a_run_there_and_only_there(
+    store: Path, tmp_path: Path
+) -> None:
+    """The workpiece 6 cm to the side and turned 20° about the vertical: the preflight simulates
+    it there, and a run is let through only near a pose a preflight passed at."""
+    pose = "0.45,0.06,0.24,0.984808,0,0,0.173648"
+    r = CliRunner().invoke(app, ["preflight", UNSCREW, "--task-pose", pose, "--json"])
+    assert r.exit_code == 0, r.output
+    (record,) = store.glob("*.json")
+    poses = json.loads(record.read_text())["task_poses"]
+    assert len(poses) == 1 and poses[0]["pose"][:3] == [0.45, 0.06, 0.24]
+    assert not poses[0]["scene_own"]
+    run = ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim"]
+    r = CliRunner().invoke(app, [*run, "--task-pose", "0.455,0.06,0.24,0.984808,0,0,0.173648"])
+    assert r.exit_code == 1 and "5.0 mm and 0.0° away" in r.output, r.output
+    assert "tskill preflight" in r.output and "--task-pose 0.455,0.06,0.24" in r.output
+    r = CliRunner().invoke(app, run)  # the scene's own pose was never preflighted
+    assert r.exit_code == 1 and "not at the scene's own" in r.output
+    # 0.5 mm and 0.6° off: covered; the stand-in's workpiece is where the pose says
+    near = "0.4505,0.06,0.24,0.983965,0,0,0.178424"
+    out = tmp_path / "near"
+    r = CliRunner().invoke(app, [*run, "--task-pose", near, "--out", str(out), "--json"])
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.output)
+    assert s["success"] and s["outcome"]["screw_turns"] >= 3.0
+    header = read_recording(out).header
+    np.testing.assert_allclose(header["task_frame"]["position"], [0.4505, 0.06, 0.24])
+
+
+def _summary(**changes: object) -> dict[str, object]:
+    """A run's summary as the preflight reads it: a clean unscrew's numbers (one run)."""
+    s: dict[str, object] = {
+        "success": True,
+        "task_frame": {"position": [0.5, 0.0, 0.2], "quaternion": [1.0, 0.0, 0.0, 0.0]},
+        "limits": {
+            "max_torque_ratio": 0.29,
+            "torque_clipped_steps": 0,
+            "torque_rate_clipped_steps": 2,
+            "max_torque_rate_demanded_nm_s": 1400.0,
+        },
+        "contact_force_n": {"max": 18.3},
+        "motion": {
+            "q_min_rad": [-0.23, -0.11, 0.19, -2.4, -0.1, 1.7, -1.2],
+            "q_max_rad": [-0.19, -0.05, 0.24, -2.3, 0.1, 1.9, 1.6],
+            "dq_abs_max_rad_s": [0.1, 0.1, 0.1, 0.2, 0.3, 0.3, 1.2],
+            "tip_speed_max_m_s": 0.02,
+            "tip_angular_speed_max_rad_s": 1.13,
+            "tau_ext_abs_max_nm": [0.4, 8.3, 0.4, 4.0, 0.2, 1.5, 0.2],
+            "contact_moment_max_nm": 0.03,
+        },
+        "timing": {
+            "compute_p50_us": 49.0,
+            "compute_p99_us": 170.0,
+            "compute_p999_us": 290.0,
+            "compute_max_us": 700.0,
+            "cycles_over_1ms": 0,
+            "cycles": 105000,
+        },
+    }
+    for path, value in changes.items():
+        group, name = path.split("__")
+        target = s[group]
+        assert isinstance(target, dict) and name in target
+        target[name] = value
+    return s
+
+
+@pytest.mark.parametrize(
+    ("change", "failed"),
+    [
+        ({}, None),
+        ({"limits__torque_rate_clipped_steps": 600}, "steps whose torque rate"),
+        ({"timing__compute_p99_us": 650.0}, "loop compute time"),
+        (
+            {"motion__tau_ext_abs_max_nm": [0.4, 8.3, 0.4, 4.0, 0.2, 1.5, 12.5]},
+            "joint 7 external torque",
+        ),
+        ({"motion__contact_moment_max_nm": 26.0}, "contact moment"),
+    ],
+)
+def test_the_preflight_fails_a_run_the_robot_would_stop(
+    store: Path, monkeypatch: pytest.MonkeyPatch, change: dict[str, object], failed: str | None
+) -> None:
+    """The checks' decisions, on a summary with one quantity past the robot's limit (the run
+    itself is not simulated here: the unscrew above is)."""
+    from tactile_dsl import hardware
+    from tactile_dsl.runner import RunResult
+
+    monkeypatch.setattr(
+        hardware, "run_skill", lambda path, opts: RunResult(_summary(**change), None)
+    )
+    report = hardware.preflight(UNSCREW, [])
+    bad = [c["check"] for c in report.checks if not c["ok"]]
+    if failed is None:
+        assert report.passed and not bad
+    else:
+        assert not report.passed and len(bad) == 1 and bad[0].startswith(failed), bad
+        assert not list(store.glob("*.json")) if store.exists() else True

@@ -90,6 +90,7 @@ class LimitCounters:
     torque_clipped_per_joint: FloatArray = field(default_factory=lambda: np.zeros(7))
     torque_rate_clipped_per_joint: FloatArray = field(default_factory=lambda: np.zeros(7))
     max_torque_ratio: float = 0.0  # max over steps and joints of |τ| / τ_max (after limits)
+    max_torque_step_demanded: float = 0.0  # max over steps of |Δτ| the law asked for [Nm]
 
 
 @dataclass(frozen=True, slots=True)
@@ -413,6 +414,8 @@ class ImpedanceController:
             np.subtract(tau, self._tau_prev, out=diff)
             np.abs(diff, out=a)
             largest = a.item(a.argmax())  # argmax: 4x cheaper than max, and keeps NaN
+            if largest > c.max_torque_step_demanded:
+                c.max_torque_step_demanded = largest
         else:
             np.abs(tau, out=a)
             largest = 0.0 if a.item(a.argmax()) < math.inf else math.nan

@@ -49,6 +49,7 @@ from .table import READY_POSE, stiff_friction
 
 __all__ = ["SCENE_SETTINGS", "Scene", "SceneSetting", "build_scene"]
 
+TaskPose = tuple[FloatArray, FloatArray]  # position [m], quaternion (w, x, y, z): world frame
 WORKPIECE_ORIGIN = np.array([0.5, 0.0, 0.2])  # task frame origin before inclination [m]
 Q_TOOL_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z along the task frame's −z
 
@@ -128,13 +129,25 @@ def _world_geom(body: Any, **kw: Any) -> Any:
     return g
 
 
-def build_scene(name: str, tool: ToolModel, settings: Mapping[str, float] | None = None) -> Scene:
-    """Build scene ``name`` for ``tool`` with ``settings`` overriding the defaults."""
+def build_scene(
+    name: str,
+    tool: ToolModel,
+    settings: Mapping[str, float] | None = None,
+    task_pose: TaskPose | None = None,
+) -> Scene:
+    """Build scene ``name`` for ``tool`` with ``settings`` overriding the defaults;
+    ``task_pose`` (position [m], unit quaternion (w, x, y, z), world frame) places the
+    workpiece's task frame there instead of where the scene puts it (its inclination setting
+    then has no effect: the pose's orientation is the workpiece's), e.g. where a robot's
+    perception found it."""
     if name not in SCENE_SETTINGS:
         raise TskillError(f"unknown scene '{name}'; {did_you_mean(name, SCENE_SETTINGS)}")
     s = resolve_settings(name, settings or {})
     builder = {"unscrew": _unscrew, "lever": _lever, "cut": _cut}[name]
-    return builder(tool, s)
+    if task_pose is not None:
+        p, q = (np.asarray(v, float) for v in task_pose)
+        task_pose = (p.copy(), q / np.linalg.norm(q))
+    return builder(tool, s, task_pose)
 
 
 def _finish(
@@ -231,7 +244,7 @@ class _UnscrewScene(Scene):
         return float(d.qpos[self.turn_qpos]) / (2.0 * math.pi)
 
 
-def _unscrew(tool: ToolModel, s: dict[str, float]) -> Scene:
+def _unscrew(tool: ToolModel, s: dict[str, float], pose: TaskPose | None) -> Scene:
     spec = mujoco_panda_spec(
         tool,
         tip_shape="flat",
@@ -242,7 +255,7 @@ def _unscrew(tool: ToolModel, s: dict[str, float]) -> Scene:
             1e-4,
         ),
     )
-    task_p, task_q = _task_pose(s)
+    task_p, task_q = pose or _task_pose(s)
     wp = _workpiece(spec, task_p, task_q)
     pitch = s["pitch_mm"] * 1e-3
     # the fixture: a plate with the screw hole, its top 1 mm below the head's
@@ -328,14 +341,15 @@ class _LeverScene(Scene):
         self.data.qfrc_applied[self.lid_dof] = hold
 
 
-def _lever(tool: ToolModel, s: dict[str, float]) -> Scene:
+def _lever(tool: ToolModel, s: dict[str, float], pose: TaskPose | None) -> Scene:
     spec = mujoco_panda_spec(
         tool,
         tip_shape="sphere",
         tip_radius=0.003,
         tip_friction=(0.3 * s["friction_scale"], 0.001, 1e-5),
     )
-    task_p, task_q = _task_pose(s, yaw=math.pi, reach=0.12)  # the housing's front faces the robot
+    # the housing's front faces the robot
+    task_p, task_q = pose or _task_pose(s, yaw=math.pi, reach=0.12)
     wp = _workpiece(spec, task_p, task_q)
     # housing below the lid; its front face at x = 0.058 leaves an 8 mm overhang of the lid
     _world_geom(
@@ -420,7 +434,7 @@ class _CutScene(Scene):
         d.xfrc_applied[self.tool_body, 3:] = np.cross(arm, force)
 
 
-def _cut(tool: ToolModel, s: dict[str, float]) -> Scene:
+def _cut(tool: ToolModel, s: dict[str, float], pose: TaskPose | None) -> Scene:
     spec = mujoco_panda_spec(
         tool,
         tip_shape="blade",
@@ -428,7 +442,7 @@ def _cut(tool: ToolModel, s: dict[str, float]) -> Scene:
         blade_half_length=0.008,
         tip_friction=(0.2 * s["friction_scale"], 0.001, 1e-5),
     )
-    task_p, task_q = _task_pose(s)
+    task_p, task_q = pose or _task_pose(s)
     wp = _workpiece(spec, task_p, task_q)
     block = wp.add_body(name="material")
     depth = block.add_joint(name="cut_depth", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
