@@ -351,3 +351,52 @@ def test_the_preflight_fails_a_run_the_robot_would_stop(
     else:
         assert not report.passed and len(bad) == 1 and bad[0].startswith(failed), bad
         assert not list(store.glob("*.json")) if store.exists() else True
+
+
+def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
+    """The 1 kHz loop on the Franka backend allocates nothing that outlives a cycle: traced heap
+    memory, sampled every 50 cycles from 5 s to 20 s of an unscrew (strokes, contact, primitive
+    switches, the recording streamed), grows by less than 2 bytes per cycle (one float leaked
+    per cycle would be 24; what may grow is per event, e.g. a record of each primitive started)."""
+    import tracemalloc
+
+    from tactile_dsl.backends import franka_standin
+    from tactile_dsl.backends.franka_backend import FrankaBackend
+    from tactile_dsl.compiler import load_skill
+    from tactile_dsl.robot.panda import build_pinocchio
+    from tactile_dsl.runner import RunOptions, run_on_backend
+    from tactile_dsl.sim.scenes import build_scene
+
+    skill = load_skill(UNSCREW)
+    scene = build_scene("unscrew", skill.tool)
+    franka_standin.serve("sim-heap", scene, build_pinocchio(skill.tool))
+    backend = FrankaBackend(
+        "sim-heap",
+        skill.tool,
+        franka=franka_standin,  # type: ignore[arg-type]
+        task_position=scene.perceived_position,
+        task_quaternion=scene.task_quaternion,
+    )
+    times, heap = np.zeros(1000), np.zeros(1000)  # preallocated: the sampler grows nothing
+    n = np.zeros(1, dtype=np.int64)
+
+    def sample(p: object) -> None:
+        t = float(getattr(p, "t", 0.0))
+        if t >= 5.0:
+            times[n[0]], heap[n[0]] = t, tracemalloc.get_traced_memory()[0]
+            n[0] += 1
+        if t >= 20.0:
+            raise KeyboardInterrupt  # ends the run cleanly, as SIGINT does
+
+    tracemalloc.start()
+    try:
+        s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r"), sample)
+    finally:
+        tracemalloc.stop()
+    assert "interrupted" in s.summary["reason"] and len(s.summary["phases"]) >= 5
+    t, mem = times[: n[0]], heap[: n[0]]
+    cycles = (t[-1] - t[0]) * 1000.0
+    assert cycles > 14000
+    growth = (mem[-1] - mem[0]) / cycles
+    slope = np.polyfit(t * 1000.0, mem, 1)[0]  # [bytes per cycle]
+    assert growth < 2.0 and slope < 2.0, (growth, slope, mem.min(), mem.max())

@@ -123,6 +123,7 @@ class FrankaBackend(Backend):
         self._control: Any = None
         self._t = 0.0
         self._last = np.zeros(7)  # the last command sent [Nm]
+        self._command: Any = None  # one Torques, refilled every cycle
         self._pose = np.zeros(16)  # O_T_EE as read; views of its translation and rotation:
         self._pose_t = self._pose[12:15]
         self._pose_r = self._pose.reshape(4, 4, order="F")[:3, :3]
@@ -228,7 +229,11 @@ class FrankaBackend(Backend):
 
     def _write(self, tau: FloatArray) -> None:
         self._last[:] = tau
-        cmd = self.franka.Torques(tau.tolist())
+        cmd = self._command
+        if cmd is None:
+            cmd = self._command = self.franka.Torques(tau.tolist())
+        else:
+            cmd.tau_J = tau.tolist()
         try:
             self._control.writeOnce(cmd)
         except Exception as exc:

@@ -50,7 +50,6 @@ from ..compiled import (
 )
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..geometry import quat_to_matrix
-from ..motion.dmp import quat_conj, quat_log, quat_mul
 from .primitive import PrimitivePolicy
 
 __all__ = ["Blender", "PhaseRecord"]
@@ -104,6 +103,7 @@ class Blender:
         self._last_contact = np.zeros(3)
         self._fd_from = np.zeros(6)  # f_d when the current primitive took over [N, Nm]
         self._fd_last = np.zeros(6)
+        self._fd_fade = np.zeros(6)  # the outgoing share of the cross-fade
         self._blend = False
         self._last_contact_q = np.array([1.0, 0.0, 0.0, 0.0])
         self._last_contact_n = np.zeros(3)  # direction of the last contact force
@@ -188,7 +188,8 @@ class Blender:
         if self._blend and tau < self._blend_s:
             w = 0.5 - 0.5 * math.cos(math.pi * tau / self._blend_s)
             inp.f_d *= w
-            inp.f_d += (1.0 - w) * self._fd_from
+            np.multiply(self._fd_from, 1.0 - w, out=self._fd_fade)
+            inp.f_d += self._fd_fade
         self._fd_last[:] = inp.f_d
         inp.q_posture[6] = self._q7_start + pol.motion.tool_turn_at(k)
         return True
@@ -217,12 +218,18 @@ class Blender:
                 return True
             fd = self.controller.state.force_error
             return abs(fd) <= c.force_tolerance
-        if isinstance(c, ArrivedCondition):
+        if isinstance(c, ArrivedCondition):  # (scalar arithmetic: checked every step)
             m = self.policies[self.index].motion
-            if float(np.linalg.norm(x - m.goal_position)) > c.position_tolerance:
+            x0, x1, x2 = x.tolist()
+            g0, g1, g2 = m.goal_position.tolist()
+            d0, d1, d2 = x0 - g0, x1 - g1, x2 - g2
+            if d0 * d0 + d1 * d1 + d2 * d2 > c.position_tolerance**2:
                 return False
-            rel = quat_mul(quat, quat_conj(m.goal_quaternion))
-            return 2.0 * float(np.linalg.norm(quat_log(rel))) <= c.orientation_tolerance
+            # the angle between two unit quaternions' rotations: 2 acos |⟨q, g⟩|
+            w0, w1, w2, w3 = quat.tolist()
+            h0, h1, h2, h3 = m.goal_quaternion.tolist()
+            dot = abs(w0 * h0 + w1 * h1 + w2 * h2 + w3 * h3)
+            return 2.0 * math.acos(min(dot, 1.0)) <= c.orientation_tolerance
         if isinstance(c, ForceAboveCondition):
             if c.axis is None:
                 return force > c.threshold
