@@ -19,7 +19,8 @@ Register a simulated robot for an address with :func:`serve`.
 from __future__ import annotations
 
 import enum
-from typing import Any
+from collections.abc import Sequence
+from typing import Annotated, Any
 
 import mujoco
 import numpy as np
@@ -44,6 +45,16 @@ __all__ = [
     "Torques",
     "serve",
 ]
+
+# pybind11's types of the bindings, sizes included (the signature test compares them)
+In3 = Annotated[Sequence[float], "FixedSize(3)"]
+In6 = Annotated[Sequence[float], "FixedSize(6)"]
+In7 = Annotated[Sequence[float], "FixedSize(7)"]
+In9 = Annotated[Sequence[float], "FixedSize(9)"]
+In16 = Annotated[Sequence[float], "FixedSize(16)"]
+Out7 = Annotated[list[float], "FixedSize(7)"]
+Out42 = Annotated[list[float], "FixedSize(42)"]
+Out49 = Annotated[list[float], "FixedSize(49)"]
 
 _SERVED: dict[str, tuple[Scene, PinocchioPanda]] = {}
 DEFAULT_UPPER_FORCE = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # franka_control's defaults [N, Nm]
@@ -85,7 +96,7 @@ class Duration:
 
 
 class Torques:
-    def __init__(self, arg0: Any) -> None:
+    def __init__(self, arg0: In7) -> None:
         self.tau_J = [float(v) for v in arg0]
         self.motion_finished = False
 
@@ -153,7 +164,7 @@ class Model:
     def _q(self, state: RobotState) -> FloatArray:
         return np.asarray(state.q, float)
 
-    def coriolis(self, arg0: RobotState) -> list[float]:
+    def coriolis(self, arg0: RobotState) -> Out7:
         p = self._robot._pin
         q, dq = self._q(arg0), np.asarray(arg0.dq, float)
         c = pin.nonLinearEffects(p.model, p.data, q, dq) - pin.computeGeneralizedGravity(
@@ -161,16 +172,16 @@ class Model:
         )
         return [float(v) for v in c]
 
-    def gravity(self, arg0: RobotState) -> list[float]:
+    def gravity(self, arg0: RobotState) -> Out7:
         p = self._robot._pin
         return [float(v) for v in pin.computeGeneralizedGravity(p.model, p.data, self._q(arg0))]
 
-    def mass(self, arg0: RobotState) -> list[float]:
+    def mass(self, arg0: RobotState) -> Out49:
         p = self._robot._pin
         m = pin.crba(p.model, p.data, self._q(arg0))
         return [float(v) for v in np.asarray(m).reshape(-1, order="F")]
 
-    def zero_jacobian(self, *args: Any) -> list[float]:
+    def zero_jacobian(self, *args: Any) -> Out42:
         """(state) or (frame, state); the end effector's, base-frame axes, column-major."""
         state = args[-1]
         p = self._robot._pin
@@ -262,20 +273,20 @@ class Robot:
 
     def set_collision_behavior(
         self,
-        lower_torque_thresholds: Any,
-        upper_torque_thresholds: Any,
-        lower_force_thresholds: Any,
-        upper_force_thresholds: Any,
+        lower_torque_thresholds: In7,
+        upper_torque_thresholds: In7,
+        lower_force_thresholds: In6,
+        upper_force_thresholds: In6,
     ) -> None:
         self._upper_force = np.asarray(upper_force_thresholds, float)
 
-    def set_load(self, arg0: Any, arg1: Any, arg2: Any) -> None:
+    def set_load(self, arg0: float, arg1: In3, arg2: In9) -> None:
         self._load = (float(arg0), list(arg1), list(arg2))
 
-    def set_EE(self, arg0: Any) -> None:  # noqa: N802 (libfranka's name)
+    def set_EE(self, arg0: In16) -> None:  # noqa: N802 (libfranka's name)
         self._state.NE_T_EE = [float(v) for v in arg0]
 
-    def set_K(self, arg0: Any) -> None:  # noqa: N802
+    def set_K(self, arg0: In16) -> None:  # noqa: N802
         self._state.EE_T_K = [float(v) for v in arg0]
 
     def load_model(self) -> Model:

@@ -4,8 +4,10 @@ and the clear errors of a missing robot and of a reflex."""
 
 from __future__ import annotations
 
+import collections.abc
 import inspect
 import re
+import typing
 
 import numpy as np
 import pylibfranka
@@ -64,15 +66,60 @@ def _split_top(text: str) -> list[str]:
     return parts
 
 
-def _params(doc: str) -> list[list[str]]:
-    """Parameter names of each overload in a pybind11 docstring, without self."""
+_FIXED = re.compile(r'^typing\.Annotated\[(.*), "FixedSize\((\d+)\)"\]$')
+
+
+def _doc_type(text: str) -> str:
+    """A pybind11 docstring's type, canonical: classes by name, float sequences (in or out)
+    as floats[N]."""
+    t = re.sub(r"pylibfranka\._pylibfranka\.|franka::", "", text.strip())
+    if m := _FIXED.match(t):
+        return f"{_doc_type(m.group(1))}[{m.group(2)}]"
+    if t in (
+        "collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]",
+        "list[float]",
+    ):
+        return "floats"
+    if t == "typing.SupportsFloat | typing.SupportsIndex":
+        return "float"
+    if t.startswith("tuple[") and t.endswith("]"):
+        return "tuple[" + ", ".join(_doc_type(p) for p in _split_top(t[6:-1])) + "]"
+    return t
+
+
+def _hint_type(hint: object) -> str:
+    """The same canonical form of one of our annotations."""
+    if typing.get_origin(hint) is typing.Annotated:
+        base, *meta = typing.get_args(hint)
+        (size,) = (re.fullmatch(r"FixedSize\((\d+)\)", str(m)) for m in meta)
+        assert size is not None
+        return f"{_hint_type(base)}[{size.group(1)}]"
+    origin = typing.get_origin(hint)
+    if origin in (collections.abc.Sequence, list) and typing.get_args(hint) == (float,):
+        return "floats"
+    if origin is tuple:
+        return "tuple[" + ", ".join(_hint_type(a) for a in typing.get_args(hint)) + "]"
+    if hint is type(None):
+        return "None"
+    return getattr(hint, "__name__", str(hint))
+
+
+def _overloads(doc: str) -> list[tuple[list[tuple[str, str]], str]]:
+    """Each overload of a pybind11 docstring: its (name, type) parameters without self, and
+    its return type, canonical."""
     out = []
     for line in doc.splitlines():
-        m = re.match(r"^(?:\d+\. )?\w+\((.*)\) -> ", line.strip())
+        m = re.match(r"^(?:\d+\. )?\w+\((.*)\) -> (.*)$", line.strip())
         if not m:
             continue
-        names = [p.split(":")[0].split("=")[0].strip() for p in _split_top(m.group(1))]
-        out.append([n for n in names if n and n not in ("self", "*args", "**kwargs")])
+        params = []
+        for p in _split_top(m.group(1)):
+            name, _, rest = p.partition(":")
+            name = name.split("=")[0].strip()
+            if not name or name in ("self", "*args", "**kwargs"):
+                continue
+            params.append((name, _doc_type(rest.split(" = ")[0])))
+        out.append((params, _doc_type(m.group(2))))
     return out
 
 
@@ -80,6 +127,8 @@ def _params(doc: str) -> list[list[str]]:
     "cls", ["Robot", "ActiveControlBase", "Model", "Torques", "Duration", "RealtimeConfig"]
 )
 def test_the_standin_matches_the_installed_pylibfranka(cls: str) -> None:
+    """Names, parameter names and types (sizes of float sequences included) and return types
+    of every method the stand-in has, against the installed bindings' own signatures."""
     real, ours = getattr(pylibfranka, cls), getattr(franka_standin, cls)
     public = [n for n in vars(ours) if not n.startswith("_") or n == "__init__"]
     for name in public:
@@ -87,13 +136,17 @@ def test_the_standin_matches_the_installed_pylibfranka(cls: str) -> None:
         fn = getattr(ours, name)
         if not callable(fn) or isinstance(fn, franka_standin.RealtimeConfig):
             continue
-        overloads = _params(getattr(real, name).__doc__ or "")
+        overloads = _overloads(getattr(real, name).__doc__ or "")
         if not overloads:
-            continue
+            continue  # (no Python signature: e.g. classes the bindings build themselves)
         sig = inspect.signature(fn)
-        mine = [p for p in sig.parameters if p != "self"]
-        variadic = any(p.kind is p.VAR_POSITIONAL for p in sig.parameters.values())
-        assert variadic or mine in overloads, f"{cls}.{name}{tuple(mine)} vs {overloads}"
+        hints = typing.get_type_hints(fn, include_extras=True)
+        mine = [(p, _hint_type(hints[p])) for p in sig.parameters if p != "self"]
+        ret = _hint_type(hints["return"])
+        if any(p.kind is p.VAR_POSITIONAL for p in sig.parameters.values()):
+            assert all(r == ret for _, r in overloads), f"{cls}.{name} -> {ret} vs {overloads}"
+            continue
+        assert (mine, ret) in overloads, f"{cls}.{name}{mine} -> {ret}, real: {overloads}"
     # and the other way round: what the backend calls exists in both
     for name in {
         "Robot": ["start_torque_control", "set_collision_behavior", "set_load", "stop"],
@@ -101,6 +154,20 @@ def test_the_standin_matches_the_installed_pylibfranka(cls: str) -> None:
         "Torques": ["motion_finished", "tau_J"] if cls == "Torques" else [],
     }.get(cls, []):
         assert (hasattr(real, name) and hasattr(ours, name)) or name in vars(ours(np.zeros(7)))
+
+
+def test_the_signature_comparison_sees_a_changed_type_or_size() -> None:
+    doc = (
+        "set_EE(self: pylibfranka._pylibfranka.Robot, arg0: typing.Annotated["
+        "collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "
+        '"FixedSize(16)"]) -> None'
+    )
+    ((params, ret),) = _overloads(doc)
+    hints = typing.get_type_hints(franka_standin.Robot.set_EE, include_extras=True)
+    assert params == [("arg0", _hint_type(hints["arg0"]))] == [("arg0", "floats[16]")]
+    assert ret == "None"
+    assert _doc_type(doc.split("arg0: ")[1].split(") ->")[0].replace("16", "12")) == "floats[12]"
+    assert _hint_type(franka_standin.In7) != _hint_type(franka_standin.Out42)
 
 
 def test_the_state_objects_carry_robotstate_field_names() -> None:
