@@ -249,6 +249,11 @@ class DynamicsChoice(enum.StrEnum):
     libfranka = "libfranka"
 
 
+class FrankaWrench(enum.StrEnum):
+    exerted = "exerted"
+    on_robot = "on-robot"
+
+
 RunSetOption = Annotated[
     list[str] | None,
     typer.Option(
@@ -295,6 +300,15 @@ def run(
         typer.Option(
             help="franka: the controller's dynamics model, pinocchio's (default) or the "
             "robot's own (libfranka's Model)."
+        ),
+    ] = None,
+    franka_wrench: Annotated[
+        FrankaWrench | None,
+        typer.Option(
+            "--franka-wrench",
+            help="franka: what the robot's O_F_ext_hat_K is: the wrench the robot exerts "
+            "(default, as robots report it) or the one applied to it (on-robot); check it with "
+            "a dry run first (README).",
         ),
     ] = None,
     set_: RunSetOption = None,
@@ -356,11 +370,14 @@ def run(
                 address,
                 task_pose=pose,
                 dynamics="libfranka" if dynamics is DynamicsChoice.libfranka else "pinocchio",
+                wrench_sign=-1.0 if franka_wrench is FrankaWrench.on_robot else 1.0,
             )
     else:
-        if dry_run or robot_ip is not None or task_pose is not None or dynamics is not None:
+        franka_only = (robot_ip, task_pose, dynamics, franka_wrench)
+        if dry_run or any(v is not None for v in franka_only):
             raise TskillError(
-                "--robot-ip, --task-pose, --dynamics and --dry-run go with --backend franka"
+                "--robot-ip, --task-pose, --dynamics, --franka-wrench and --dry-run go with "
+                "--backend franka"
             )
 
         def run_skill(

@@ -310,10 +310,12 @@ def run_on_robot(
     *,
     task_pose: tuple[float, ...] | None = None,
     dynamics: DynamicsSource = "pinocchio",
+    wrench_sign: float = 1.0,
 ) -> RunResult:
     """Run the skill on a Panda at ``robot_ip`` (``sim`` for the simulated stand-in) after a
     passed preflight of the same file and parameters; ``dynamics``: the controller's model,
-    pinocchio's or the robot's own (libfranka's ``Model``)."""
+    pinocchio's or the robot's own (libfranka's ``Model``); ``wrench_sign``: −1 for a robot whose
+    ``O_F_ext_hat_K`` is the wrench applied to it (see the Franka backend)."""
     simulated = robot_ip == "sim"
     if not simulated and any(o.startswith("scene.") for o in options.overrides):
         raise TskillError(
@@ -355,6 +357,7 @@ def run_on_robot(
         task_quaternion=quaternion,
         metrics=metrics,
         dynamics=dynamics,
+        wrench_sign=wrench_sign,
     )
     return run_on_backend(path, skill, backend, options)
 

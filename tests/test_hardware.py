@@ -400,3 +400,32 @@ def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
     growth = (mem[-1] - mem[0]) / cycles
     slope = np.polyfit(t * 1000.0, mem, 1)[0]  # [bytes per cycle]
     assert growth < 2.0 and slope < 2.0, (growth, slope, mem.min(), mem.max())
+
+
+def test_a_wrench_read_with_the_wrong_sign_is_stopped_by_the_force_limit(tmp_path: Path) -> None:
+    """Why the dry-run sign check matters: read with the opposite sign, pressing looks like
+    pulling, the force loop presses ever harder, and the run ends on the skill's force limit
+    within a moment of P2 starting (before the robot's reflex)."""
+    from tactile_dsl.backends import franka_standin
+    from tactile_dsl.backends.franka_backend import FrankaBackend
+    from tactile_dsl.compiler import load_skill
+    from tactile_dsl.robot.panda import build_pinocchio
+    from tactile_dsl.runner import RunOptions, run_on_backend
+    from tactile_dsl.sim.scenes import build_scene
+
+    skill = load_skill(UNSCREW)
+    scene = build_scene("unscrew", skill.tool)
+    franka_standin.serve("sim-sign", scene, build_pinocchio(skill.tool))
+    backend = FrankaBackend(
+        "sim-sign",
+        skill.tool,
+        franka=franka_standin,  # type: ignore[arg-type]
+        task_position=scene.perceived_position,
+        task_quaternion=scene.task_quaternion,
+        wrench_sign=-1.0,  # the stand-in reports what the robot exerts, as robots do
+    )
+    s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r")).summary
+    assert s["success"] is False and "limits.max_contact_force" in s["reason"]
+    p2 = next(p for p in s["phases"] if p["kind"] == "apply_force")
+    assert s["sim_time_s"] - p2["start_s"] < 0.5
+    assert s["franka_wrench"] == "on-robot"

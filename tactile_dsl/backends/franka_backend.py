@@ -8,7 +8,17 @@ The loop is libfranka's torque control as a read/write loop: ``Robot(ip)``,
 last command carries ``motion_finished``. The robot compensates gravity itself
 (``compensates_gravity``). State mapping: ``q``, ``dq``, ``tau_J``; ``O_T_EE`` (column-major
 4×4, the end effector set to the tool tip) for the tip's pose; ``O_F_ext_hat_K``, the estimated
-external wrench on the robot in the base frame, negated into the wrench the tool exerts.
+external wrench at the stiffness frame (set to the tip), base frame, for the wrench the tool
+exerts.
+
+The sign of ``O_F_ext_hat_K``: libfranka's documentation says only "acting on the stiffness
+frame". Robot users report it as the wrench the robot exerts on its surroundings, the opposite of
+the force applied to it: pulling the tool along the K frame's z reads negative (libfranka issue
+#26); an admittance controller, which needs the force on the robot, had to negate it on the real
+robot but not in franka_gazebo (franka_ros issue #254). That is the wrench the tool exerts, our
+convention, so it is taken as it is (``wrench_sign=+1``). It was not verified on a robot from
+here: the README's dry-run check does that, and ``wrench_sign=-1`` (``tskill run
+--franka-wrench on-robot``) takes a robot that reports the force applied to it.
 
 Dynamics: pinocchio's model of the arm and the skill's tool by default; with
 ``dynamics="libfranka"`` the robot's own (``Robot.load_model()``: ``mass``, ``coriolis`` and
@@ -94,15 +104,21 @@ class FrankaBackend(Backend):
         task_quaternion: FloatArray | None = None,
         metrics: dict[str, Callable[[], float]] | None = None,
         dynamics: DynamicsSource = "pinocchio",
+        wrench_sign: float = 1.0,
     ) -> None:
         """``franka``: the module with libfranka's classes (default: ``pylibfranka``; the tests
         pass :mod:`~tactile_dsl.backends.franka_standin`). ``metrics``: the task state where
         something measures it (the stand-in's simulation does; a robot alone does not).
-        ``dynamics``: the controller's model, pinocchio's or the robot's own."""
+        ``dynamics``: the controller's model, pinocchio's or the robot's own. ``wrench_sign``:
+        +1 when ``O_F_ext_hat_K`` is the wrench the robot exerts (see above), −1 when it is the
+        wrench applied to the robot."""
         super().__init__(task_position, task_quaternion)
         if dynamics not in ("pinocchio", "libfranka"):
             raise BackendError(f"dynamics must be 'pinocchio' or 'libfranka', not {dynamics!r}")
         self.dynamics_source: DynamicsSource = dynamics
+        if wrench_sign not in (1.0, -1.0):
+            raise BackendError(f"wrench_sign must be +1 or -1, not {wrench_sign!r}")
+        self.wrench_sign = float(wrench_sign)
         self._model: Any = None
         self._dynamics: FrankaModelDynamics | None = None
         self.robot_state: Any = None  # the last RobotState read
@@ -132,7 +148,12 @@ class FrankaBackend(Backend):
         return dict(self._metrics)
 
     def describe(self) -> dict[str, Any]:
-        return {"backend": self.name, "robot": self.address, "dynamics": self.dynamics_source}
+        return {
+            "backend": self.name,
+            "robot": self.address,
+            "dynamics": self.dynamics_source,
+            "franka_wrench": "exerted" if self.wrench_sign > 0 else "on-robot",
+        }
 
     def dynamics(self) -> Dynamics | None:
         return self._dynamics
@@ -224,8 +245,9 @@ class FrankaBackend(Backend):
         self._pose[:] = state.O_T_EE  # column-major 4×4, into a kept buffer
         out.ee_position[:] = self._pose_t
         out.ee_rotation[:] = self._pose_r
-        out.wrench[:] = state.O_F_ext_hat_K
-        out.wrench *= -1.0  # the wrench on the robot -> the wrench the tool exerts
+        out.wrench[:] = state.O_F_ext_hat_K  # the wrench the robot exerts (see above) ...
+        if self.wrench_sign < 0.0:  # ... or, on a robot that reports the one applied to it
+            out.wrench *= -1.0
 
     def _write(self, tau: FloatArray) -> None:
         self._last[:] = tau

@@ -5,9 +5,10 @@ signatures as the official bindings' ``Robot``, ``ActiveControlBase``, ``Model``
 the torque-control read/write loop, runs without a robot. A test checks these names and
 signatures against the installed ``pylibfranka``.
 
-What it models of the robot: its end effector is Desk's (a Franka Hand) until ``set_EE`` moves
-it; it compensates gravity itself (the command is added to the
-gravity torque of the arm and its declared load, from pinocchio); it stops the motion with a
+What it models of the robot: ``O_F_ext_hat_K`` is the wrench the robot exerts on its
+surroundings, as robot users report it (see :mod:`.franka_backend`); its end effector is Desk's
+(a Franka Hand) until ``set_EE`` moves it; it compensates gravity itself (the command is added
+to the gravity torque of the arm and its declared load, from pinocchio); it stops the motion with a
 ``ControlException`` naming libfranka's error when the command's torque rate exceeds
 1000 Nm/s (``controller_torque_discontinuity``) or the estimated external force exceeds the
 upper Cartesian collision threshold (``cartesian_reflex``); a connection to an address with no
@@ -122,7 +123,7 @@ class RobotState:
         self.dq = [0.0] * 7
         self.tau_J = [0.0] * 7
         self.O_T_EE = [0.0] * 16  # column-major 4x4
-        self.O_F_ext_hat_K = [0.0] * 6  # the external wrench on the robot, base frame
+        self.O_F_ext_hat_K = [0.0] * 6  # as robots report it: the wrench the robot exerts
         self.K_F_ext_hat_K = [0.0] * 6
         self.robot_mode = "kMove"
         self.current_errors: list[str] = []
@@ -238,8 +239,8 @@ class Robot:
         f_t_ne = np.asarray(s.F_T_NE, float).reshape(4, 4, order="F")
         ne_t_ee = np.asarray(s.NE_T_EE, float).reshape(4, 4, order="F")
         s.O_T_EE = (flange @ f_t_ne @ ne_t_ee).reshape(-1, order="F").tolist()
-        sc.sensor.read(d, self._wrench)  # the tool on the world: the robot feels the opposite
-        s.O_F_ext_hat_K = (-self._wrench).tolist()
+        sc.sensor.read(d, self._wrench)  # the wrench the tool exerts on the world, at the tip
+        s.O_F_ext_hat_K = self._wrench.tolist()  # (see franka_backend on the sign)
         s.time = Duration(self._t)
 
     def _abort(self, error: str) -> None:

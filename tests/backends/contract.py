@@ -3,7 +3,8 @@ class for a backend derives from :class:`BackendContract` and says how to make o
 
 Each test is a physical or protocol property: the state's shapes and finiteness, time advancing
 by one period per command, arrays reused (nothing allocated per cycle), the tool-tip pose that
-pinocchio's forward kinematics gives for the reported joint angles, no wrench in free space,
+pinocchio's forward kinematics gives for the reported joint angles, no wrench in free space and
+the tool's push read with the sign of the wrench it exerts,
 the arm held still by the hold command, refusal of non-finite or malformed commands, and a clean,
 idempotent stop after which nothing is read or sent.
 """
@@ -75,6 +76,35 @@ class BackendContract:
         assert np.linalg.norm(s.wrench[:3]) < 0.5  # [N]
         assert np.abs(s.q - q0).max() < 2e-3  # [rad] after 0.2 s
         assert np.abs(s.dq).max() < 0.05  # [rad/s]
+
+    def test_pressing_down_reads_as_the_tool_pressing_down(self, backend: Backend) -> None:
+        """The wrench's sign, physically: a Cartesian push straight down (Jᵀ f on top of the
+        hold command, with damping: 3 N down at under 1 cm/s until contact, so that the
+        touch-down stays below the reflex threshold, then 6 N) brings the tool onto what lies
+        below it (the scene's workpiece, 4 cm under the tip), and the wrench read back is the
+        tool pressing down, about 6 N, with the sign of a desired force f_d = (0, 0, −6)."""
+        from tactile_dsl.robot.dynamics import PinocchioDynamics
+
+        dyn = PinocchioDynamics(build_pinocchio(self.tool))
+        s = backend.start()
+        force = np.zeros(6)
+        posture = s.q.copy()
+        damping = 400.0 * np.array([1, 1, 1, 0.02, 0.02, 0.02])  # [N s/m, N m s/rad]
+        touched = None
+        for k in range(6500):
+            dyn.update(s.q, s.dq)
+            if touched is None and s.wrench[2] < -1.0:
+                touched = k
+            ramp = 0.0 if touched is None else min(1.0, (k - touched) / 300)
+            force[2] = -3.0 * min(1.0, k / 300) - 3.0 * ramp  # within the robot's torque rate
+            wrench = force - damping * (dyn.J @ s.dq)
+            tau = backend.hold_torque() + dyn.J.T @ wrench + 2.0 * (posture - s.q) - 0.5 * s.dq
+            backend.write(tau)
+            s = backend.read()
+        assert touched is not None
+        assert s.wrench[2] == pytest.approx(-6.0, abs=1.0), s.wrench  # [N] pressing down
+        assert np.linalg.norm(s.wrench[:2]) < 1.5
+        assert np.abs(s.dq).max() < 0.02  # at rest on the workpiece
 
     def test_malformed_or_nonfinite_commands_are_refused(self, backend: Backend) -> None:
         backend.start()
