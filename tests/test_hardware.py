@@ -6,12 +6,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from tactile_dsl.cli.app import app
 from typer.testing import CliRunner
 
+from tactile_dsl.backends.base import Backend
+from tactile_dsl.compiled import CompiledSkill
 from tactile_dsl.recording import read_recording
 
 from .conftest import ROOT
@@ -353,6 +356,28 @@ def test_the_preflight_fails_a_run_the_robot_would_stop(
         assert not list(store.glob("*.json")) if store.exists() else True
 
 
+def _unscrew_on_the_standin(address: str, **kw: Any) -> tuple[CompiledSkill, Backend]:
+    """The unscrew skill and a Franka backend on a stand-in robot in its scene at ``address``."""
+    from tactile_dsl.backends import franka_standin
+    from tactile_dsl.backends.franka_backend import FrankaBackend
+    from tactile_dsl.compiler import load_skill
+    from tactile_dsl.robot.panda import build_pinocchio
+    from tactile_dsl.sim.scenes import build_scene
+
+    skill = load_skill(UNSCREW)
+    scene = build_scene("unscrew", skill.tool)
+    franka_standin.serve(address, scene, build_pinocchio(skill.tool))
+    backend = FrankaBackend(
+        address,
+        skill.tool,
+        franka=franka_standin,  # type: ignore[arg-type]
+        task_position=scene.perceived_position,
+        task_quaternion=scene.task_quaternion,
+        **kw,
+    )
+    return skill, backend
+
+
 def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
     """The 1 kHz loop on the Franka backend allocates nothing that outlives a cycle: traced heap
     memory, sampled every 50 cycles from 5 s to 20 s of an unscrew (strokes, contact, primitive
@@ -360,23 +385,9 @@ def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
     per cycle would be 24; what may grow is per event, e.g. a record of each primitive started)."""
     import tracemalloc
 
-    from tactile_dsl.backends import franka_standin
-    from tactile_dsl.backends.franka_backend import FrankaBackend
-    from tactile_dsl.compiler import load_skill
-    from tactile_dsl.robot.panda import build_pinocchio
     from tactile_dsl.runner import RunOptions, run_on_backend
-    from tactile_dsl.sim.scenes import build_scene
 
-    skill = load_skill(UNSCREW)
-    scene = build_scene("unscrew", skill.tool)
-    franka_standin.serve("sim-heap", scene, build_pinocchio(skill.tool))
-    backend = FrankaBackend(
-        "sim-heap",
-        skill.tool,
-        franka=franka_standin,  # type: ignore[arg-type]
-        task_position=scene.perceived_position,
-        task_quaternion=scene.task_quaternion,
-    )
+    skill, backend = _unscrew_on_the_standin("sim-heap")
     times, heap = np.zeros(1000), np.zeros(1000)  # preallocated: the sampler grows nothing
     n = np.zeros(1, dtype=np.int64)
 
@@ -406,24 +417,10 @@ def test_a_wrench_read_with_the_wrong_sign_is_stopped_by_the_force_limit(tmp_pat
     """Why the dry-run sign check matters: read with the opposite sign, pressing looks like
     pulling, the force loop presses ever harder, and the run ends on the skill's force limit
     within a moment of P2 starting (before the robot's reflex)."""
-    from tactile_dsl.backends import franka_standin
-    from tactile_dsl.backends.franka_backend import FrankaBackend
-    from tactile_dsl.compiler import load_skill
-    from tactile_dsl.robot.panda import build_pinocchio
     from tactile_dsl.runner import RunOptions, run_on_backend
-    from tactile_dsl.sim.scenes import build_scene
 
-    skill = load_skill(UNSCREW)
-    scene = build_scene("unscrew", skill.tool)
-    franka_standin.serve("sim-sign", scene, build_pinocchio(skill.tool))
-    backend = FrankaBackend(
-        "sim-sign",
-        skill.tool,
-        franka=franka_standin,  # type: ignore[arg-type]
-        task_position=scene.perceived_position,
-        task_quaternion=scene.task_quaternion,
-        wrench_sign=-1.0,  # the stand-in reports what the robot exerts, as robots do
-    )
+    # the stand-in reports what the robot exerts, as robots do; read as the force on the robot
+    skill, backend = _unscrew_on_the_standin("sim-sign", wrench_sign=-1.0)
     s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r")).summary
     assert s["success"] is False and "limits.max_contact_force" in s["reason"]
     p2 = next(p for p in s["phases"] if p["kind"] == "apply_force")
