@@ -14,8 +14,10 @@ the skill succeeds and no limit is exceeded, and reports the margin to each:
 - joint positions (:data:`JOINT_MARGIN_RAD` inside the limits) and velocities, the tool's
   Cartesian speeds;
 - the loop's compute time per cycle on this machine: its 99th percentile within
-  :data:`LOOP_P99_LIMIT_US`, half the 1 ms period (libfranka needs the rest); its 99.9th
-  percentile, maximum and cycles over 1 ms are reported.
+  :data:`LOOP_P99_LIMIT_US`, half the 1 ms period (libfranka needs the rest), and at most
+  :data:`OVERRUN_SHARE` of the cycles over 1 ms (a robot stops on a run of lost commands; an
+  occasional one is the host's, a periodic one the skill's); its 99.9th percentile and maximum
+  are reported.
 
 A passed preflight is recorded under a key, the SHA-256 of the skill file's bytes, its overrides
 and the control options, in ``$TSKILL_PREFLIGHT_DIR`` (default ``~/.cache/tskill/preflight``),
@@ -64,6 +66,7 @@ __all__ = ["PreflightReport", "preflight", "preflight_key", "run_on_robot"]
 JOINT_MARGIN_RAD = 0.05  # a joint must stay this far inside its limits [rad]
 RATE_LIMITED_SHARE = 0.005  # at most this share of the steps may have their torque rate limited
 LOOP_P99_LIMIT_US = 500.0  # the loop's compute time per cycle, 99th percentile [µs]
+OVERRUN_SHARE = 1e-4  # at most this share of the cycles may take over 1 ms (1 in 10 s)
 POSE_TOLERANCE_M = 0.002  # a robot's task pose this close to a preflighted one is covered [m]
 POSE_TOLERANCE_RAD = 0.02  # ... and this close in orientation [rad]
 
@@ -147,10 +150,12 @@ def preflight(
         LOOP_P99_LIMIT_US,
         "µs",
     )
-    loop_check.update(
-        p999_us=timing["compute_p999_us"],
-        max_us=timing["compute_max_us"],
-        cycles_over_1ms=timing["cycles_over_1ms"],
+    loop_check.update(p999_us=timing["compute_p999_us"], max_us=timing["compute_max_us"])
+    overrun_check = _check(
+        "loop cycles whose compute took over 1 ms",
+        timing["cycles_over_1ms"],
+        max(1, round(OVERRUN_SHARE * steps)),
+        "cycles",
     )
     checks = [
         {"check": "skill succeeded", "value": s["success"], "ok": bool(s["success"])},
@@ -170,6 +175,7 @@ def preflight(
             "Nm",
         ),
         loop_check,
+        overrun_check,
         _check("tool speed", motion["tip_speed_max_m_s"], MAX_TRANSLATIONAL_SPEED_M_S, "m/s"),
         _check(
             "tool angular speed",
@@ -228,13 +234,12 @@ def _record(
     was the scene's own) to those the record already holds."""
     store = _store()
     record = store / f"{key}.json"
-    poses: list[dict[str, Any]] = []
-    with contextlib.suppress(OSError, ValueError, AttributeError, TypeError):  # none yet
-        loaded = json.loads(record.read_text(encoding="utf-8")).get("task_poses", [])
-        poses = [p for p in loaded if isinstance(p, dict) and {"pose", "scene_own"} <= set(p)]
-    same = [p for p in poses if _within(pose, p["pose"]) and p["scene_own"] == scene_own]
-    if not same:
-        poses.append({"pose": pose, "scene_own": scene_own})
+    known: list[tuple[list[float], bool]] = []
+    with contextlib.suppress(OSError, ValueError):  # none yet, or unreadable: written anew
+        known = _valid_poses(json.loads(record.read_text(encoding="utf-8")))
+    if not any(_within(pose, p) and own == scene_own for p, own in known):
+        known.append((pose, scene_own))
+    poses = [{"pose": p, "scene_own": own} for p, own in known]
     body = {
         "skill_file": str(path),
         "overrides": sorted(overrides),
@@ -246,6 +251,27 @@ def _record(
         record.write_text(json.dumps(body, indent=2) + "\n", encoding="utf-8")
     except OSError as exc:
         raise TskillError(f"{store}: cannot record the preflight: {exc.strerror}") from None
+
+
+def _valid_poses(body: Any) -> list[tuple[list[float], bool]]:
+    """The task poses a record's pass covers: seven finite numbers each (the quaternion of unit
+    norm) and whether it was the scene's own; ValueError for a record that is not a pass."""
+    if not isinstance(body, dict) or body.get("passed") is not True:
+        raise ValueError("not a passed preflight")
+    entries = body.get("task_poses")
+    if not isinstance(entries, list):
+        raise ValueError("no task_poses: written by an older tskill")
+    out = []
+    for e in entries:
+        pose = e.get("pose") if isinstance(e, dict) else None
+        if not (isinstance(pose, list) and len(pose) == 7 and isinstance(e.get("scene_own"), bool)):
+            raise ValueError(f"a malformed task pose entry {e!r}")
+        if not all(isinstance(v, int | float) and math.isfinite(v) for v in pose):
+            raise ValueError(f"a task pose that is not seven finite numbers {pose!r}")
+        if abs(math.sqrt(sum(v * v for v in pose[3:])) - 1.0) > 1e-3:
+            raise ValueError(f"a task pose whose quaternion is not of unit norm {pose!r}")
+        out.append(([float(v) for v in pose], e["scene_own"]))
+    return out
 
 
 def _pose_distance(a: list[float], b: list[float]) -> tuple[float, float]:
@@ -280,10 +306,16 @@ def require_preflight(
             f"moved. {command}"
         )
     try:
-        poses = list(json.loads(record.read_text(encoding="utf-8"))["task_poses"])
-        known = [(list(map(float, p["pose"])), bool(p["scene_own"])) for p in poses]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise TskillError(f"{record}: unreadable preflight record ({exc}); run it again") from None
+        known = _valid_poses(json.loads(record.read_text(encoding="utf-8")))
+    except (OSError, ValueError) as exc:
+        known, why = [], str(exc)
+    else:
+        why = "it lists no task pose that passed"
+    if not known:
+        raise TskillError(
+            f"{record}: an unreadable or outdated preflight record ({why}); the robot is not "
+            f"moved. {command}"
+        )
     if task_pose is None:
         if not any(own for _, own in known):
             raise TskillError(

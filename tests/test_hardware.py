@@ -329,6 +329,7 @@ def _summary(**changes: object) -> dict[str, object]:
         ({}, None),
         ({"limits__torque_rate_clipped_steps": 600}, "steps whose torque rate"),
         ({"timing__compute_p99_us": 650.0}, "loop compute time"),
+        ({"timing__cycles_over_1ms": 300, "timing__compute_max_us": 14500.0}, "loop cycles"),
         (
             {"motion__tau_ext_abs_max_nm": [0.4, 8.3, 0.4, 4.0, 0.2, 1.5, 12.5]},
             "joint 7 external torque",
@@ -426,3 +427,40 @@ def test_a_wrench_read_with_the_wrong_sign_is_stopped_by_the_force_limit(tmp_pat
     p2 = next(p for p in s["phases"] if p["kind"] == "apply_force")
     assert s["sim_time_s"] - p2["start_s"] < 0.5
     assert s["franka_wrench"] == "on-robot"
+
+
+@pytest.mark.parametrize(
+    ("body", "said"),
+    [
+        ({"passed": True, "task_poses": []}, "lists no task pose"),
+        ({"passed": True}, "written by an older tskill"),
+        (
+            {
+                "passed": False,
+                "task_poses": [{"pose": [0.5, 0, 0.2, 1, 0, 0, 0], "scene_own": True}],
+            },
+            "not a passed",
+        ),
+        ({"passed": True, "task_poses": [{"pose": [0.5, 0, 0.2], "scene_own": True}]}, "malformed"),
+        ({"passed": True, "task_poses": [{"pose": ["a"] * 7, "scene_own": False}]}, "seven finite"),
+    ],
+)
+def test_a_damaged_preflight_record_is_refused_clearly_and_rewritten(
+    store: Path, monkeypatch: pytest.MonkeyPatch, body: dict[str, object], said: str
+) -> None:
+    from tactile_dsl import hardware
+    from tactile_dsl.runner import RunResult
+
+    key = hardware.preflight_key(UNSCREW, [])
+    store.mkdir(parents=True, exist_ok=True)
+    (store / f"{key}.json").write_text(json.dumps(body))
+    for pose in ([], ["--task-pose", "0.5,0,0.2,1,0,0,0"]):
+        r = CliRunner().invoke(
+            app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", *pose]
+        )
+        assert r.exit_code == 1 and said in r.output and "Traceback" not in r.output, r.output
+        assert "tskill preflight" in r.output
+    # the next pass writes a good record over it
+    monkeypatch.setattr(hardware, "run_skill", lambda path, opts: RunResult(_summary(), None))
+    assert hardware.preflight(UNSCREW, []).passed
+    assert hardware.require_preflight(UNSCREW, [], task_pose=(0.5, 0, 0.2, 1, 0, 0, 0)) == key

@@ -670,34 +670,99 @@ class QuaternionIntegration:
 
     def _rk4(self, a: int, b: int) -> None:
         """RK4 on the Lie algebra for rows [a, b): the stages' angular velocities combined as in
-        RK4, each applied through the exponential map."""
+        RK4, each applied through the exponential map; scalar arithmetic as in :meth:`_euler`
+        (the forcing of each stage's phase for the chunk at once)."""
         k, lam, dt = self.dmp.constants, self.dmp.duration, self.dt
-        c, d, w, scale = self._c, self._d, self.dmp.weights, self._scale
-        g = np.array(self._g)
-        q = np.array(self._q)
-        eta = np.array(self._eta)
+        rows = np.arange(a, b)
+        s = np.exp(-k.alpha_s * rows * dt / lam)
+        half = math.exp(-k.alpha_s * 0.5 * dt / lam)
+        phases = np.concatenate((s, s * half, s * (half * half)))
+        f = (forcing_features(phases, k) @ self.dmp.weights.T) * self._scale
+        n = b - a
+        f1, f2, f4 = f[:n].tolist(), f[n : 2 * n].tolist(), f[2 * n :].tolist()
+        az, bz, inv_lam = k.alpha_z, k.beta_z, 1.0 / lam
+        g = self._g
+        q = self._q
+        e = self._eta
+        out_q: list[tuple[float, float, float, float]] = []
+        out_w: list[tuple[float, float, float]] = []
 
-        def deta(q_: FloatArray, eta_: FloatArray, s: float) -> FloatArray:
-            psi = np.exp(-((s - c) ** 2) / (2.0 * d**2))
-            f = scale * (w @ psi) / max(float(psi.sum()), 1e-300) * s
-            err = 2.0 * quat_log(quat_mul(g, quat_conj(q_)))
-            return np.asarray((k.alpha_z * (k.beta_z * err - eta_) + f) / lam, dtype=np.float64)
+        def deta(
+            q_: tuple[float, float, float, float],
+            e_: tuple[float, float, float],
+            fs: list[float],
+        ) -> tuple[float, float, float]:
+            r0, r1, r2 = _rotation_error(g, q_)
+            return (
+                (az * (bz * r0 - e_[0]) + fs[0]) * inv_lam,
+                (az * (bz * r1 - e_[1]) + fs[1]) * inv_lam,
+                (az * (bz * r2 - e_[2]) + fs[2]) * inv_lam,
+            )
 
-        for i in range(a, b):
-            self.x[i], self.xd[i] = q, eta / lam
-            s = math.exp(-k.alpha_s * i * dt / lam)
-            s_half = s * math.exp(-k.alpha_s * 0.5 * dt / lam)
-            s_next = s * math.exp(-k.alpha_s * dt / lam)
-            w1, e1 = eta / lam, deta(q, eta, s)
-            q2, eta2 = quat_mul(quat_exp(0.25 * dt * w1), q), eta + 0.5 * dt * e1
-            w2, e2 = eta2 / lam, deta(q2, eta2, s_half)
-            q3, eta3 = quat_mul(quat_exp(0.25 * dt * w2), q), eta + 0.5 * dt * e2
-            w3, e3 = eta3 / lam, deta(q3, eta3, s_half)
-            q4, eta4 = quat_mul(quat_exp(0.5 * dt * w3), q), eta + dt * e3
-            w4, e4 = eta4 / lam, deta(q4, eta4, s_next)
-            q = quat_mul(quat_exp(0.5 * dt * (w1 + 2 * w2 + 2 * w3 + w4) / 6.0), q)
-            eta = eta + dt * (e1 + 2 * e2 + 2 * e3 + e4) / 6.0
-            q = q / np.linalg.norm(q)
-        qw, qx, qy, qz = (float(v) for v in q)
-        e0, e1_, e2_ = (float(v) for v in eta)
-        self._q, self._eta = (qw, qx, qy, qz), (e0, e1_, e2_)
+        for i in range(n):
+            out_q.append(q)
+            out_w.append((e[0] * inv_lam, e[1] * inv_lam, e[2] * inv_lam))
+            # stage angular velocities w_j = η_j / λ; q_j = exp(c dt w / 2) ∗ q
+            d1 = deta(q, e, f1[i])
+            e2 = (e[0] + 0.5 * dt * d1[0], e[1] + 0.5 * dt * d1[1], e[2] + 0.5 * dt * d1[2])
+            q2 = _turn(q, 0.25 * dt * inv_lam, e)
+            d2 = deta(q2, e2, f2[i])
+            e3 = (e[0] + 0.5 * dt * d2[0], e[1] + 0.5 * dt * d2[1], e[2] + 0.5 * dt * d2[2])
+            q3 = _turn(q, 0.25 * dt * inv_lam, e2)
+            d3 = deta(q3, e3, f2[i])
+            e4 = (e[0] + dt * d3[0], e[1] + dt * d3[1], e[2] + dt * d3[2])
+            q4 = _turn(q, 0.5 * dt * inv_lam, e3)
+            d4 = deta(q4, e4, f4[i])
+            mean = (
+                (e[0] + 2.0 * e2[0] + 2.0 * e3[0] + e4[0]) / 6.0,
+                (e[1] + 2.0 * e2[1] + 2.0 * e3[1] + e4[1]) / 6.0,
+                (e[2] + 2.0 * e2[2] + 2.0 * e3[2] + e4[2]) / 6.0,
+            )
+            q = _turn(q, 0.5 * dt * inv_lam, mean)
+            nq = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+            q = (q[0] / nq, q[1] / nq, q[2] / nq, q[3] / nq)
+            e = (
+                e[0] + dt * (d1[0] + 2.0 * d2[0] + 2.0 * d3[0] + d4[0]) / 6.0,
+                e[1] + dt * (d1[1] + 2.0 * d2[1] + 2.0 * d3[1] + d4[1]) / 6.0,
+                e[2] + dt * (d1[2] + 2.0 * d2[2] + 2.0 * d3[2] + d4[2]) / 6.0,
+            )
+        self.x[a:b] = out_q
+        self.xd[a:b] = out_w
+        self._q, self._eta = q, (e[0], e[1], e[2])
+
+
+def _rotation_error(
+    g: tuple[float, float, float, float], q: tuple[float, float, float, float]
+) -> tuple[float, float, float]:
+    """2 log(g ∗ q̄), the short way round, in floats."""
+    gw, gx, gy, gz = g
+    qw, qx, qy, qz = q
+    rw = gw * qw + gx * qx + gy * qy + gz * qz
+    rx = -gw * qx + gx * qw - gy * qz + gz * qy
+    ry = -gw * qy + gx * qz + gy * qw - gz * qx
+    rz = -gw * qz - gx * qy + gy * qx + gz * qw
+    if rw < 0.0:
+        rw, rx, ry, rz = -rw, -rx, -ry, -rz
+    nv = math.sqrt(rx * rx + ry * ry + rz * rz)
+    c = 2.0 * math.atan2(nv, rw) / nv if nv > 1e-12 else 2.0
+    return c * rx, c * ry, c * rz
+
+
+def _turn(
+    q: tuple[float, float, float, float], h: float, v: tuple[float, float, float]
+) -> tuple[float, float, float, float]:
+    """exp(h v) ∗ q in floats (h v: half the rotation vector)."""
+    ax, ay, az = h * v[0], h * v[1], h * v[2]
+    na = math.sqrt(ax * ax + ay * ay + az * az)
+    if na > 1e-12:
+        sk = math.sin(na) / na
+        pw, px, py, pz = math.cos(na), ax * sk, ay * sk, az * sk
+    else:
+        pw, px, py, pz = math.cos(na), ax, ay, az
+    qw, qx, qy, qz = q
+    return (
+        pw * qw - px * qx - py * qy - pz * qz,
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+    )

@@ -49,6 +49,7 @@ CONTROL_DT = 1e-3  # [s]
 _IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 SETTLE = 1.0  # tables run on for this many durations after λ, while the DMP settles on g
 ROWS_PER_STEP = 32  # rows filled at most per control step ...
+RK4_ROWS_PER_STEP = 8  # ... (an RK4-integrated orientation costs ~9 µs a row, Euler ~3) ...
 LEAD_ROWS = 8  # ... when fewer than this many rows ahead of the row read are filled
 
 
@@ -137,6 +138,8 @@ class PrimitiveMotion:
             if self._w_rot is not None
             else None
         )
+        rk4 = self._p_run is not None and d.integration == "rk4"
+        self._chunk = RK4_ROWS_PER_STEP if rk4 else ROWS_PER_STEP  # rows per fill
         n = self.n_steps
         self._pos = np.zeros((n, 3))
         self._vel = np.zeros((n, 6))
@@ -302,7 +305,7 @@ class PrimitiveMotion:
         :data:`LEAD_ROWS` rows beyond ``k`` are filled, fill the next :data:`ROWS_PER_STEP`
         (at least up to ``k``)."""
         if self.filled <= k + LEAD_ROWS and self.filled < self.n_steps:
-            self._fill_to(max(self.filled + ROWS_PER_STEP, k + 1))
+            self._fill_to(max(self.filled + self._chunk, k + 1))
 
     def sample(self, t: float, out: MotionSample) -> None:
         """Write the desired motion at time ``t`` since activation into ``out``."""

@@ -12,6 +12,7 @@ from tactile_dsl.compiler import compile_skill, load_skill
 from tactile_dsl.control.impedance import ControllerInput
 from tactile_dsl.motion.dmp import QuaternionDmp, quat_conj, quat_exp, quat_log, quat_mul
 from tactile_dsl.motion.trajectory import (
+    RK4_ROWS_PER_STEP,
     ROWS_PER_STEP,
     MotionSample,
     PrimitiveMotion,
@@ -147,28 +148,33 @@ def test_tables_are_consistent_with_their_derivatives() -> None:
     )
 
 
-def _learned_turn() -> PrimitiveMotion:
+def _learned_turn(integration: str = "euler") -> PrimitiveMotion:
     rows = "[[0.5, 1, 0, 2, 0], [0, 0, 3, 1, 0], [1, -1, 0, 0, 2]]"
     text = TURNING.read_text().replace(
         "      duration: 5.0\n",
         "      duration: 5.0\n"
-        f"      dmp: {{basis_functions: 5, weights: {{orientation: {rows}}}}}\n",
+        f"      dmp: {{basis_functions: 5, integration: {integration}, "
+        f"weights: {{orientation: {rows}}}}}\n",
     )
     turn = compile_skill(text).primitive("turn")
     turn = dataclasses.replace(turn, motion=dataclasses.replace(turn.motion, mode="goal"))
     return PrimitiveMotion(turn.motion)
 
 
-@pytest.mark.parametrize("which", ["engage", "turn", "release", "learned"])
+@pytest.mark.parametrize("which", ["engage", "turn", "release", "learned", "learned-rk4"])
 def test_tables_filled_step_by_step_equal_tables_filled_at_once(which: str) -> None:
     """The 1 kHz loop fills the tables a bounded number of rows per step while it reads them;
     what it reads is what filling them at once gives, also after a re-activation whose goal the
     blending overrides (no row of the previous activation is ever read)."""
     skill = load_skill(TURNING)
-    motion = (
-        _learned_turn() if which == "learned" else PrimitiveMotion(skill.primitive(which).motion)
-    )
-    reference = _learned_turn() if which == "learned" else PrimitiveMotion(motion.policy)
+    if which.startswith("learned"):
+        integration = "rk4" if which.endswith("rk4") else "euler"
+        motion, reference = _learned_turn(integration), _learned_turn(integration)
+    else:
+        motion = PrimitiveMotion(skill.primitive(which).motion)
+        reference = PrimitiveMotion(motion.policy)
+    # rows filled per step: bounded, fewer where each costs more (RK4)
+    chunk = RK4_ROWS_PER_STEP if which == "learned-rk4" else ROWS_PER_STEP
     task_q = quat_exp(np.array([0.02, 0.5 * math.radians(20.0), 0.0]))
     x0 = np.array([0.45, 0.02, 0.25])
     q0 = quat_mul(quat_mul(task_q, quat_exp(np.array([0.03, -0.02, 0.2]))), Q_DOWN)
@@ -182,7 +188,7 @@ def test_tables_filled_step_by_step_equal_tables_filled_at_once(which: str) -> N
         for k in range(motion.n_steps):
             before = motion.filled
             motion.advance(k)
-            assert motion.filled - before <= ROWS_PER_STEP
+            assert motion.filled - before <= chunk
             motion.bind(k, inp)
             if k % 97 == 0 or k == motion.n_steps - 1:
                 np.testing.assert_allclose(inp.x_d, reference._pos[k], rtol=0, atol=1e-12)
