@@ -362,7 +362,8 @@ def run_on_robot(
             "the robot's base frame, as perception or a calibration gives it"
         )
     require_preflight(path, options.overrides, options.feedforward, task_pose)
-    if simulated and task_pose is not None:  # the stand-in's workpiece where it is said to be
+    if task_pose is not None:  # the scene at the task pose: where the preflight started the arm
+        # (and, for the stand-in, its workpiece where it is said to be)
         options = dataclasses.replace(options, task_pose=task_pose)
     skill, scene = prepare(path, options)
     for t in options.disturb_at:
@@ -390,6 +391,7 @@ def run_on_robot(
         metrics=metrics,
         dynamics=dynamics,
         wrench_sign=wrench_sign,
+        start_q=scene.start_q,  # where the preflight started the arm (at this task pose)
     )
     return run_on_backend(path, skill, backend, options)
 

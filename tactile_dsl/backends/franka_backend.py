@@ -66,6 +66,11 @@ DEFAULT_TORQUE_THRESHOLDS = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)  # franka
 DEFAULT_FORCE_THRESHOLDS = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # [N, Nm]
 
 CollisionThresholds = tuple[list[float], list[float], list[float], list[float]]
+START_JOINT_TOLERANCE_RAD = 0.25  # the robot's start against the preflight's, per joint
+START_TIP_TOLERANCE_M = 0.02  # ... and its tool tip [m]
+START_TIP_TOLERANCE_RAD = 0.1  # ... [rad]
+MODEL_MASS_TOLERANCE = 0.25  # libfranka's mass matrix against pinocchio's (relative)
+MODEL_JACOBIAN_TOLERANCE = 0.005  # ... and Jacobian (largest entry difference) [m, 1]
 
 
 def collision_thresholds(max_contact_force: float, reflex_force: float) -> CollisionThresholds:
@@ -105,13 +110,17 @@ class FrankaBackend(Backend):
         metrics: dict[str, Callable[[], float]] | None = None,
         dynamics: DynamicsSource = "pinocchio",
         wrench_sign: float = 1.0,
+        start_q: FloatArray | None = None,
     ) -> None:
         """``franka``: the module with libfranka's classes (default: ``pylibfranka``; the tests
         pass :mod:`~tactile_dsl.backends.franka_standin`). ``metrics``: the task state where
         something measures it (the stand-in's simulation does; a robot alone does not).
         ``dynamics``: the controller's model, pinocchio's or the robot's own. ``wrench_sign``:
         +1 when ``O_F_ext_hat_K`` is the wrench the robot exerts (see above), −1 when it is the
-        wrench applied to the robot."""
+        wrench applied to the robot. ``start_q``: the joint angles the preflight started the arm
+        at [rad]; the robot must start near them (:data:`START_JOINT_TOLERANCE_RAD`, and its tip
+        within :data:`START_TIP_TOLERANCE_M` and :data:`START_TIP_TOLERANCE_RAD`), or nothing
+        moves."""
         super().__init__(task_position, task_quaternion)
         if dynamics not in ("pinocchio", "libfranka"):
             raise BackendError(f"dynamics must be 'pinocchio' or 'libfranka', not {dynamics!r}")
@@ -119,6 +128,8 @@ class FrankaBackend(Backend):
         if wrench_sign not in (1.0, -1.0):
             raise BackendError(f"wrench_sign must be +1 or -1, not {wrench_sign!r}")
         self.wrench_sign = float(wrench_sign)
+        self.start_q = None if start_q is None else np.asarray(start_q, float).copy()
+        self.model_agreement: dict[str, float] = {}
         self._model: Any = None
         self._dynamics: FrankaModelDynamics | None = None
         self.robot_state: Any = None  # the last RobotState read
@@ -153,6 +164,7 @@ class FrankaBackend(Backend):
             "robot": self.address,
             "dynamics": self.dynamics_source,
             "franka_wrench": "exerted" if self.wrench_sign > 0 else "on-robot",
+            **({"model_agreement": self.model_agreement} if self.model_agreement else {}),
         }
 
     def dynamics(self) -> Dynamics | None:
@@ -187,12 +199,65 @@ class FrankaBackend(Backend):
         except Exception as exc:
             self._abort(exc, "being configured")
         self._map(state, out)
-        self._check_end_effector(out)
+        robot = self._check_end_effector(out)
+        self._check_start(out, robot)
         if self._model is not None:
             self._dynamics = FrankaModelDynamics(self, self._model)
             self._dynamics.update(out.q, out.dq)
+            self._check_model(out, robot)
 
-    def _check_end_effector(self, out: BackendState) -> None:
+    def _check_start(self, out: BackendState, robot: Any) -> None:
+        """The arm must start where the preflight started it: its motion (a goal-mode P1's speed
+        scales with the distance to go) and its joints' margins were checked from there."""
+        if self.start_q is None:
+            return
+        import pinocchio as pin
+
+        worst = int(np.argmax(np.abs(out.q - self.start_q)))
+        dq = float(abs(out.q[worst] - self.start_q[worst]))
+        pin.forwardKinematics(robot.model, robot.data, self.start_q)
+        pin.updateFramePlacement(robot.model, robot.data, robot.tip_frame)
+        tip = robot.data.oMf[robot.tip_frame]
+        dx = float(np.linalg.norm(out.ee_position - tip.translation))
+        dr = float(np.linalg.norm(pin.log3(out.ee_rotation @ tip.rotation.T)))
+        if (
+            dq > START_JOINT_TOLERANCE_RAD
+            or dx > START_TIP_TOLERANCE_M
+            or dr > START_TIP_TOLERANCE_RAD
+        ):
+            self.stop()
+            target = ", ".join(f"{v:.4f}" for v in self.start_q)
+            raise BackendError(
+                f"franka: the arm is not where the preflight started it (joint {worst + 1} is "
+                f"{dq:.3f} rad off; the tool tip {dx * 1e3:.0f} mm and {dr:.3f} rad): move it to "
+                f"q = [{target}] rad (within {START_JOINT_TOLERANCE_RAD:g} rad a joint), "
+                "e.g. in Desk; nothing was moved"
+            )
+
+    def _check_model(self, out: BackendState, robot: Any) -> None:
+        """The robot's own model must agree with pinocchio's, which the preflight simulated:
+        mass matrix within :data:`MODEL_MASS_TOLERANCE` (relative, Frobenius), Jacobian within
+        :data:`MODEL_JACOBIAN_TOLERANCE`, at the state it starts from."""
+        from ..robot.dynamics import PinocchioDynamics
+
+        assert self._dynamics is not None
+        ours = PinocchioDynamics(robot, includes_gravity=False)
+        ours.update(out.q, out.dq)
+        theirs = self._dynamics
+        mass = float(np.linalg.norm(theirs.M - ours.M) / np.linalg.norm(ours.M))
+        jac = float(np.abs(theirs.J - ours.J).max())
+        self.model_agreement = {"mass_rel": round(mass, 4), "jacobian_max": round(jac, 6)}
+        if mass > MODEL_MASS_TOLERANCE or jac > MODEL_JACOBIAN_TOLERANCE:
+            self.stop()
+            raise BackendError(
+                f"franka: the robot's dynamics model differs from the one the preflight ran "
+                f"(mass matrix by {mass:.0%}, Jacobian by {jac:.4f}; within "
+                f"{MODEL_MASS_TOLERANCE:.0%} and {MODEL_JACOBIAN_TOLERANCE:g} counts): the "
+                "preflight does not cover it. Check the tool's mass and inertia (set_load) and "
+                "the end effector in Desk, or run with --dynamics pinocchio; nothing was moved"
+            )
+
+    def _check_end_effector(self, out: BackendState) -> Any:
         """The robot's O_T_EE must be the tool tip of our model, or every command is wrong."""
         import pinocchio as pin
 
@@ -211,6 +276,7 @@ class FrankaBackend(Backend):
                 f"tool tip of the skill ({self.tool.name}): check the end-effector settings in "
                 "Desk and the skill's tool; nothing was moved"
             )
+        return robot
 
     def _start(self) -> None:
         try:

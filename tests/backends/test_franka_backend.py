@@ -236,3 +236,47 @@ def test_libfranka_dynamics_through_the_standin_equal_pinocchio_s() -> None:
     assert float(np.abs(dyn.bias).max()) > 1e-4
     assert all(a is b for a, b in zip(arrays, (dyn.M, dyn.bias, dyn.J, dyn.x, dyn.R), strict=True))
     backend.stop()
+
+
+def test_the_arm_must_start_where_the_preflight_started_it() -> None:
+    """A goal-mode P1 moves faster the farther it has to go, and the joints' margins were
+    checked from the preflight's start: an arm elsewhere is refused before anything moves."""
+    import mujoco
+
+    scene = build_scene("unscrew", SKILL.tool)
+    start = scene.start_q.copy()
+    scene.data.qpos[0] += 0.4  # joint 1 turned away by 0.4 rad
+    mujoco.mj_forward(scene.model, scene.data)
+    franka_standin.serve("sim-start", scene, build_pinocchio(SKILL.tool))
+    backend = FrankaBackend(
+        "sim-start",
+        SKILL.tool,
+        franka=franka_standin,  # type: ignore[arg-type]
+        start_q=start,
+    )
+    with pytest.raises(BackendError, match=r"joint 1 is 0\.400 rad off.*move it to q = \[") as e:
+        backend.connect()
+    assert "nothing was moved" in str(e.value)
+    np.testing.assert_allclose(scene.data.qpos[0], start[0] + 0.4)
+    scene.data.qpos[0] -= 0.38  # 0.02 rad off (the tip ~10 mm): within tolerance
+    mujoco.mj_forward(scene.model, scene.data)
+    backend = FrankaBackend("sim-start", SKILL.tool, franka=franka_standin, start_q=start)  # type: ignore[arg-type]
+    backend.connect()
+    backend.stop()
+
+
+def test_the_robots_own_model_must_agree_with_the_preflights(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    backend = _standin_backend("sim-agree", dynamics="libfranka")
+    backend.connect()
+    agreement = backend.describe()["model_agreement"]
+    assert agreement["mass_rel"] < 1e-9 and agreement["jacobian_max"] < 1e-9
+    backend.stop()
+    real_mass = franka_standin.Model.mass
+    monkeypatch.setattr(
+        franka_standin.Model, "mass", lambda self, arg0: [1.5 * v for v in real_mass(self, arg0)]
+    )
+    backend = _standin_backend("sim-disagree", dynamics="libfranka")
+    with pytest.raises(BackendError, match=r"mass matrix by 50%.*--dynamics pinocchio"):
+        backend.connect()
