@@ -48,7 +48,12 @@ import numpy as np
 
 from .backends import franka_standin
 from .backends.base import bind
-from .backends.franka_backend import DynamicsSource, FrankaBackend, collision_thresholds
+from .backends.franka_backend import (
+    START_JOINT_TOLERANCE_RAD,
+    DynamicsSource,
+    FrankaBackend,
+    collision_thresholds,
+)
 from .compiler import load_skill
 from .errors import TskillError
 from .panda_limits import (
@@ -63,10 +68,15 @@ from .runner import RunOptions, RunResult, _split_overrides, prepare, run_on_bac
 
 __all__ = ["PreflightReport", "preflight", "preflight_key", "run_on_robot"]
 
-JOINT_MARGIN_RAD = 0.05  # a joint must stay this far inside its limits [rad]
+# a joint must stay this far inside its limits [rad]: 0.05, and as far again as a robot's start
+# may differ from the preflight's (the posture the controller holds starts from it)
+JOINT_MARGIN_RAD = 0.05 + START_JOINT_TOLERANCE_RAD
 RATE_LIMITED_SHARE = 0.005  # at most this share of the steps may have their torque rate limited
 LOOP_P99_LIMIT_US = 500.0  # the loop's compute time per cycle, 99th percentile [µs]
-OVERRUN_SHARE = 1e-4  # at most this share of the cycles may take over 1 ms (1 in 10 s)
+# at most this share of the cycles may take over 1 ms (1 a second): isolated overruns are the
+# host's (a shared machine here saw bursts of over 11 in 100 s), a skill's are periodic (a stall
+# every 32nd cycle is 3 %)
+OVERRUN_SHARE = 1e-3
 POSE_TOLERANCE_M = 0.002  # a robot's task pose this close to a preflighted one is covered [m]
 POSE_TOLERANCE_RAD = 0.02  # ... and this close in orientation [rad]
 
@@ -266,7 +276,12 @@ def _valid_poses(body: Any) -> list[tuple[list[float], bool]]:
         pose = e.get("pose") if isinstance(e, dict) else None
         if not (isinstance(pose, list) and len(pose) == 7 and isinstance(e.get("scene_own"), bool)):
             raise ValueError(f"a malformed task pose entry {e!r}")
-        if not all(isinstance(v, int | float) and math.isfinite(v) for v in pose):
+        numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in pose)
+        try:
+            finite = numbers and all(math.isfinite(float(v)) for v in pose)
+        except OverflowError:  # an integer too large for a float
+            finite = False
+        if not finite:
             raise ValueError(f"a task pose that is not seven finite numbers {pose!r}")
         if abs(math.sqrt(sum(v * v for v in pose[3:])) - 1.0) > 1e-3:
             raise ValueError(f"a task pose whose quaternion is not of unit norm {pose!r}")

@@ -443,6 +443,13 @@ def test_a_wrench_read_with_the_wrong_sign_is_stopped_by_the_force_limit(tmp_pat
         ),
         ({"passed": True, "task_poses": [{"pose": [0.5, 0, 0.2], "scene_own": True}]}, "malformed"),
         ({"passed": True, "task_poses": [{"pose": ["a"] * 7, "scene_own": False}]}, "seven finite"),
+        (
+            {
+                "passed": True,
+                "task_poses": [{"pose": [10**400, 0, 0.2, 1, 0, 0, 0], "scene_own": True}],
+            },
+            "seven finite",
+        ),
     ],
 )
 def test_a_damaged_preflight_record_is_refused_clearly_and_rewritten(

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from types import ModuleType
-from typing import Any, Literal
+from typing import Any, Literal, NoReturn
 
 import numpy as np
 
@@ -66,10 +66,12 @@ DEFAULT_TORQUE_THRESHOLDS = (20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0)  # franka
 DEFAULT_FORCE_THRESHOLDS = (20.0, 20.0, 20.0, 25.0, 25.0, 25.0)  # [N, Nm]
 
 CollisionThresholds = tuple[list[float], list[float], list[float], list[float]]
-START_JOINT_TOLERANCE_RAD = 0.25  # the robot's start against the preflight's, per joint
+START_JOINT_TOLERANCE_RAD = 0.05  # the robot's start against the preflight's, per joint
+# (the preflight keeps every joint this much further inside its limits, as the posture the
+# controller holds starts from the robot's own start)
 START_TIP_TOLERANCE_M = 0.02  # ... and its tool tip [m]
 START_TIP_TOLERANCE_RAD = 0.1  # ... [rad]
-MODEL_MASS_TOLERANCE = 0.25  # libfranka's mass matrix against pinocchio's (relative)
+MODEL_MASS_TOLERANCE = 0.25  # libfranka's mass matrix against pinocchio's (per entry, relative)
 MODEL_JACOBIAN_TOLERANCE = 0.005  # ... and Jacobian (largest entry difference) [m, 1]
 
 
@@ -206,6 +208,19 @@ class FrankaBackend(Backend):
             self._dynamics.update(out.q, out.dq)
             self._check_model(out, robot)
 
+    def _refuse(self, message: str) -> NoReturn:
+        """Refuse the session before any motion: the robot stopped, the connection dropped."""
+        self._running = False
+        self._stopped = True
+        try:
+            if self._robot is not None:
+                self._robot.stop()
+        except Exception:  # the refusal is what to report
+            pass
+        finally:
+            self._robot = None
+        raise BackendError(message)
+
     def _check_start(self, out: BackendState, robot: Any) -> None:
         """The arm must start where the preflight started it: its motion (a goal-mode P1's speed
         scales with the distance to go) and its joints' margins were checked from there."""
@@ -225,18 +240,18 @@ class FrankaBackend(Backend):
             or dx > START_TIP_TOLERANCE_M
             or dr > START_TIP_TOLERANCE_RAD
         ):
-            self.stop()
             target = ", ".join(f"{v:.4f}" for v in self.start_q)
-            raise BackendError(
+            self._refuse(
                 f"franka: the arm is not where the preflight started it (joint {worst + 1} is "
                 f"{dq:.3f} rad off; the tool tip {dx * 1e3:.0f} mm and {dr:.3f} rad): move it to "
-                f"q = [{target}] rad (within {START_JOINT_TOLERANCE_RAD:g} rad a joint), "
-                "e.g. in Desk; nothing was moved"
+                f"q = [{target}] rad (within {START_JOINT_TOLERANCE_RAD:g} rad a joint, the tip "
+                f"within {START_TIP_TOLERANCE_M * 1e3:g} mm), e.g. in Desk; nothing was moved"
             )
 
     def _check_model(self, out: BackendState, robot: Any) -> None:
         """The robot's own model must agree with pinocchio's, which the preflight simulated:
-        mass matrix within :data:`MODEL_MASS_TOLERANCE` (relative, Frobenius), Jacobian within
+        mass matrix within :data:`MODEL_MASS_TOLERANCE` (each entry against √(M_ii M_jj)),
+        Jacobian within
         :data:`MODEL_JACOBIAN_TOLERANCE`, at the state it starts from."""
         from ..robot.dynamics import PinocchioDynamics
 
@@ -244,14 +259,16 @@ class FrankaBackend(Backend):
         ours = PinocchioDynamics(robot, includes_gravity=False)
         ours.update(out.q, out.dq)
         theirs = self._dynamics
-        mass = float(np.linalg.norm(theirs.M - ours.M) / np.linalg.norm(ours.M))
+        # each entry against √(M_ii M_jj): the wrist's small entries, where the tool's load
+        # shows, count as much as the shoulder's large ones
+        scale = np.sqrt(np.outer(np.diag(ours.M), np.diag(ours.M)))
+        mass = float(np.abs(theirs.M - ours.M).__truediv__(scale).max())
         jac = float(np.abs(theirs.J - ours.J).max())
         self.model_agreement = {"mass_rel": round(mass, 4), "jacobian_max": round(jac, 6)}
         if mass > MODEL_MASS_TOLERANCE or jac > MODEL_JACOBIAN_TOLERANCE:
-            self.stop()
-            raise BackendError(
+            self._refuse(
                 f"franka: the robot's dynamics model differs from the one the preflight ran "
-                f"(mass matrix by {mass:.0%}, Jacobian by {jac:.4f}; within "
+                f"(mass matrix by {mass:.0%} of √(M_ii M_jj), Jacobian by {jac:.4f}; within "
                 f"{MODEL_MASS_TOLERANCE:.0%} and {MODEL_JACOBIAN_TOLERANCE:g} counts): the "
                 "preflight does not cover it. Check the tool's mass and inertia (set_load) and "
                 "the end effector in Desk, or run with --dynamics pinocchio; nothing was moved"
@@ -270,8 +287,7 @@ class FrankaBackend(Backend):
         dx = float(np.linalg.norm(out.ee_position - tip.translation))
         dr = float(np.linalg.norm(pin.log3(out.ee_rotation @ tip.rotation.T)))
         if dx > 1e-3 or dr > 0.01:
-            self.stop()
-            raise BackendError(
+            self._refuse(
                 f"franka: the robot's end effector is {dx * 1e3:.1f} mm and {dr:.3f} rad from the "
                 f"tool tip of the skill ({self.tool.name}): check the end-effector settings in "
                 "Desk and the skill's tool; nothing was moved"

@@ -254,9 +254,23 @@ def test_the_arm_must_start_where_the_preflight_started_it() -> None:
         franka=franka_standin,  # type: ignore[arg-type]
         start_q=start,
     )
-    with pytest.raises(BackendError, match=r"joint 1 is 0\.400 rad off.*move it to q = \[") as e:
-        backend.connect()
+    stops: list[object] = []
+    real_stop = franka_standin.Robot.stop
+
+    def stop(self: franka_standin.Robot) -> None:
+        stops.append(self)
+        real_stop(self)
+
+    franka_standin.Robot.stop = stop  # type: ignore[method-assign]
+    try:
+        with pytest.raises(
+            BackendError, match=r"joint 1 is 0\.400 rad off.*move it to q = \["
+        ) as e:
+            backend.connect()
+    finally:
+        franka_standin.Robot.stop = real_stop  # type: ignore[method-assign]
     assert "nothing was moved" in str(e.value)
+    assert stops and backend._robot is None  # the robot stopped, the connection dropped
     np.testing.assert_allclose(scene.data.qpos[0], start[0] + 0.4)
     scene.data.qpos[0] -= 0.38  # 0.02 rad off (the tip ~10 mm): within tolerance
     mujoco.mj_forward(scene.model, scene.data)
@@ -279,4 +293,19 @@ def test_the_robots_own_model_must_agree_with_the_preflights(
     )
     backend = _standin_backend("sim-disagree", dynamics="libfranka")
     with pytest.raises(BackendError, match=r"mass matrix by 50%.*--dynamics pinocchio"):
+        backend.connect()
+    # the robot's model without the tool's load: it shows in the wrist's entries only
+    import dataclasses
+
+    import pinocchio as pin
+
+    bare = build_pinocchio(dataclasses.replace(SKILL.tool, mass=1e-6, inertia=(1e-9,) * 3))
+
+    def unloaded(self: franka_standin.Model, arg0: franka_standin.RobotState) -> list[float]:
+        m = pin.crba(bare.model, bare.data, np.asarray(arg0.q, float))
+        return [float(v) for v in np.asarray(m).reshape(-1, order="F")]
+
+    monkeypatch.setattr(franka_standin.Model, "mass", unloaded)
+    backend = _standin_backend("sim-unloaded", dynamics="libfranka")
+    with pytest.raises(BackendError, match=r"mass matrix by \d+% of √\(M_ii M_jj\)"):
         backend.connect()
