@@ -626,47 +626,25 @@ class QuaternionIntegration:
         s = np.exp(-k.alpha_s * np.arange(a, b) * dt / lam)
         forcing = (forcing_features(s, k) @ self.dmp.weights.T) * self._scale  # (b - a, 3)
         az, bz = k.alpha_z, k.beta_z
-        gw, gx, gy, gz = self._g
-        qw, qx, qy, qz = self._q
+        g, q = self._g, self._q
         e0, e1, e2 = self._eta  # η
         inv_lam, h = 1.0 / lam, 0.5 * dt / lam
         out_q: list[tuple[float, float, float, float]] = []
         out_w: list[tuple[float, float, float]] = []
         for fx, fy, fz in forcing.tolist():
-            out_q.append((qw, qx, qy, qz))
+            out_q.append(q)
             out_w.append((e0 * inv_lam, e1 * inv_lam, e2 * inv_lam))
-            # err = 2 log(g ∗ q̄), the short way round
-            rw = gw * qw + gx * qx + gy * qy + gz * qz
-            rx = -gw * qx + gx * qw - gy * qz + gz * qy
-            ry = -gw * qy + gx * qz + gy * qw - gz * qx
-            rz = -gw * qz - gx * qy + gy * qx + gz * qw
-            if rw < 0.0:
-                rw, rx, ry, rz = -rw, -rx, -ry, -rz
-            nv = math.sqrt(rx * rx + ry * ry + rz * rz)
-            c = 2.0 * math.atan2(nv, rw) / nv if nv > 1e-12 else 2.0
-            d0 = (az * (bz * c * rx - e0) + fx) * inv_lam
-            d1 = (az * (bz * c * ry - e1) + fy) * inv_lam
-            d2 = (az * (bz * c * rz - e2) + fz) * inv_lam
-            # q ← exp(dt η / (2 λ)) ∗ q
-            ax, ay, azz = h * e0, h * e1, h * e2
-            na = math.sqrt(ax * ax + ay * ay + azz * azz)
-            if na > 1e-12:
-                sk = math.sin(na) / na
-                pw, px, py, pz = math.cos(na), ax * sk, ay * sk, azz * sk
-            else:
-                pw, px, py, pz = math.cos(na), ax, ay, azz
-            qw, qx, qy, qz = (
-                pw * qw - px * qx - py * qy - pz * qz,
-                pw * qx + px * qw + py * qz - pz * qy,
-                pw * qy - px * qz + py * qw + pz * qx,
-                pw * qz + px * qy - py * qx + pz * qw,
-            )
-            norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-            qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
+            r0, r1, r2 = _rotation_error(g, q)
+            d0 = (az * (bz * r0 - e0) + fx) * inv_lam
+            d1 = (az * (bz * r1 - e1) + fy) * inv_lam
+            d2 = (az * (bz * r2 - e2) + fz) * inv_lam
+            q = _turn(q, h, (e0, e1, e2))  # q ← exp(dt η / (2 λ)) ∗ q
+            norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+            q = (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
             e0, e1, e2 = e0 + dt * d0, e1 + dt * d1, e2 + dt * d2
         self.x[a:b] = out_q
         self.xd[a:b] = out_w
-        self._q, self._eta = (qw, qx, qy, qz), (e0, e1, e2)
+        self._q, self._eta = q, (e0, e1, e2)
 
     def _rk4(self, a: int, b: int) -> None:
         """RK4 on the Lie algebra for rows [a, b): the stages' angular velocities combined as in
