@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 from tactile_dsl.cli.app import app
-from typer.testing import CliRunner
+from typer.testing import CliRunner, Result
 
 from tactile_dsl.backends.base import Backend
 from tactile_dsl.compiled import CompiledSkill
@@ -22,6 +22,13 @@ from .conftest import ROOT
 UNSCREW = str(ROOT / "skills" / "unscrew.yaml")
 
 
+def _franka_run(robot_ip: str, *args: str) -> Result:
+    """``tskill run UNSCREW --backend franka --robot-ip IP ARGS...``"""
+    return CliRunner().invoke(
+        app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", robot_ip, *args]
+    )
+
+
 @pytest.fixture
 def store(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     monkeypatch.setenv("TSKILL_PREFLIGHT_DIR", str(tmp_path / "preflight"))
@@ -29,7 +36,7 @@ def store(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 
 def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_path: Path) -> None:
-    r = CliRunner().invoke(app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim"])
+    r = _franka_run("sim")
     assert r.exit_code == 1 and "no passed preflight" in r.output and "Traceback" not in r.output
     r = CliRunner().invoke(app, ["preflight", UNSCREW, "--json"])
     assert r.exit_code == 0, r.output
@@ -38,10 +45,7 @@ def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_p
     margins = {c["check"]: c for c in report["checks"]}
     assert margins["contact force against the reflex threshold"]["margin"] > 0
     out = tmp_path / "run"
-    r = CliRunner().invoke(
-        app,
-        ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", "--out", str(out), "--json"],
-    )
+    r = _franka_run("sim", "--out", str(out), "--json")
     assert r.exit_code == 0, r.output
     s = json.loads(r.output)
     assert s["backend"] == "franka" and s["success"], s["reason"]
@@ -49,10 +53,8 @@ def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_p
     assert s["limits"]["max_torque_ratio"] <= 1.0
     assert s["timing"]["cycles"] == round(s["sim_time_s"] * 1000)
     # the same with the robot's own dynamics model (libfranka's Model) in the controller
-    r = CliRunner().invoke(
-        app,
-        ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", "--dynamics", "libfranka"]
-        + ["--out", str(tmp_path / "run-model"), "--json"],
+    r = _franka_run(
+        "sim", "--dynamics", "libfranka", "--out", str(tmp_path / "run-model"), "--json"
     )
     assert r.exit_code == 0, r.output
     m = json.loads(r.output)
@@ -61,19 +63,7 @@ def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_p
     r = CliRunner().invoke(app, ["run", UNSCREW, "--dynamics", "libfranka"])
     assert r.exit_code == 1 and "go with --backend franka" in r.output
     # a different parameter is a different skill: its own preflight is needed
-    r = CliRunner().invoke(
-        app,
-        [
-            "run",
-            UNSCREW,
-            "--backend",
-            "franka",
-            "--robot-ip",
-            "sim",
-            "--set",
-            "params.press_force=6",
-        ],
-    )
+    r = _franka_run("sim", "--set", "params.press_force=6")
     assert r.exit_code == 1 and "--set params.press_force=6" in r.output
 
 
@@ -129,34 +119,14 @@ def test_a_robot_needs_a_task_pose_and_a_real_address_fails_clearly(
 ) -> None:
     r = CliRunner().invoke(app, ["preflight", UNSCREW])
     assert r.exit_code == 0, r.output
-    r = CliRunner().invoke(
-        app,
-        [
-            "run",
-            UNSCREW,
-            "--backend",
-            "franka",
-            "--robot-ip",
-            "192.0.2.1",
-            "--out",
-            str(tmp_path / "a"),
-        ],
-    )
+    r = _franka_run("192.0.2.1", "--out", str(tmp_path / "a"))
     assert r.exit_code == 1 and "--task-pose" in r.output
-    r = CliRunner().invoke(
-        app,
-        [
-            "run",
-            UNSCREW,
-            "--backend",
-            "franka",
-            "--robot-ip",
-            "192.0.2.1",
-            "--task-pose",
-            "0.5,0,0.2,1,0,0,0",  # where the scene has it: the preflight above covers it
-            "--out",
-            str(tmp_path / "b"),
-        ],
+    r = _franka_run(
+        "192.0.2.1",
+        "--task-pose",
+        "0.5,0,0.2,1,0,0,0",  # where the scene has it: the preflight above covers it
+        "--out",
+        str(tmp_path / "b"),
     )
     assert r.exit_code == 1, r.output  # no robot there: nothing ran, clearly said
     assert "cannot connect to the robot at 192.0.2.1" in r.output and "Traceback" not in r.output
@@ -215,44 +185,15 @@ def test_review_regressions_of_the_hardware_path(
     # --no-feedforward is another run: its own preflight
     r = CliRunner().invoke(app, ["preflight", UNSCREW])
     assert r.exit_code == 0, r.output
-    r = CliRunner().invoke(
-        app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", "--no-feedforward"]
-    )
+    r = _franka_run("sim", "--no-feedforward")
     assert r.exit_code == 1 and "--no-feedforward" in r.output
     # simulation-only options on a robot; a host merely starting with 'sim' is a robot
     for extra in (["--set", "scene.friction_scale=2"], ["--disturb", "contact-loss@5"]):
-        r = CliRunner().invoke(
-            app,
-            [
-                "run",
-                UNSCREW,
-                "--backend",
-                "franka",
-                "--robot-ip",
-                "172.16.0.2",
-                "--task-pose",
-                "0.5,0,0.1,1,0,0,0",
-                *extra,
-            ],
-        )
+        r = _franka_run("172.16.0.2", "--task-pose", "0.5,0,0.1,1,0,0,0", *extra)
         assert r.exit_code == 1 and "simulation" in r.output, r.output
-    r = CliRunner().invoke(
-        app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim-panda.lab"]
-    )
+    r = _franka_run("sim-panda.lab")
     assert r.exit_code == 1 and "--task-pose" in r.output
-    r = CliRunner().invoke(
-        app,
-        [
-            "run",
-            UNSCREW,
-            "--backend",
-            "franka",
-            "--robot-ip",
-            "x",
-            "--task-pose",
-            "inf,0,0,1,0,0,0",
-        ],
-    )
+    r = _franka_run("x", "--task-pose", "inf,0,0,1,0,0,0")
     assert r.exit_code == 1 and "finite" in r.output
 
 
@@ -268,16 +209,15 @@ def test_a_preflight_at_the_task_pose_covers_a_run_there_and_only_there(
     poses = json.loads(record.read_text())["task_poses"]
     assert len(poses) == 1 and poses[0]["pose"][:3] == [0.45, 0.06, 0.24]
     assert not poses[0]["scene_own"]
-    run = ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim"]
-    r = CliRunner().invoke(app, [*run, "--task-pose", "0.455,0.06,0.24,0.984808,0,0,0.173648"])
+    r = _franka_run("sim", "--task-pose", "0.455,0.06,0.24,0.984808,0,0,0.173648")
     assert r.exit_code == 1 and "5.0 mm and 0.0° away" in r.output, r.output
     assert "tskill preflight" in r.output and "--task-pose 0.455,0.06,0.24" in r.output
-    r = CliRunner().invoke(app, run)  # the scene's own pose was never preflighted
+    r = _franka_run("sim")  # the scene's own pose was never preflighted
     assert r.exit_code == 1 and "not at the scene's own" in r.output
     # 0.5 mm and 0.6° off: covered; the stand-in's workpiece is where the pose says
     near = "0.4505,0.06,0.24,0.983965,0,0,0.178424"
     out = tmp_path / "near"
-    r = CliRunner().invoke(app, [*run, "--task-pose", near, "--out", str(out), "--json"])
+    r = _franka_run("sim", "--task-pose", near, "--out", str(out), "--json")
     assert r.exit_code == 0, r.output
     s = json.loads(r.output)
     assert s["success"] and s["outcome"]["screw_turns"] >= 3.0
@@ -462,9 +402,7 @@ def test_a_damaged_preflight_record_is_refused_clearly_and_rewritten(
     store.mkdir(parents=True, exist_ok=True)
     (store / f"{key}.json").write_text(json.dumps(body))
     for pose in ([], ["--task-pose", "0.5,0,0.2,1,0,0,0"]):
-        r = CliRunner().invoke(
-            app, ["run", UNSCREW, "--backend", "franka", "--robot-ip", "sim", *pose]
-        )
+        r = _franka_run("sim", *pose)
         assert r.exit_code == 1 and said in r.output and "Traceback" not in r.output, r.output
         assert "tskill preflight" in r.output
     # the next pass writes a good record over it
