@@ -43,9 +43,15 @@ WALL_CLOCK = {"wall_time_s", "real_time_factor", "timing"}
 RATIOS = ("control_to_mj_step_ratio", "closed_loop_to_mj_step_ratio")
 
 
-def _tskill(checkout: Path, args: list[str], env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+def _tskill(
+    checkout: Path, args: list[str], env: dict[str, str]
+) -> subprocess.CompletedProcess[str]:
     """``tskill ARGS`` with ``checkout``'s package first on the path."""
-    code = "import sys; from tactile_dsl.cli.app import main; sys.argv[0] = 'tskill'; main()"
+    # the entry point: tactile_dsl.cli.main, or tactile_dsl.cli.app.main in older trees
+    code = (
+        "import sys, importlib; import tactile_dsl.cli as c; sys.argv[0] = 'tskill'; "
+        "m = getattr(c, 'main', None) or importlib.import_module('tactile_dsl.cli.app').main; m()"
+    )
     env = {**env, "PYTHONPATH": str(checkout)}
     return subprocess.run(
         [sys.executable, "-c", code, *args],
@@ -124,7 +130,9 @@ def _behaviour(base: Path, only: str, ignore: set[str]) -> bool:
             problems: list[str] = []
             _diff_dicts(results["base"][0], results["new"][0], "", WALL_CLOCK | ignore, problems)
             diffs = _compare_recordings(
-                results["base"][1] / "recording.tsrec", results["new"][1] / "recording.tsrec", problems
+                results["base"][1] / "recording.tsrec",
+                results["new"][1] / "recording.tsrec",
+                problems,
             )
             s = results["new"][0]
             what = s.get("reason") or ("success" if s.get("success") else "")
@@ -133,7 +141,10 @@ def _behaviour(base: Path, only: str, ignore: set[str]) -> bool:
                 print(f"    {line}")
             if diffs:
                 worst = sorted(diffs.items(), key=lambda kv: -kv[1])[:8]
-                print("    recording columns differ (max |Δ|): " + ", ".join(f"{c} {d:.3g}" for c, d in worst))
+                print(
+                    "    recording columns differ (max |Δ|): "
+                    + ", ".join(f"{c} {d:.3g}" for c, d in worst)
+                )
             else:
                 print("    recording identical")
             same = same and not problems and not diffs

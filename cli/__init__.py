@@ -1,4 +1,23 @@
 """The command line, ``tskill``: a thin typer + rich layer over :mod:`tactile_dsl`.
 
 This folder installs as ``tactile_dsl.cli`` (see pyproject.toml), not as a top-level ``cli``.
+The console script's entry point, :func:`main`, imports the commands only once it can report an
+interruption (Ctrl-C while the heavy modules load) as one line and exit 130, not a traceback.
 """
+
+from __future__ import annotations
+
+import sys
+
+__all__ = ["main"]
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        from .app import app
+
+        app()  # exits with the command's code
+    except KeyboardInterrupt:
+        print("\ntskill: interrupted", file=sys.stderr)
+        sys.exit(130)

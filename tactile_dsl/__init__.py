@@ -12,21 +12,37 @@ Cartesian stiffness and damping, ρ_frc the force shaping function of width δ_f
 weight, θ the parameter server. SI units; quaternions (w, x, y, z).
 
 Dependencies point one way: schema -> compiler -> motion/force encoding -> policy (blending)
--> control -> backend interface.
+-> control -> backend interface. The names below load on first use, so that importing the
+package (the command line's first step) costs next to nothing.
 """
 
 from __future__ import annotations
 
+import importlib
 from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
 
-from .compiled import CompiledSkill, PrimitiveKind
-from .compiler import CheckResult, check_skill, compile_skill, load_skill
-from .errors import Problem, SkillFileError, TskillError
+if TYPE_CHECKING:
+    from .compiled import CompiledSkill, PrimitiveKind
+    from .compiler import CheckResult, check_skill, compile_skill, load_skill
+    from .errors import Problem, SkillFileError, TskillError
 
 try:
     __version__ = version("tskill")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
+
+_LAZY = {
+    "CheckResult": ".compiler",
+    "check_skill": ".compiler",
+    "compile_skill": ".compiler",
+    "load_skill": ".compiler",
+    "CompiledSkill": ".compiled",
+    "PrimitiveKind": ".compiled",
+    "Problem": ".errors",
+    "SkillFileError": ".errors",
+    "TskillError": ".errors",
+}
 
 __all__ = [
     "CheckResult",
@@ -40,3 +56,9 @@ __all__ = [
     "compile_skill",
     "load_skill",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module 'tactile_dsl' has no attribute {name!r}")

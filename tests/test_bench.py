@@ -37,4 +37,4 @@ def test_bench_measures_a_panda_pressing_a_table() -> None:
 def test_bench_json_keys_are_stable() -> None:
     result = CliRunner().invoke(app, ["bench", "--json", "--repeats", "1", "--steps", "200"])
     assert result.exit_code == 0, result.output
-    assert set(json.loads(result.output)) >= KEYS
+    assert set(json.loads(result.stdout)) >= KEYS

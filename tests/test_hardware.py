@@ -40,14 +40,14 @@ def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_p
     assert r.exit_code == 1 and "no passed preflight" in r.output and "Traceback" not in r.output
     r = CliRunner().invoke(app, ["preflight", UNSCREW, "--json"])
     assert r.exit_code == 0, r.output
-    report = json.loads(r.output)
+    report = json.loads(r.stdout)
     assert report["passed"] and len(list(store.glob("*.json"))) == 1
     margins = {c["check"]: c for c in report["checks"]}
     assert margins["contact force against the reflex threshold"]["margin"] > 0
     out = tmp_path / "run"
     r = _franka_run("sim", "--out", str(out), "--json")
     assert r.exit_code == 0, r.output
-    s = json.loads(r.output)
+    s = json.loads(r.stdout)
     assert s["backend"] == "franka" and s["success"], s["reason"]
     assert 4.0 <= s["contact_force_n"]["mean_apply"] <= 6.0
     assert s["limits"]["max_torque_ratio"] <= 1.0
@@ -57,7 +57,7 @@ def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_p
         "sim", "--dynamics", "libfranka", "--out", str(tmp_path / "run-model"), "--json"
     )
     assert r.exit_code == 0, r.output
-    m = json.loads(r.output)
+    m = json.loads(r.stdout)
     assert m["success"] and m["dynamics"] == "libfranka", m["reason"]
     assert abs(m["contact_force_n"]["mean_apply"] - s["contact_force_n"]["mean_apply"]) < 0.2
     r = CliRunner().invoke(app, ["run", UNSCREW, "--dynamics", "libfranka"])
@@ -105,7 +105,7 @@ def test_the_dry_run_commands_zero_torque(
             "--json",
         ],
     )
-    s = json.loads(r.output)
+    s = json.loads(r.stdout)
     assert s["dry_run"] and not s["success"]  # nothing moved the lid
     assert len(sent) > 1000 and max(sent) == 0.0  # every command sent was zero torque
     rec = read_recording(out)
@@ -144,7 +144,7 @@ def test_review_regressions_of_the_hardware_path(
     from tactile_dsl.backends.franka_backend import FrankaBackend
     from tactile_dsl.compiler import load_skill
     from tactile_dsl.robot.panda import build_pinocchio
-    from tactile_dsl.runner import RunOptions, run_on_backend
+    from tactile_dsl.run import RunOptions, run_on_backend
     from tactile_dsl.sim.scenes import build_scene
 
     skill = load_skill(UNSCREW)
@@ -179,7 +179,9 @@ def test_review_regressions_of_the_hardware_path(
         task_quaternion=scene.task_quaternion,
     )
     out = tmp_path / "interrupted"
-    s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=out), interrupt).summary
+    s = run_on_backend(
+        UNSCREW, skill, backend, RunOptions(out_dir=out), interrupt
+    ).summary.to_dict()
     assert s["success"] is False and "interrupted (SIGINT)" in s["reason"]
     assert (out / "summary.json").exists() and controls and controls[0]._finished
     # --no-feedforward is another run: its own preflight
@@ -219,7 +221,7 @@ def test_a_preflight_at_the_task_pose_covers_a_run_there_and_only_there(
     out = tmp_path / "near"
     r = _franka_run("sim", "--task-pose", near, "--out", str(out), "--json")
     assert r.exit_code == 0, r.output
-    s = json.loads(r.output)
+    s = json.loads(r.stdout)
     assert s["success"] and s["outcome"]["screw_turns"] >= 3.0
     header = read_recording(out).header
     np.testing.assert_allclose(header["task_frame"]["position"], [0.4505, 0.06, 0.24])
@@ -228,6 +230,22 @@ def test_a_preflight_at_the_task_pose_covers_a_run_there_and_only_there(
 def _summary(**changes: object) -> dict[str, object]:
     """A run's summary as the preflight reads it: a clean unscrew's numbers (one run)."""
     s: dict[str, object] = {
+        "skill": "unscrew",
+        "skill_file": UNSCREW,
+        "backend": "mujoco",
+        "params": {},
+        "feedforward": True,
+        "dry_run": False,
+        "reason": "",
+        "outcome": {"screw_turns": 3.0},
+        "phases": [],
+        "attempts": {},
+        "contact_losses": 0,
+        "contact_loss_times_s": [],
+        "recoveries": 0,
+        "sim_time_s": 105.0,
+        "wall_time_s": 9.0,
+        "real_time_factor": 11.7,
         "success": True,
         "task_frame": {"position": [0.5, 0.0, 0.2], "quaternion": [1.0, 0.0, 0.0, 0.0]},
         "limits": {
@@ -235,8 +253,9 @@ def _summary(**changes: object) -> dict[str, object]:
             "torque_clipped_steps": 0,
             "torque_rate_clipped_steps": 2,
             "max_torque_rate_demanded_nm_s": 1400.0,
+            "nonfinite_steps": 0,
         },
-        "contact_force_n": {"max": 18.3},
+        "contact_force_n": {"mean_apply": 5.0, "std_apply": 0.2, "max": 18.3},
         "motion": {
             "q_min_rad": [-0.23, -0.11, 0.19, -2.4, -0.1, 1.7, -1.2],
             "q_max_rad": [-0.19, -0.05, 0.24, -2.3, 0.1, 1.9, 1.6],
@@ -282,11 +301,13 @@ def test_the_preflight_fails_a_run_the_robot_would_stop(
 ) -> None:
     """The checks' decisions, on a summary with one quantity past the robot's limit (the run
     itself is not simulated here: the unscrew above is)."""
-    from tactile_dsl import hardware
-    from tactile_dsl.runner import RunResult
+    from tactile_dsl.run import RunResult, RunSummary
+    from tactile_dsl.run import preflight as hardware
 
     monkeypatch.setattr(
-        hardware, "run_skill", lambda path, opts: RunResult(_summary(**change), None)
+        hardware,
+        "run_skill",
+        lambda path, opts: RunResult(RunSummary.from_dict(_summary(**change)), None),
     )
     report = hardware.preflight(UNSCREW, [])
     bad = [c["check"] for c in report.checks if not c["ok"]]
@@ -326,7 +347,7 @@ def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
     per cycle would be 24; what may grow is per event, e.g. a record of each primitive started)."""
     import tracemalloc
 
-    from tactile_dsl.runner import RunOptions, run_on_backend
+    from tactile_dsl.run import RunOptions, run_on_backend
 
     skill, backend = _unscrew_on_the_standin("sim-heap")
     times, heap = np.zeros(1000), np.zeros(1000)  # preallocated: the sampler grows nothing
@@ -345,7 +366,9 @@ def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
         s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r"), sample)
     finally:
         tracemalloc.stop()
-    assert "interrupted" in s.summary["reason"] and len(s.summary["phases"]) >= 5
+    assert (
+        "interrupted" in s.summary.to_dict()["reason"] and len(s.summary.to_dict()["phases"]) >= 5
+    )
     t, mem = times[: n[0]], heap[: n[0]]
     cycles = (t[-1] - t[0]) * 1000.0
     assert cycles > 14000
@@ -358,11 +381,13 @@ def test_a_wrench_read_with_the_wrong_sign_is_stopped_by_the_force_limit(tmp_pat
     """Why the dry-run sign check matters: read with the opposite sign, pressing looks like
     pulling, the force loop presses ever harder, and the run ends on the skill's force limit
     within a moment of P2 starting (before the robot's reflex)."""
-    from tactile_dsl.runner import RunOptions, run_on_backend
+    from tactile_dsl.run import RunOptions, run_on_backend
 
     # the stand-in reports what the robot exerts, as robots do; read as the force on the robot
     skill, backend = _unscrew_on_the_standin("sim-sign", wrench_sign=-1.0)
-    s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r")).summary
+    s = run_on_backend(
+        UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r")
+    ).summary.to_dict()
     assert s["success"] is False and "limits.max_contact_force" in s["reason"]
     p2 = next(p for p in s["phases"] if p["kind"] == "apply_force")
     assert s["sim_time_s"] - p2["start_s"] < 0.5
@@ -395,10 +420,10 @@ def test_a_wrench_read_with_the_wrong_sign_is_stopped_by_the_force_limit(tmp_pat
 def test_a_damaged_preflight_record_is_refused_clearly_and_rewritten(
     store: Path, monkeypatch: pytest.MonkeyPatch, body: dict[str, object], said: str
 ) -> None:
-    from tactile_dsl import hardware
-    from tactile_dsl.runner import RunResult
+    from tactile_dsl.run import RunResult, RunSummary, preflight_record
+    from tactile_dsl.run import preflight as hardware
 
-    key = hardware.preflight_key(UNSCREW, [])
+    key = preflight_record.preflight_key(UNSCREW, [])
     store.mkdir(parents=True, exist_ok=True)
     (store / f"{key}.json").write_text(json.dumps(body))
     for pose in ([], ["--task-pose", "0.5,0,0.2,1,0,0,0"]):
@@ -406,6 +431,10 @@ def test_a_damaged_preflight_record_is_refused_clearly_and_rewritten(
         assert r.exit_code == 1 and said in r.output and "Traceback" not in r.output, r.output
         assert "tskill preflight" in r.output
     # the next pass writes a good record over it
-    monkeypatch.setattr(hardware, "run_skill", lambda path, opts: RunResult(_summary(), None))
+    monkeypatch.setattr(
+        hardware, "run_skill", lambda path, opts: RunResult(RunSummary.from_dict(_summary()), None)
+    )
     assert hardware.preflight(UNSCREW, []).passed
-    assert hardware.require_preflight(UNSCREW, [], task_pose=(0.5, 0, 0.2, 1, 0, 0, 0)) == key
+    assert (
+        preflight_record.require_preflight(UNSCREW, [], task_pose=(0.5, 0, 0.2, 1, 0, 0, 0)) == key
+    )

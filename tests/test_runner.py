@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tactile_dsl.recording import read_recording
-from tactile_dsl.runner import RunOptions, RunResult, run_skill
+from tactile_dsl.run import RunOptions, RunResult, run_skill
 
 from .conftest import ROOT
 
@@ -41,7 +41,7 @@ def unscrew_run(tmp_path_factory: pytest.TempPathFactory) -> RunResult:
 
 
 def test_unscrew_takes_the_screw_out_over_repeated_strokes(unscrew_run: RunResult) -> None:
-    s = unscrew_run.summary
+    s = unscrew_run.summary.to_dict()
     assert s["success"], s["reason"]
     assert s["outcome"]["screw_turns"] >= 3.0
     assert s["outcome"]["screw_out"] == 1.0  # the thread (3 turns at the default) ran out
@@ -58,7 +58,7 @@ def test_the_thread_runs_out_after_turns_required(tmp_path: Path) -> None:
     turn (the bit meets its head at 2 × 0.5 mm from then on) and the turns stop counting, so the
     skill, which asks for 3, fails and says why."""
     r = _run(tmp_path, "unscrew.yaml", "scene.turns_required=2")
-    s = r.summary
+    s = r.summary.to_dict()
     assert s["outcome"]["screw_out"] == 1.0
     assert s["outcome"]["screw_turns"] == 2.0
     assert not s["success"] and "screw_turns reached only 2" in s["reason"]
@@ -88,14 +88,14 @@ def test_run_record_has_every_control_step(unscrew_run: RunResult) -> None:
 
 def test_unscrew_with_too_little_axial_force_does_not_come_out(tmp_path: Path) -> None:
     # the scene's slip threshold: breakaway 0.03 Nm over ~0.0135 Nm/N at the bit ≈ 2.2 N
-    s = _run(tmp_path, "unscrew.yaml", "params.press_force=1.5").summary
+    s = _run(tmp_path, "unscrew.yaml", "params.press_force=1.5").summary.to_dict()
     assert not s["success"]
     assert s["outcome"]["screw_turns"] < 2.5
 
 
 def test_contact_loss_is_recovered(tmp_path: Path) -> None:
     result = _run(tmp_path, "unscrew.yaml", disturb_at=[5.0])  # in the first turn stroke
-    s = result.summary
+    s = result.summary.to_dict()
     assert s["contact_losses"] >= 1 and s["recoveries"] >= 1
     assert s["success"], s["reason"]
     lost_at = s["contact_loss_times_s"][0]
@@ -121,8 +121,8 @@ def test_without_feedforward_the_force_is_held_worse(
 ) -> None:
     """The seed (Fig. 5) saw contact fail without the feed-forward term. Here the force PID
     still holds contact and the screw comes out, but the force wanders: we assert that."""
-    with_ff = unscrew_run.summary["contact_force_n"]
-    s = _run(tmp_path, "unscrew.yaml", feedforward=False).summary
+    with_ff = unscrew_run.summary.to_dict()["contact_force_n"]
+    s = _run(tmp_path, "unscrew.yaml", feedforward=False).summary.to_dict()
     without = s["contact_force_n"]
     assert without["std_apply"] > 2.0 * with_ff["std_apply"]
     assert abs(without["mean_apply"] - 5.0) > abs(with_ff["mean_apply"] - 5.0)
@@ -146,7 +146,7 @@ def test_without_feedforward_the_force_is_held_worse(
 def test_lever_opens_the_lid_flat_and_inclined(
     tmp_path: Path, skill: str, overrides: tuple[str, ...]
 ) -> None:
-    s = _run(tmp_path, skill, *overrides).summary
+    s = _run(tmp_path, skill, *overrides).summary.to_dict()
     assert s["success"], s["reason"]
     assert s["outcome"]["lid_angle_deg"] >= 29.8
     assert s["contact_losses"] == 0
@@ -154,11 +154,11 @@ def test_lever_opens_the_lid_flat_and_inclined(
 
 
 def test_cut_reaches_its_depth_only_above_the_threshold(tmp_path: Path) -> None:
-    s = _run(tmp_path / "a", "cut.yaml").summary
+    s = _run(tmp_path / "a", "cut.yaml").summary.to_dict()
     assert s["success"], s["reason"]
     assert s["outcome"]["cut_depth_mm"] >= 3.0
     _assert_limits_respected(s)
-    hard = _run(tmp_path / "b", "cut.yaml", "scene.material_threshold_n=12").summary
+    hard = _run(tmp_path / "b", "cut.yaml", "scene.material_threshold_n=12").summary.to_dict()
     assert not hard["success"]
     assert hard["outcome"]["cut_depth_mm"] < 0.1  # below the threshold the depth does not grow
 
@@ -169,12 +169,12 @@ def test_a_long_contact_loss_is_recovered_on_arriving_at_the_last_contact_pose(
     """After a long loss the repeated P1 waits at g (2 mm into the last contact pose) and
     re-establishes contact by its own threshold once the workpiece is back."""
     from tactile_dsl.backends.mujoco_backend import MuJoCoBackend
-    from tactile_dsl.runner import prepare, run_on_backend
+    from tactile_dsl.run import prepare, run_on_backend
 
     options = RunOptions(out_dir=tmp_path)
     skill, scene = prepare(UNSCREW, options)
     scene.schedule_disturbance(5.0, duration=4.0)  # the screw is away for 4 s
-    s = run_on_backend(UNSCREW, skill, MuJoCoBackend(scene), options).summary
+    s = run_on_backend(UNSCREW, skill, MuJoCoBackend(scene), options).summary.to_dict()
     assert s["contact_losses"] >= 1 and s["recoveries"] >= 1
     engage_after_loss = next(p for p in s["phases"] if p["id"] == "engage" and p["start_s"] > 5.0)
     assert engage_after_loss["outcome"] == "force_above"  # it pressed again once the screw was back
@@ -183,7 +183,7 @@ def test_a_long_contact_loss_is_recovered_on_arriving_at_the_last_contact_pose(
 
 
 def test_several_disturbances_each_take_effect(tmp_path: Path) -> None:
-    s = _run(tmp_path, "unscrew.yaml", disturb_at=[5.0, 7.5]).summary  # both in a P2
+    s = _run(tmp_path, "unscrew.yaml", disturb_at=[5.0, 7.5]).summary.to_dict()  # both in a P2
     assert len(s["contact_loss_times_s"]) >= 2
     assert s["success"], s["reason"]
 
@@ -207,11 +207,11 @@ def test_scene_settings_are_range_checked() -> None:
 
 def test_the_cut_drags_against_the_blade_and_not_in_the_air(tmp_path: Path) -> None:
     result = _run(tmp_path, "cut.yaml", "scene.inclination_deg=15")
-    assert result.summary["success"], result.summary["reason"]
+    assert result.summary.to_dict()["success"], result.summary.to_dict()["reason"]
     rec = read_recording(tmp_path)
     prim, fx, vx = rec.column("primitive"), rec.column("fx"), rec.column("vx")
     drawing = (prim == 1) & (vx > 1e-3)
     assert drawing.sum() > 100
     assert np.median(fx[drawing]) > 0.5  # the blade pushes the material along +x: resisted
-    disturbed = _run(tmp_path / "d", "cut.yaml", disturb_at=[3.0]).summary
+    disturbed = _run(tmp_path / "d", "cut.yaml", disturb_at=[3.0]).summary.to_dict()
     assert disturbed["contact_losses"] >= 1

@@ -21,10 +21,18 @@ class MuJoCoBackend(Backend):
     name = "mujoco"
     compensates_gravity = False
 
-    def __init__(self, scene: Scene, *, viewer: bool = False) -> None:
+    def __init__(
+        self,
+        scene: Scene,
+        *,
+        viewer: bool = False,
+        key_callback: Callable[[int], None] | None = None,
+    ) -> None:
+        """``viewer``: show MuJoCo's passive viewer (needs a display), ``key_callback`` called
+        with the key code of each key pressed in it."""
         super().__init__(scene.perceived_position, scene.task_quaternion)
         self.scene = scene
-        self._viewer = _open_viewer(scene) if viewer else None
+        self._viewer = _open_viewer(scene, key_callback) if viewer else None
         self._k = 0
         d = scene.data
         # views of MuJoCo's arrays, made once
@@ -72,6 +80,11 @@ class MuJoCoBackend(Backend):
             self._viewer.close()
             self._viewer = None
 
+    @property
+    def viewer_running(self) -> bool:
+        """False once the viewer's window has been closed (True without a viewer)."""
+        return self._viewer is None or bool(self._viewer.is_running())
+
     def metric_functions(self) -> dict[str, Callable[[], float]]:
         d = self.scene.data
         fns = self.scene._metric_fns
@@ -85,11 +98,14 @@ class MuJoCoBackend(Backend):
         return out
 
 
-def _open_viewer(scene: Scene) -> Any:
+def _open_viewer(scene: Scene, key_callback: Callable[[int], None] | None) -> Any:
     import os
 
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        raise TskillError("--viewer needs a display (DISPLAY is not set); run without it")
+        raise TskillError(
+            "the viewer needs a display (DISPLAY is not set); run without it (record: use a "
+            "scripted operator file, e.g. `--operator demos/unscrew.operator.yaml`)"
+        )
     import mujoco.viewer
 
-    return mujoco.viewer.launch_passive(scene.model, scene.data)
+    return mujoco.viewer.launch_passive(scene.model, scene.data, key_callback=key_callback)

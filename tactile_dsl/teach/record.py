@@ -15,33 +15,32 @@ where a display exists (:class:`KeyboardOperator`), and a 3D mouse through the o
 
 from __future__ import annotations
 
-import json
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any, Protocol
 
 import mujoco
 import numpy as np
 
-from ..backends.base import bind
+from ..backends.base import BackendState
+from ..backends.mujoco_backend import MuJoCoBackend
 from ..compiled import ControllerGains, FloatArray
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..errors import TskillError
 from ..geometry import quat_to_matrix
-from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
+from ..recording import RECORDING_NAME
 from ..robot.panda import build_pinocchio
-from ..runner import NONFINITE_ABORT_STEPS, OVER_LIMIT_STEPS, RowWriter, outcome_of
+from ..run.loop import DT, LoopLimits, RunLoop
+from ..run.skill import outcome_of
+from ..run.summary import RecordSummary, write_summary
 from ..sim.scenes import Scene, build_scene
 from .operator import Command, Operator, load_operator
 
 __all__ = ["KeyboardOperator", "RecordResult", "ScriptedOperator", "SpaceMouseOperator", "record"]
 
-DT = 1e-3
-RATE_HZ = 1000.0
+SESSION_LIMIT_S = 900.0  # a session's longest [s]
 RAMP_S = 0.25  # the scripted operator changes velocity over this long [s]
 
 
@@ -136,6 +135,8 @@ class KeyboardOperator:
         self.angular = np.zeros(3)
         self.labels = ["keyboard"]
         self.finished = False
+        self.is_open: Callable[[], bool] = lambda: True  # the viewer's window is open
+        self._k = 0
 
     def key(self, keycode: int) -> None:
         if keycode == 32:  # space
@@ -150,6 +151,9 @@ class KeyboardOperator:
             vec[axis] = 0.0 if vec[axis] * sign > 0 else sign * rate
 
     def command(self, t: float, force: float) -> tuple[FloatArray, FloatArray, int] | None:
+        self._k += 1
+        if self._k % 16 == 0 and not self.is_open():  # the window was closed: done
+            self.finished = True
         return None if self.finished else (self.linear, self.angular, 0)
 
 
@@ -198,7 +202,7 @@ class SpaceMouseOperator:
 
 @dataclass(frozen=True)
 class RecordResult:
-    summary: dict[str, Any]
+    summary: RecordSummary
     out_dir: Path
 
 
@@ -211,7 +215,6 @@ def record(
     keyboard: bool = False,
     spacemouse: bool = False,
     force: bool = False,
-    progress: Callable[[float, float, str], None] | None = None,
 ) -> RecordResult:
     """Record a teleoperation session: the scripted operator of ``operator_path`` (or, with
     ``keyboard``, the keyboard in the viewer, with ``spacemouse`` a 3D mouse, the file then
@@ -223,10 +226,9 @@ def record(
         )
     scene = build_scene(op.scene, op.tool, {**op.settings, **(settings or {})})
     source: OperatorSource
-    viewer = None
+    kb = None
     if keyboard:
         kb = KeyboardOperator()
-        viewer = _open_keyboard_viewer(scene, kb)
         source = kb
     elif spacemouse:
         source = SpaceMouseOperator()
@@ -240,50 +242,125 @@ def record(
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise TskillError(f"{out_dir}: cannot create the directory: {exc.strerror}") from None
-    return _Session(op, scene, source, out_dir, viewer, progress).run()
+    return _run_session(op, scene, source, out_dir, kb)
 
 
-def _open_keyboard_viewer(scene: Scene, kb: KeyboardOperator) -> Any:
-    import os
+class TeleopCommander:
+    """An operator as the run loop's commander (:class:`~tactile_dsl.run.loop.Commander`).
 
-    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        raise TskillError(
-            "the keyboard operator needs a display (DISPLAY is not set); use a scripted operator "
-            "file (`--operator demos/unscrew.operator.yaml`) here"
-        )
-    import mujoco.viewer
+    Each cycle the operator's velocity (task axes) moves the impedance's set point:
+    x_d ← x_d + v dt and R_d ← exp([ω]× dt) R_d, with ẋ_d = (v, ω); f_d stays zero (no force
+    control: the contact force is the operator pushing the set point into the workpiece). Joint
+    7's posture follows the turn about the tool's axis. Recorded rows carry the command's index
+    with μ = ρ = 1.
+    """
 
-    return mujoco.viewer.launch_passive(scene.model, scene.data, key_callback=kb.key)
+    def __init__(self, source: OperatorSource, task_quaternion: FloatArray) -> None:
+        self.source = source
+        self.rt = quat_to_matrix(task_quaternion)
+        self.reason = ""  # why the session stopped early ("" when the operator finished)
+        self._index = 0
+        self._q_d = np.zeros(4)  # the set point's orientation (w, x, y, z)
+        self._w_body = np.zeros(3)
+        self._r_flat = np.zeros(9)
+        self._q7 = 0.0
+        self._turn = 0.0  # turned about the tool's axis since the start [rad]
 
+    @property
+    def index(self) -> int:
+        return self._index
 
-class _Session:
-    def __init__(
+    @property
+    def mu(self) -> int:
+        return 1
+
+    @property
+    def rho(self) -> float:
+        return 1.0
+
+    @property
+    def kind(self) -> str:
+        return "teleoperation"
+
+    @property
+    def applying(self) -> bool:
+        return False
+
+    @property
+    def label(self) -> str:
+        labels = self.source.labels
+        return labels[min(self._index, len(labels) - 1)]
+
+    def start(self, t: float, state: BackendState, quat: FloatArray, inp: ControllerInput) -> None:
+        inp.x_d[:] = state.ee_position
+        inp.R_d[:] = state.ee_rotation
+        self._q_d[:] = quat
+        self._q7 = float(state.q[6])
+        self._turn = 0.0
+
+    def step(
         self,
-        op: Operator,
-        scene: Scene,
-        source: OperatorSource,
-        out_dir: Path,
-        viewer: Any,
-        progress: Callable[[float, float, str], None] | None,
-    ) -> None:
-        self.op, self.scene, self.source, self.out = op, scene, source, out_dir
-        self.viewer, self.progress = viewer, progress
-        self.ctl = ImpedanceController(build_pinocchio(op.tool), op.gains)
+        t: float,
+        state: BackendState,
+        quat: FloatArray,
+        force: float,
+        metric: float,
+        inp: ControllerInput,
+    ) -> bool:
+        try:
+            cmd = self.source.command(t, force)
+        except TskillError as exc:  # the operator's script did not go as written
+            self.reason = str(exc)
+            return False
+        if cmd is None:
+            return False
+        linear, angular, self._index = cmd
+        v_w = self.rt @ linear
+        w_w = self.rt @ angular
+        inp.v_d[:3] = v_w
+        inp.v_d[3:] = w_w
+        inp.x_d += v_w * DT
+        # R_d ← exp([ω]× dt) R_d, as q_d ← q_d ∗ exp(R_dᵀ ω dt / 2) (body axes)
+        np.dot(w_w, inp.R_d, out=self._w_body)
+        mujoco.mju_quatIntegrate(self._q_d, self._w_body, DT)
+        mujoco.mju_quat2Mat(self._r_flat, self._q_d)
+        inp.R_d[:] = self._r_flat.reshape(3, 3)
+        self._turn += float(w_w @ inp.R_d[:, 2]) * DT  # about the tool's axis: joint 7's share
+        inp.q_posture[6] = self._q7 + self._turn
+        return True
 
-    def _header(self) -> dict[str, Any]:
-        sc, op = self.scene, self.op
+    def fail(self, t: float, reason: str) -> None:
+        self.reason = reason
+
+
+def _run_session(
+    op: Operator,
+    scene: Scene,
+    source: OperatorSource,
+    out_dir: Path,
+    keyboard: KeyboardOperator | None,
+) -> RecordResult:
+    backend = MuJoCoBackend(
+        scene, viewer=keyboard is not None, key_callback=keyboard.key if keyboard else None
+    )
+    if keyboard is not None:
+        keyboard.is_open = lambda: backend.viewer_running
+    ctl = ImpedanceController(build_pinocchio(op.tool), op.gains)
+    commander = TeleopCommander(source, backend.task_quaternion)
+
+    def header() -> dict[str, Any]:
         return {
             "operator": op.path,
             "operator_sha256": op.sha256,
             "backend": "mujoco",
-            "scene": sc.name,
-            "settings": sc.settings,
-            "primitives": self.source.labels,
-            "kinds": ["teleoperation"] * len(self.source.labels),
+            "scene": scene.name,
+            "settings": scene.settings,
+            "primitives": source.labels,
+            "kinds": ["teleoperation"] * len(source.labels),
             "task_frame": {
                 "name": "task",
-                "position": sc.perceived_position.tolist(),
-                "quaternion": sc.task_quaternion.tolist(),
+                "position": backend.task_position.tolist(),
+                "quaternion": backend.task_quaternion.tolist(),
             },
             "tool": op.script.tool.model_dump(mode="json", exclude_none=True),
             "gains": _gains_dict(op.gains),
@@ -291,140 +368,46 @@ class _Session:
             "dt": DT,
         }
 
-    def run(self) -> RecordResult:
-        sc, ctl, op = self.scene, self.ctl, self.op
-        m, d = sc.model, sc.data
-        rt = quat_to_matrix(sc.task_quaternion)
-        task_cols = [f"task.{k}" for k in sc.metrics()]
-        writer = RecordingWriter(
-            self.out / RECORDING_NAME, self._header(), [*BASE_COLUMNS, *task_cols]
-        )
-        inp = ControllerInput(q=d.qpos[:7], dq=d.qvel[:7])
-        inp.q_posture[:] = d.qpos[:7]
-        q7 = float(d.qpos[6])
-        wrench = np.zeros(6)
-        quat = np.zeros(4)
-        tip = sc.tip_site
-        inp.x_d[:] = d.site_xpos[tip]
-        inp.R_d[:] = d.site_xmat[tip].reshape(3, 3)
-        d_ = sc.data
-        task_state = [bind(fn, d_) for fn in sc._metric_fns.values()]
-        frame = SimpleNamespace(
-            task_position=sc.perceived_position, task_quaternion=sc.task_quaternion
-        )
-        rows = RowWriter(writer, frame, ctl, inp, wrench, task_state)
-        ctl.reset(d.qfrc_bias[:7].copy())
-        dx, local, w_body, r_flat = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(9)
-        q_d = np.zeros(4)
-        mujoco.mju_mat2Quat(q_d, d.site_xmat[tip])
-        turn = 0.0
-        max_force, sum_contact, n_contact = 0.0, 0.0, 0
-        over = 0
-        limit = op.script.max_contact_force
-        n_max = int(900.0 * RATE_HZ)
-        wall0 = time.perf_counter()
-        k = 0
-        stopped = ""
-        try:
-            for k in range(n_max):
-                t = k / RATE_HZ
-                sc.before_step(t)
-                sc.sensor.read(d, wrench)
-                inp.f_ext[:] = wrench
-                force = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
-                max_force = max(max_force, force)
-                if force > 1.0:
-                    sum_contact += force
-                    n_contact += 1
-                over = over + 1 if force > limit else 0
-                if over >= OVER_LIMIT_STEPS:
-                    stopped = (
-                        f"the contact force stayed above max_contact_force ({limit:g} N) for "
-                        f"{OVER_LIMIT_STEPS} ms at t = {t:.3f} s: {force:.1f} N"
-                    )
-                    break
-                try:
-                    cmd = self.source.command(t, force)
-                except TskillError as exc:  # the operator's script did not go as written
-                    stopped = str(exc)
-                    break
-                if cmd is None:
-                    break
-                linear, angular, index = cmd
-                v_w = rt @ linear
-                w_w = rt @ angular
-                inp.v_d[:3] = v_w
-                inp.v_d[3:] = w_w
-                inp.x_d += v_w * DT
-                # R_d ← exp([ω]× dt) R_d, as q_d ← q_d ∗ exp(R_dᵀ ω dt / 2) (body axes)
-                np.dot(w_w, inp.R_d, out=w_body)
-                mujoco.mju_quatIntegrate(q_d, w_body, DT)
-                mujoco.mju_quat2Mat(r_flat, q_d)
-                inp.R_d[:] = r_flat.reshape(3, 3)
-                turn += float(w_w @ inp.R_d[:, 2]) * DT  # about the tool's axis: joint 7's share
-                inp.q_posture[6] = q7 + turn
-                tau = ctl.step(inp)
-                if ctl.consecutive_nonfinite >= NONFINITE_ABORT_STEPS:
-                    stopped = "the controller's inputs were not finite"
-                    break
-                d.ctrl[:] = tau
-                np.subtract(d.site_xpos[tip], sc.perceived_position, out=dx)
-                np.dot(dx, rt, out=local)
-                mujoco.mju_mat2Quat(quat, d.site_xmat[tip])
-                rows.write(t, local, quat, tau, index, 1.0, 1.0)
-                mujoco.mj_step(m, d)
-                if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-                    stopped = "the simulation diverged (MuJoCo reset a bad acceleration)"
-                    break
-                if self.viewer is not None and k % 16 == 0:
-                    if not self.viewer.is_running():
-                        break
-                    self.viewer.sync()
-                if self.progress is not None and k % 100 == 0:
-                    self.progress(
-                        t, force, self.source.labels[min(index, len(self.source.labels) - 1)]
-                    )
-            else:
-                stopped = "the session reached its 15-minute limit"
-        finally:
-            writer.close()
-            if self.viewer is not None:
-                self.viewer.close()
-        wall = time.perf_counter() - wall0
-        sim_time = writer.rows_written / RATE_HZ
-        outcome = outcome_of(sc.metrics())
-        summary = {
-            "operator": op.path,
-            "backend": "mujoco",
-            "scene": sc.name,
-            "settings": sc.settings,
-            "completed": not stopped,
-            "reason": stopped,
-            "outcome": outcome,
-            "contact_force_n": {
-                "mean_in_contact": round(sum_contact / n_contact, 4) if n_contact else 0.0,
-                "max": round(max_force, 4),
-            },
-            "limits": {
-                "torque_clipped_steps": ctl.counters.torque_clipped_steps,
-                "torque_rate_clipped_steps": ctl.counters.torque_rate_clipped_steps,
-                "max_torque_ratio": round(ctl.counters.max_torque_ratio, 4),
-            },
-            "sim_time_s": round(sim_time, 4),
-            "wall_time_s": round(wall, 3),
-            "real_time_factor": round(sim_time / wall, 2) if wall > 0 else None,
-        }
-        (self.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", "utf-8")
-        from ..plot import plot_run
+    limits = LoopLimits(
+        max_contact_force=op.script.max_contact_force,
+        force_name="max_contact_force",
+        timeout_s=SESSION_LIMIT_S,
+        timeout_reason="the session reached its 15-minute limit",
+    )
+    stats = RunLoop(backend, ctl, commander, limits, header=header, out_dir=out_dir).run()
+    stopped = commander.reason
+    summary = RecordSummary(
+        operator=op.path,
+        backend="mujoco",
+        scene=scene.name,
+        settings=scene.settings,
+        completed=not stopped,
+        reason=stopped,
+        outcome=outcome_of(backend.metrics()),
+        contact_force_n={
+            "mean_in_contact": stats.mean_in_contact_n,
+            "max": stats.contact_force.max,
+        },
+        limits={
+            "torque_clipped_steps": stats.limits.torque_clipped_steps,
+            "torque_rate_clipped_steps": stats.limits.torque_rate_clipped_steps,
+            "max_torque_ratio": stats.limits.max_torque_ratio,
+        },
+        sim_time_s=round(stats.sim_time_s, 4),
+        wall_time_s=round(stats.wall_time_s, 3),
+        real_time_factor=stats.real_time_factor,
+    )
+    write_summary(out_dir, summary)
+    from ..plot import plot_run
 
-        if writer.rows_written >= 2:
-            plot_run(self.out, self.out / "plot.png")
-        if stopped:
-            raise TskillError(
-                f"{op.path}: the demonstration stopped: {stopped} (recorded up to "
-                f"{sim_time:.3f} s in {self.out})"
-            )
-        return RecordResult(summary, self.out)
+    if stats.steps >= 2:
+        plot_run(out_dir, out_dir / "plot.png")
+    if stopped:
+        raise TskillError(
+            f"{op.path}: the demonstration stopped: {stopped} (recorded up to "
+            f"{stats.sim_time_s:.3f} s in {out_dir})"
+        )
+    return RecordResult(summary, out_dir)
 
 
 def _gains_dict(g: ControllerGains) -> dict[str, Any]:

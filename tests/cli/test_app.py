@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from tactile_dsl.cli import app as app_module
+from tactile_dsl.cli import language as language_commands
 from tactile_dsl.cli.app import EXIT_INTERNAL, app
 from typer.testing import CliRunner
 
@@ -94,7 +94,7 @@ def test_show_tree(in_repo: Path) -> None:
 def test_show_json_is_the_compiled_policy(in_repo: Path) -> None:
     result = runner.invoke(app, ["show", "skills/unscrew.yaml", "--format", "json"])
     assert result.exit_code == 0
-    data = json.loads(result.output)
+    data = json.loads(result.stdout)
     assert [p["id"] for p in data["primitives"]] == ["engage", "turn", "release"]
     assert [p["symbol"] for p in data["primitives"]] == ["P1", "P2", "P3"]
     turn = data["primitives"][1]
@@ -165,7 +165,7 @@ def test_internal_error_is_reported_distinctly(
     def broken(*_: object, **__: object) -> None:
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(app_module, "check_skill", broken)
+    monkeypatch.setattr(language_commands, "check_skill", broken)
     result = runner.invoke(app, ["validate", "skills/unscrew.yaml"])
     assert result.exit_code == EXIT_INTERNAL
     assert "internal error (a bug in tskill, not in your skill file)" in result.output

@@ -17,7 +17,7 @@ CUT = str(ROOT / "skills" / "cut.yaml")
 def test_run_succeeds_with_exit_0_and_writes_the_run_record(tmp_path: Path) -> None:
     result = runner.invoke(app, ["run", CUT, "--out", str(tmp_path), "--json"])
     assert result.exit_code == 0, result.output
-    summary = json.loads(result.output)
+    summary = json.loads(result.stdout)
     for key in (
         "skill",
         "backend",

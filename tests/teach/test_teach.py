@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 
 from tactile_dsl.compiler import check_skill
 from tactile_dsl.recording import read_recording, write_csv
-from tactile_dsl.runner import RunOptions, run_skill
+from tactile_dsl.run import RunOptions, run_skill
 from tactile_dsl.teach.demonstration import Demonstration, load_demonstration
 from tactile_dsl.teach.record import record
 from tactile_dsl.teach.rosbag import write_bag
@@ -34,7 +34,9 @@ SKILLS = ROOT / "skills"
 def unscrew_demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demo-unscrew")
     r = record(DEMOS / "unscrew.operator.yaml", out)
-    assert r.summary["outcome"]["screw_out"] == 1.0  # the demonstration accomplishes the task
+    assert (
+        r.summary.to_dict()["outcome"]["screw_out"] == 1.0
+    )  # the demonstration accomplishes the task
     return out
 
 
@@ -73,7 +75,7 @@ def _teach_and_run(source: Path, tmp: Path, scene: str, **kw: object) -> tuple[d
     check = check_skill(skill)
     assert check.ok, [p.format() for p in check.problems]
     run = run_skill(skill, RunOptions(out_dir=tmp / "run"))
-    return run.summary, tmp / "run"
+    return run.summary.to_dict(), tmp / "run"
 
 
 def test_unscrew_round_trip_succeeds_and_matches_the_demonstration(
@@ -105,7 +107,9 @@ def test_lever_and_cut_round_trips(scene: str, tmp_path: Path) -> None:
     demo_dir = tmp_path / "demo"
     rec = record(DEMOS / f"{scene}.operator.yaml", demo_dir)
     metric = {"lever": ("lid_angle_deg", 29.8), "cut": ("cut_depth_mm", 3.0)}[scene]
-    assert rec.summary["outcome"][metric[0]] >= metric[1]  # the demonstration does the task
+    assert (
+        rec.summary.to_dict()["outcome"][metric[0]] >= metric[1]
+    )  # the demonstration does the task
     demo = load_demonstration(demo_dir)
     assert len(segment(demo).episodes) == 1
     s, run_dir = _teach_and_run(demo_dir, tmp_path, scene)
@@ -167,7 +171,7 @@ def test_the_same_round_trip_through_a_ros2_bag(unscrew_demo: Path, tmp_path: Pa
         assert a.kind == b.kind
         assert abs(a.duration - b.duration) < 2e-3
         np.testing.assert_allclose(a.goal_position, b.goal_position, atol=2e-5)
-    s = run_skill(out, RunOptions(out_dir=tmp_path / "run")).summary
+    s = run_skill(out, RunOptions(out_dir=tmp_path / "run")).summary.to_dict()
     assert s["success"], s["reason"]
     # an unknown topic: the clear error lists the topics the bag has
     bad = CliRunner().invoke(app, ["teach", str(bag), "-o", str(tmp_path / "x.yaml")])
@@ -286,7 +290,7 @@ def test_record_cli_writes_a_recording_run_and_teach_read(tmp_path: Path) -> Non
         app, ["record", "--scene", "unscrew", "--operator", str(op), "--out", str(out), "--json"]
     )
     assert result.exit_code == 0, result.output
-    s = json.loads(result.output)
+    s = json.loads(result.stdout)
     assert s["completed"] and 0.2 < s["outcome"]["screw_turns"] < 0.5  # one stroke
     assert {"recording.tsrec", "summary.json", "plot.png"} <= {p.name for p in out.iterdir()}
     # one stroke, and the block's last press before the final ease-off: two contacts
@@ -420,7 +424,7 @@ def test_template_mismatch_and_overwrite_are_user_errors(tmp_path: Path) -> None
     nt = teach(demo_dir, name="lever_nt")
     path = tmp_path / "lever_nt.yaml"
     path.write_text(nt.text, encoding="utf-8")
-    s = run_skill(path, RunOptions(out_dir=tmp_path / "nt_run")).summary
+    s = run_skill(path, RunOptions(out_dir=tmp_path / "nt_run")).summary.to_dict()
     assert s["success"], s["reason"]
     # a second recording into the same directory is refused, and the first kept
     before = (demo_dir / "recording.tsrec").stat().st_size

@@ -1,0 +1,51 @@
+"""``tskill bench``: the control step and the closed loop timed against a bare ``mj_step``."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from .errors import guarded
+
+__all__ = ["register"]
+
+
+@guarded
+def bench(
+    json_: Annotated[bool, typer.Option("--json", help="Print the figures as JSON.")] = False,
+    repeats: Annotated[int, typer.Option(min=1, help="Timed repeats (medians are reported).")] = 7,
+    steps: Annotated[int, typer.Option(min=100, help="Steps per repeat.")] = 2000,
+) -> None:
+    """Time one control step (policy look-up + control law) against one bare mj_step of a
+    Panda pressing a table, in one run, and print both with their ratio."""
+    from tactile_dsl.bench import run_bench  # MuJoCo and pinocchio load only when needed
+
+    result = run_bench(repeats=repeats, steps=steps)
+    if json_:
+        typer.echo(json.dumps(result.as_dict(), indent=2))
+        return
+    console = Console(highlight=False)
+    console.print(
+        f"bare mj_step (Panda pressing a table, {result.contact_force_n:.2f} N): "
+        f"{result.mj_step_us:.2f} µs"
+    )
+    console.print(
+        f"control step (policy look-up + force/impedance law): "
+        f"{result.control_step_us:.2f} µs  "
+        f"(p99 {result.control_step_p99_us:.1f} µs, p99.9 {result.control_step_p999_us:.1f} µs)"
+    )
+    console.print(
+        f"ratio control / mj_step: {result.control_to_mj_step_ratio:.2f}  "
+        f"(medians of {result.repeats} repeats × {result.steps_per_repeat} steps)"
+    )
+    console.print(
+        f"closed loop (sensing + policy + control + mj_step): {result.closed_loop_step_us:.2f} µs, "
+        f"ratio to mj_step {result.closed_loop_to_mj_step_ratio:.2f}"
+    )
+
+
+def register(app: typer.Typer) -> None:
+    app.command()(bench)

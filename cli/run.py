@@ -1,0 +1,256 @@
+"""``tskill run`` and ``tskill preflight``: a skill on the simulated Panda or on a robot."""
+
+from __future__ import annotations
+
+import enum
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from tactile_dsl.errors import TskillError
+
+from .errors import EXIT_FAILED, guarded
+
+if TYPE_CHECKING:  # the run package loads MuJoCo: imported when a command runs
+    from tactile_dsl.run import RunSummary
+
+__all__ = ["register"]
+
+
+class BackendChoice(enum.StrEnum):
+    mujoco = "mujoco"
+    franka = "franka"
+
+
+class PlotFormat(enum.StrEnum):
+    png = "png"
+    svg = "svg"
+
+
+class DynamicsChoice(enum.StrEnum):
+    pinocchio = "pinocchio"
+    libfranka = "libfranka"
+
+
+class FrankaWrench(enum.StrEnum):
+    exerted = "exerted"
+    on_robot = "on-robot"
+
+
+RunSetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="KEY=VALUE",
+        help="params.NAME=VALUE overrides a θ parameter, scene.NAME=VALUE a scene setting "
+        "(repeatable), e.g. --set params.press_force=6 --set scene.inclination_deg=15.",
+    ),
+]
+TaskPoseOption = Annotated[
+    str | None,
+    typer.Option(
+        "--task-pose",
+        metavar="x,y,z,qw,qx,qy,qz",
+        help="The workpiece's task frame in the robot's base frame [m, unit quaternion] "
+        "(franka; for preflight: as the run on the robot will be given it, default: where the "
+        "scene puts it).",
+    ),
+]
+
+
+@guarded
+def run(
+    file: Annotated[Path, typer.Argument(help="Skill file.", show_default=False)],
+    backend: Annotated[
+        BackendChoice,
+        typer.Option(
+            help="Where to run: mujoco (the simulated Panda) or franka (a Panda through "
+            "pylibfranka, after a preflight)."
+        ),
+    ] = BackendChoice.mujoco,
+    robot_ip: Annotated[
+        str | None,
+        typer.Option(
+            "--robot-ip",
+            help="franka: the robot's address ('sim' for the simulated stand-in robot).",
+        ),
+    ] = None,
+    task_pose: TaskPoseOption = None,
+    dry_run: Annotated[
+        bool,
+        typer.Option("--dry-run", help="franka: run the loop with zero torque commands."),
+    ] = False,
+    dynamics: Annotated[
+        DynamicsChoice | None,
+        typer.Option(
+            help="franka: the controller's dynamics model, pinocchio's (default) or the "
+            "robot's own (libfranka's Model)."
+        ),
+    ] = None,
+    franka_wrench: Annotated[
+        FrankaWrench | None,
+        typer.Option(
+            "--franka-wrench",
+            help="franka: what the robot's O_F_ext_hat_K is: the wrench the robot exerts "
+            "(default, as robots report it) or the one applied to it (on-robot); check it with "
+            "a dry run first (README).",
+        ),
+    ] = None,
+    set_: RunSetOption = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Run directory (default: runs/SKILL).")
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the perception noise (0: none).")] = 0,
+    viewer: Annotated[
+        bool, typer.Option("--viewer", help="Show MuJoCo's viewer (needs a display).")
+    ] = False,
+    json_: Annotated[
+        bool, typer.Option("--json", help="Print the summary as JSON on stdout.")
+    ] = False,
+    no_feedforward: Annotated[
+        bool,
+        typer.Option(
+            "--no-feedforward",
+            help="Drop the feed-forward term f_d from the force law (the force PID stays).",
+        ),
+    ] = False,
+    disturb: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--disturb", metavar="contact-loss@T", help="Pull the workpiece away at T [s]."
+        ),
+    ] = None,
+    plot_format: Annotated[
+        PlotFormat, typer.Option("--plot-format", help="The plot's format.")
+    ] = PlotFormat.png,
+) -> None:
+    """Run a skill on the simulated Panda (or, with --backend franka, on a robot). Exit 0 when
+    it met its success criterion, 3 when it ran but failed, 1 for invalid input."""
+    from tactile_dsl.run import (
+        RobotTarget,
+        RunOptions,
+        parse_disturbance,
+        parse_task_pose,
+        run_skill,
+    )
+
+    from .live import LiveProgress
+
+    robot = None
+    if backend is BackendChoice.franka:
+        if robot_ip is None:
+            raise TskillError("--backend franka needs --robot-ip (the robot's address)")
+        robot = RobotTarget(
+            robot_ip,
+            task_pose=parse_task_pose(task_pose) if task_pose is not None else None,
+            dynamics="libfranka" if dynamics is DynamicsChoice.libfranka else "pinocchio",
+            wrench_sign=-1.0 if franka_wrench is FrankaWrench.on_robot else 1.0,
+        )
+    elif dry_run or any(v is not None for v in (robot_ip, task_pose, dynamics, franka_wrench)):
+        raise TskillError(
+            "--robot-ip, --task-pose, --dynamics, --franka-wrench and --dry-run go with "
+            "--backend franka"
+        )
+    out_dir = out if out is not None else Path("runs") / file.stem
+    options = RunOptions(
+        overrides=set_ or [],
+        out_dir=out_dir,
+        seed=seed,
+        feedforward=not no_feedforward,
+        disturb_at=[parse_disturbance(d) for d in disturb or []],
+        viewer=viewer,
+        plot_format=plot_format.value,
+        dry_run=dry_run,
+        robot=robot,
+    )
+    console = Console(highlight=False, stderr=True)
+    with LiveProgress(console) as live:
+        result = run_skill(file, options, live.update)
+    s = result.summary
+    if json_:
+        typer.echo(json.dumps(s.to_dict(), indent=2))
+    else:
+        Console(highlight=False).print(_summary_table(s, out_dir))
+    if s.success is None:
+        typer.echo(f"tskill: {s.reason}", err=True)  # ran to its end; judge the outcome
+    elif not s.success:
+        raise typer.Exit(EXIT_FAILED)
+
+
+def _summary_table(s: RunSummary, out_dir: Path) -> Table:
+    b = s.backend
+    table = Table(title=f"{s.skill} on {b['backend']} ({b.get('scene', '')})", show_header=False)
+    table.add_column(style="bold")
+    table.add_column()
+    ok = "[green]success[/green]" if s.success else f"[red]failed[/red]: {escape(s.reason)}"
+    table.add_row("result", ok)
+    table.add_row("outcome", ", ".join(f"{k} = {v:.4g}" for k, v in s.outcome.items()))
+    cf = s.contact_force_n
+    table.add_row(
+        "contact force",
+        f"P2 mean {cf.mean_apply:.2f} ± {cf.std_apply:.2f} N, max {cf.max:.2f} N",
+    )
+    table.add_row("contact losses / recoveries", f"{s.contact_losses} / {s.recoveries}")
+    lim = s.limits
+    table.add_row(
+        "limits acted",
+        f"torque {lim.torque_clipped_steps} steps, torque rate "
+        f"{lim.torque_rate_clipped_steps} steps, max |τ|/τ_max {lim.max_torque_ratio:.2f}",
+    )
+    table.add_row("primitives run", str(len(s.phases)))
+    table.add_row(
+        "time",
+        f"{s.sim_time_s:.1f} s simulated in {s.wall_time_s:.1f} s "
+        f"(× {s.real_time_factor} real time)",
+    )
+    table.add_row("run directory", f"{out_dir}/ (summary.json, recording.tsrec, plot)")
+    return table
+
+
+@guarded
+def preflight(
+    file: Annotated[Path, typer.Argument(help="Skill file.", show_default=False)],
+    set_: RunSetOption = None,
+    no_feedforward: Annotated[
+        bool, typer.Option("--no-feedforward", help="As `tskill run --no-feedforward` will run.")
+    ] = False,
+    task_pose: TaskPoseOption = None,
+    json_: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+) -> None:
+    """Simulate the skill with these parameters, its workpiece at the task pose, and check it
+    succeeds within every limit of the Panda (joint torques and torque rate, external joint
+    torques and contact wrench below the reflex thresholds, joint limits and speeds, Cartesian
+    speeds, the loop's compute time); record a pass, which `tskill run --backend franka`
+    requires. Exit 0 passed, 3 failed."""
+    from tactile_dsl.run import parse_task_pose
+    from tactile_dsl.run.preflight import preflight as run_preflight
+
+    pose = parse_task_pose(task_pose) if task_pose is not None else None
+    report = run_preflight(file, set_ or [], feedforward=not no_feedforward, task_pose=pose)
+    if json_:
+        typer.echo(json.dumps(report.as_dict(), indent=2))
+    else:
+        table = Table(title=f"preflight of {file}: {'passed' if report.passed else 'FAILED'}")
+        for col in ("check", "value", "limit", "margin", ""):
+            table.add_column(col)
+        for c in report.checks:
+            table.add_row(
+                c["check"],
+                str(c.get("value", "")),
+                str(c.get("limit", "")),
+                f"{c['margin']} {c.get('unit', '')}" if "margin" in c else "",
+                "ok" if c["ok"] else "EXCEEDED",
+            )
+        Console(highlight=False).print(table)
+    if not report.passed:
+        raise typer.Exit(EXIT_FAILED)
+
+
+def register(app: typer.Typer) -> None:
+    app.command()(run)
+    app.command()(preflight)

@@ -1,0 +1,157 @@
+"""``tskill record`` and ``tskill teach``: a demonstration recorded, and a skill taught from it."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from tactile_dsl.errors import TskillError
+
+from .errors import guarded
+
+__all__ = ["register"]
+
+
+@guarded
+def record(
+    scene: Annotated[str, typer.Option("--scene", help="Scene: unscrew, lever or cut.")],
+    operator: Annotated[
+        str,
+        typer.Option(
+            "--operator",
+            metavar="FILE",
+            help="Scripted operator file (demos/*.operator.yaml); 'keyboard:FILE' for the "
+            "keyboard in MuJoCo's viewer (needs a display), 'spacemouse:FILE' for a 3D mouse "
+            "(pip install 'tskill[spacemouse]'), with FILE's tool, gains and scene.",
+        ),
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Directory for the recording.")],
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", metavar="scene.NAME=VALUE", help="Override a scene setting."),
+    ] = None,
+    json_: Annotated[
+        bool, typer.Option("--json", help="Print the summary as JSON on stdout.")
+    ] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace a recording already in --out.")
+    ] = False,
+) -> None:
+    """Record a teleoperated demonstration: the operator steers the impedance-controlled Panda
+    with velocity commands (the seed's haptic joystick); the motion and the contact wrench are
+    recorded as `tskill run` records them."""
+    import json
+
+    from tactile_dsl.run import split_overrides
+    from tactile_dsl.teach.record import record as record_session
+
+    params, settings = split_overrides(set_ or [])
+    if params:
+        raise TskillError("tskill record takes only scene.NAME=VALUE settings")
+    keyboard = operator.startswith("keyboard:")
+    spacemouse = operator.startswith("spacemouse:")
+    path = operator.removeprefix("keyboard:").removeprefix("spacemouse:")
+    result = record_session(
+        path,
+        out,
+        scene_name=scene,
+        settings=settings,
+        keyboard=keyboard,
+        spacemouse=spacemouse,
+        force=force,
+    )
+    s = result.summary
+    if json_:
+        typer.echo(json.dumps(s.to_dict(), indent=2))
+        return
+    table = Table(title=f"demonstration in the {s.scene} scene", show_header=False)
+    for key, value in s.outcome.items():
+        table.add_row(key, f"{value:g}")
+    f = s.contact_force_n
+    table.add_row("contact force", f"{f['mean_in_contact']:.2f} N (max {f['max']:.1f})")
+    table.add_row("duration", f"{s.sim_time_s:.3f} s (x{s.real_time_factor} real time)")
+    table.add_row("recording", str(out))
+    Console(highlight=False).print(table)
+
+
+@guarded
+def teach(
+    recording: Annotated[
+        Path,
+        typer.Argument(
+            help="A directory written by `tskill run`/`tskill record`, a recording file, an "
+            "exported CSV, or a ROS 2 bag directory (sqlite3 or MCAP).",
+            show_default=False,
+        ),
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Skill file to write.")],
+    template: Annotated[
+        Path | None,
+        typer.Option(
+            "--template",
+            help="Skill whose tool, gains, transitions, repeat, limits and success to keep.",
+        ),
+    ] = None,
+    name: Annotated[
+        str | None, typer.Option("--name", help="Skill name (default: the output file's stem).")
+    ] = None,
+    episode: Annotated[
+        int, typer.Option("--episode", min=1, help="Which contact episode to teach from.")
+    ] = 1,
+    pose_topic: Annotated[
+        str | None,
+        typer.Option(
+            "--pose-topic",
+            help="ROS 2 bag: geometry_msgs/msg/PoseStamped topic (default /tskill/tool_pose).",
+        ),
+    ] = None,
+    wrench_topic: Annotated[
+        str | None,
+        typer.Option(
+            "--wrench-topic",
+            help="ROS 2 bag: geometry_msgs/msg/WrenchStamped topic (default /tskill/tool_wrench).",
+        ),
+    ] = None,
+    report: Annotated[
+        Path | None, typer.Option("--report", help="Write the fit's report into this directory.")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite OUTPUT.")] = False,
+) -> None:
+    """Teach a skill from a demonstration: segment it by contact into P1–P3, fit each
+    primitive's DMP and P2's force model, and write a skill file that `tskill validate`
+    accepts and `tskill run` executes."""
+    from tactile_dsl.teach.report import write_report
+    from tactile_dsl.teach.taught_file import teach_to_file
+
+    result = teach_to_file(
+        recording,
+        output,
+        name=name,
+        template=template,
+        episode=episode - 1,
+        pose_topic=pose_topic,
+        wrench_topic=wrench_topic,
+        force=force,
+    )
+    if report is not None:
+        write_report(result, report)
+    for f in result.primitives:
+        typer.echo(
+            f"{f.id:>10} {f.kind:<18} {f.start_s:8.3f}–{f.end_s:8.3f} s  RMSE "
+            f"{f.rmse_position_m * 1e3:.3f} mm, {math.degrees(f.rmse_orientation_rad):.3f}°"
+            + (f", {f.rmse_force_n:.2f} N" if f.force is not None else ""),
+            err=True,
+        )
+    typer.echo(
+        f"wrote {output} ({len(result.segmentation.episodes)} contact episode(s) found)", err=True
+    )
+
+
+def register(app: typer.Typer) -> None:
+    app.command()(record)
+    app.command()(teach)

@@ -1,0 +1,143 @@
+"""The run API: a skill file, its options, a summary back.
+
+:func:`run_skill` is what ``tskill run`` calls and what a worker process of a sweep calls: it
+compiles the file with its overrides, builds its scene, chooses the backend
+(:func:`open_backend`, the only place a concrete backend is chosen: the MuJoCo scene, or a
+Panda through pylibfranka after a passed preflight), runs the loop and returns the typed
+:class:`~tactile_dsl.run.summary.RunSummary` inside a :class:`~tactile_dsl.run.skill.RunResult`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..backends.base import Backend
+from ..compiled import CompiledSkill
+from ..compiler import load_skill
+from ..errors import TskillError
+from ..sim.scenes import Scene, build_scene
+from .loop import Progress
+from .options import RunOptions, split_overrides
+from .preflight_record import require_preflight
+from .skill import RunResult, run_on_backend
+
+__all__ = ["open_backend", "prepare", "run_skill"]
+
+PERCEPTION_ERROR_M = 5e-4  # with a seed, the workpiece's reported position is off by up to this
+
+
+def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene]:
+    """Compile the skill and build its scene (raises for the user's mistakes)."""
+    params, scene_overrides = split_overrides(options.overrides)
+    skill = load_skill(path, params)
+    if skill.scene is None:
+        raise TskillError(
+            f"{path}: the skill names no simulated scene; add 'simulation: {{scene: unscrew}}' "
+            "(or lever, cut) to run it on the MuJoCo backend"
+        )
+    settings = {**skill.scene_settings, **scene_overrides}
+    pose = None
+    if options.task_pose is not None:
+        pose = (np.array(options.task_pose[:3]), np.array(options.task_pose[3:]))
+    scene = build_scene(skill.scene, skill.tool, settings, pose)
+    if options.seed:
+        # perception is not perfect: the workpiece's reported pose is off by up to 0.5 mm
+        # (the workpiece stays where it is; only what the policy is told changes)
+        rng = np.random.default_rng(options.seed)
+        scene.perceived_position = scene.task_position + rng.uniform(
+            -PERCEPTION_ERROR_M, PERCEPTION_ERROR_M, 3
+        )
+    return skill, scene
+
+
+def open_backend(
+    path: str | Path, skill: CompiledSkill, scene: Scene, options: RunOptions
+) -> Backend:
+    """The backend ``options`` ask for: the MuJoCo scene, or (``options.robot``) a Panda
+    through pylibfranka, refused unless a preflight of the same file, parameters and task pose
+    passed and the simulation's own options are left out."""
+    for t in options.disturb_at:
+        scene.schedule_disturbance(t)
+    robot = options.robot
+    if robot is None:
+        from ..backends.mujoco_backend import MuJoCoBackend
+
+        return MuJoCoBackend(scene, viewer=options.viewer)
+    from ..backends import franka_standin
+    from ..backends.base import bind
+    from ..backends.franka_backend import FrankaBackend, collision_thresholds
+    from ..robot.panda import build_pinocchio
+
+    lim = skill.limits
+    thresholds = collision_thresholds(lim.max_contact_force, lim.reflex_force)
+    if robot.simulated:
+        franka_standin.serve(robot.address, scene, build_pinocchio(skill.tool))
+        d = scene.data
+        return FrankaBackend(
+            robot.address,
+            skill.tool,
+            thresholds=thresholds,
+            franka=franka_standin,
+            task_position=scene.perceived_position,
+            task_quaternion=scene.task_quaternion,
+            metrics={name: bind(fn, d) for name, fn in scene._metric_fns.items()},
+            dynamics=robot.dynamics,
+            wrench_sign=robot.wrench_sign,
+            start_q=scene.start_q,
+        )
+    assert robot.task_pose is not None
+    return FrankaBackend(
+        robot.address,
+        skill.tool,
+        thresholds=thresholds,
+        task_position=np.array(robot.task_pose[:3]),
+        task_quaternion=np.array(robot.task_pose[3:]),
+        dynamics=robot.dynamics,
+        wrench_sign=robot.wrench_sign,
+        start_q=scene.start_q,  # where the preflight started the arm (at this task pose)
+    )
+
+
+def _check_robot_options(path: str | Path, options: RunOptions) -> RunOptions:
+    """Refuse what a robot run cannot take; require its preflight. Returns the options with
+    the scene built at the robot's task pose (where the preflight started the arm, and, for
+    the stand-in, its workpiece where it is said to be)."""
+    robot = options.robot
+    assert robot is not None
+    if not robot.simulated:
+        if any(o.startswith("scene.") for o in options.overrides):
+            raise TskillError(
+                "--set scene.* changes the simulation only: on a robot the preflight must see "
+                "the world the robot works in (use the skill's own simulation settings)"
+            )
+        if options.disturb_at or options.viewer:
+            raise TskillError("--disturb and --viewer belong to the simulation, not to a robot")
+        if robot.task_pose is None:
+            raise TskillError(
+                "--task-pose x,y,z,qw,qx,qy,qz is needed on a robot: the workpiece's task frame "
+                "in the robot's base frame, as perception or a calibration gives it"
+            )
+    require_preflight(path, options.overrides, options.feedforward, robot.task_pose)
+    if robot.task_pose is not None:
+        options = dataclasses.replace(options, task_pose=robot.task_pose)
+    return options
+
+
+def run_skill(
+    path: str | Path,
+    options: RunOptions | None = None,
+    progress: Callable[[Progress], None] | None = None,
+) -> RunResult:
+    """Run a skill file where ``options`` say (the simulated Panda by default); the summary
+    says whether it met its criterion. Raises :class:`~tactile_dsl.errors.TskillError` for the
+    user's mistakes (nothing has moved then)."""
+    options = options or RunOptions()
+    if options.robot is not None:
+        options = _check_robot_options(path, options)
+    skill, scene = prepare(path, options)
+    backend = open_backend(path, skill, scene, options)
+    return run_on_backend(path, skill, backend, options, progress)

@@ -1,0 +1,386 @@
+"""The one 1 kHz loop: a commander closed around a backend through the force/impedance law.
+
+Every cycle, on the state the backend returned (joint state, tool-tip pose, contact wrench,
+world frame): the task state is read, the commander (the blended policy of a skill, or a
+teleoperation operator) writes the controller's input, the guards check the contact force and
+the workspace, the law of eqs. (10)–(16) computes τ, a row is recorded, the envelope of the
+motion is updated, and τ is written (a simulation steps its physics). The guards, the
+statistics and the recording live here only, for every commander and every backend.
+
+Guards end the run through :meth:`Commander.fail` with a reason the summary reports: the
+contact force held above the limit for :data:`OVER_LIMIT_STEPS` cycles (a reflex acts on a
+filtered estimate: an impact's one-cycle spike is reported, not fatal), the tip outside the
+workspace box (task frame), :data:`NONFINITE_ABORT_STEPS` cycles of non-finite controller
+inputs, a backend error, the timeout, and SIGINT (KeyboardInterrupt): the backend is stopped
+and the recording closed in every case.
+
+Nothing is allocated per cycle: the state arrays are the backend's (views), the buffers are
+made before the first cycle, scalars are checked in scalar arithmetic, and the garbage
+collector is kept out of the loop.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import mujoco
+import numpy as np
+
+from ..backends.base import Backend, BackendError, BackendState
+from ..compiled import FloatArray
+from ..control.impedance import ControllerInput, ImpedanceController
+from ..geometry import quat_to_matrix
+from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
+from .rows import RowWriter
+from .summary import ContactForce, LimitCounts, LoopTiming, MotionEnvelope
+
+__all__ = [
+    "CONTACT_FORCE_N",
+    "NONFINITE_ABORT_STEPS",
+    "OVER_LIMIT_STEPS",
+    "Commander",
+    "LoopLimits",
+    "LoopStats",
+    "Progress",
+    "RunLoop",
+]
+
+RATE_HZ = 1000.0  # the control rate [Hz]; times are k / RATE_HZ (31.298 s, not 31.29800...02)
+DT = 1.0 / RATE_HZ  # the control period [s]
+OVER_LIMIT_STEPS = 5  # cycles the contact force may stay above its limit
+NONFINITE_ABORT_STEPS = 10  # cycles of non-finite controller inputs that end the run
+CONTACT_FORCE_N = 1.0  # "in contact" above this force, for the in-contact mean [N]
+PROGRESS_EVERY = 50  # cycles between progress reports
+
+
+class Commander(Protocol):
+    """What the loop drives: it writes the controller's input (x_d, R_d, v_d, f_d, the
+    posture) every cycle. ``index``, ``mu`` and ``rho`` are recorded in each row (the active
+    primitive or command, the blending weight, ρ_frc); ``label`` and ``kind`` name the active
+    primitive for progress reports; ``applying`` is True while it applies force (P2), for the
+    contact-force statistics."""
+
+    @property
+    def index(self) -> int: ...
+    @property
+    def mu(self) -> int: ...
+    @property
+    def rho(self) -> float: ...
+    @property
+    def label(self) -> str: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def applying(self) -> bool: ...
+
+    def start(self, t: float, state: BackendState, quat: FloatArray, inp: ControllerInput) -> None:
+        """Begin at time ``t`` [s] from ``state``; ``quat`` (4,) the tip's world orientation."""
+
+    def step(
+        self,
+        t: float,
+        state: BackendState,
+        quat: FloatArray,
+        force: float,
+        metric: float,
+        inp: ControllerInput,
+    ) -> bool:
+        """Write this cycle's command into ``inp``; ``force`` the contact force [N], ``metric``
+        the task state the success criterion reads (NaN where unmeasured). False: it has
+        ended (its own verdict is kept by the commander)."""
+
+    def fail(self, t: float, reason: str) -> None:
+        """End from outside (a guard, the timeout, an interruption) at ``t`` [s]."""
+
+
+@dataclass(frozen=True)
+class LoopLimits:
+    """The guards' limits: the contact force [N] (``force_name`` is how a message names it),
+    the run's length [s] (``timeout_reason`` what the summary then says), the workspace box in
+    the task frame [m] (None: unchecked)."""
+
+    max_contact_force: float
+    force_name: str
+    timeout_s: float
+    timeout_reason: str
+    workspace: tuple[FloatArray, FloatArray] | None = None
+
+
+@dataclass(frozen=True)
+class Progress:
+    """A progress report, every :data:`PROGRESS_EVERY` cycles: sim time ``t`` [s] of
+    ``timeout_s``, the active primitive, μ, the contact force [N], the task metric against its
+    target (``metric`` and ``target`` in the metric's reported unit ``unit``)."""
+
+    t: float
+    primitive: str
+    kind: str
+    mu: int
+    force_n: float
+    metric: float
+    target: float
+    unit: str
+    timeout_s: float
+
+
+@dataclass(frozen=True)
+class LoopStats:
+    """What the loop measured: the cycles run (each one recorded), wall time [s], the contact
+    force, the in-contact mean [N], the limits' counters, the loop's timing and the envelope."""
+
+    steps: int
+    wall_time_s: float
+    contact_force: ContactForce
+    mean_in_contact_n: float
+    limits: LimitCounts
+    timing: LoopTiming
+    motion: MotionEnvelope
+
+    @property
+    def sim_time_s(self) -> float:
+        return self.steps / RATE_HZ
+
+    @property
+    def real_time_factor(self) -> float | None:
+        return round(self.sim_time_s / self.wall_time_s, 2) if self.wall_time_s > 0 else None
+
+
+def _no_metric() -> float:
+    """A task state nothing measures (a robot alone): the criterion cannot be checked."""
+    return math.nan
+
+
+class RunLoop:
+    """One run of ``commander`` on ``backend`` through ``ctl``.
+
+    ``header``: the recording's header, built after ``connect`` (a backend may describe what
+    it found there); ``out_dir``: where ``recording.tsrec`` goes (None: nothing recorded);
+    ``metric_name``: the task-state quantity the commander is given each cycle; ``target`` and
+    ``unit``: its criterion and the unit reports show it in (``scale`` from SI to that unit);
+    ``feedforward``: f_d's feed-forward term; ``dry_run``: every command sent is zero torque.
+    """
+
+    def __init__(
+        self,
+        backend: Backend,
+        ctl: ImpedanceController,
+        commander: Commander,
+        limits: LoopLimits,
+        *,
+        header: Callable[[], dict[str, Any]] | None = None,
+        out_dir: Path | None = None,
+        metric_name: str = "",
+        target: float = math.nan,
+        unit: str = "",
+        scale: float = 1.0,
+        feedforward: bool = True,
+        dry_run: bool = False,
+        progress: Callable[[Progress], None] | None = None,
+    ) -> None:
+        self.backend, self.ctl, self.commander, self.limits = backend, ctl, commander, limits
+        self.header, self.out_dir = header, out_dir
+        self.metric_name, self.target, self.unit, self.scale = metric_name, target, unit, scale
+        self.feedforward, self.dry_run, self.progress = feedforward, dry_run, progress
+        self.metric_fns = backend.metric_functions()
+
+    def run(self) -> LoopStats:
+        backend, ctl, cmd, lim = self.backend, self.ctl, self.commander, self.limits
+        # connect and configure, no control yet (a refusal leaves no files behind); all that is
+        # slow happens before start(), whose state the first command must follow within 1 ms
+        state = backend.connect()
+        dynamics = backend.dynamics()  # the robot's own model, where it offers one and is asked
+        if dynamics is not None:
+            ctl.use_dynamics(dynamics)
+        writer = None
+        if self.out_dir is not None:
+            task_cols = [f"task.{k}" for k in self.metric_fns]
+            header = self.header() if self.header is not None else {}
+            try:
+                writer = RecordingWriter(
+                    self.out_dir / RECORDING_NAME, header, [*BASE_COLUMNS, *task_cols]
+                )
+            except BaseException:
+                backend.stop()
+                raise
+        # the joint state and wrench are read straight from the backend's arrays (views)
+        inp = ControllerInput(q=state.q, dq=state.dq, f_ext=state.wrench)
+        inp.q_posture[:] = state.q
+        inp.feedforward = self.feedforward
+        wrench = state.wrench
+        quat = np.zeros(4)
+        rot_flat = state.ee_rotation.reshape(-1)  # a view
+        rt = quat_to_matrix(backend.task_quaternion)
+        tp = backend.task_position
+        metric_fn = self.metric_fns.get(self.metric_name, _no_metric)
+        mujoco.mju_mat2Quat(quat, rot_flat)
+        cmd.start(0.0, state, quat, inp)
+        ctl.reset(backend.hold_torque())  # the rate limit starts from holding the arm
+        n_apply, sum_apply, sq_apply = 0, 0.0, 0.0  # the contact force while applying (P2)
+        n_contact, sum_contact = 0, 0.0  # ... while in contact
+        max_force = 0.0
+        n_max = int(lim.timeout_s / DT)
+        over = 0
+        force_limit = lim.max_contact_force
+        box = lim.workspace
+        lo0, lo1, lo2 = (-math.inf,) * 3 if box is None else (float(v) for v in box[0])
+        hi0, hi1, hi2 = (math.inf,) * 3 if box is None else (float(v) for v in box[1])
+        dx, local = np.zeros(3), np.zeros(3)
+        rows = (
+            None
+            if writer is None
+            else RowWriter(
+                writer, tp, backend.task_quaternion, ctl, inp, wrench, [*self.metric_fns.values()]
+            )
+        )
+        compute_ns = np.zeros(max(n_max, 1), dtype=np.int64)  # read returned -> command sent
+        q_lo, q_hi = state.q.copy(), state.q.copy()
+        dq_max, abs7 = np.zeros(7), np.zeros(7)
+        tau_ext, tau_ext_max = np.zeros(7), np.zeros(7)  # |Jᵀ w|: the contact on each joint
+        moment_max = 0.0
+        speed = [0.0, 0.0]  # tip [m/s], [rad/s]
+        twist = ctl.state.twist
+        zero = np.zeros(7)
+        dry_run = self.dry_run
+        progress = self.progress
+        perf = time.perf_counter_ns
+        wall0 = time.perf_counter()
+        steps = 0
+        gc.collect()
+        gc_was = gc.isenabled()
+        gc.disable()  # no collector pause inside the 1 kHz loop
+        try:
+            state = backend.start()
+            for k in range(n_max):
+                t0 = perf()
+                t = k / RATE_HZ
+                x = state.ee_position
+                mujoco.mju_mat2Quat(quat, rot_flat)
+                metric = float(metric_fn())
+                force = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
+                max_force = max(max_force, force)
+                if force > CONTACT_FORCE_N:
+                    n_contact += 1
+                    sum_contact += force
+                if not cmd.step(t, state, quat, force, metric, inp):
+                    break
+                if cmd.applying:
+                    n_apply += 1
+                    sum_apply += force
+                    sq_apply += force * force
+                np.subtract(x, tp, out=dx)
+                np.dot(dx, rt, out=local)  # Rᵀ (x − p): the tip in the task frame
+                over = over + 1 if force > force_limit else 0
+                if over >= OVER_LIMIT_STEPS:
+                    cmd.fail(
+                        t,
+                        f"the contact force stayed above {lim.force_name} ({force_limit:g} N) "
+                        f"for {OVER_LIMIT_STEPS} ms: {force:.1f} N",
+                    )
+                    break
+                l0, l1, l2 = local.tolist()
+                if not (lo0 <= l0 <= hi0 and lo1 <= l1 <= hi1 and lo2 <= l2 <= hi2):
+                    cmd.fail(
+                        t, f"the tool tip left limits.workspace at {np.round(local, 4).tolist()} m"
+                    )
+                    break
+                tau = ctl.step(inp)
+                if ctl.consecutive_nonfinite >= NONFINITE_ABORT_STEPS:
+                    cmd.fail(
+                        t,
+                        f"the controller's inputs were not finite for "
+                        f"{ctl.consecutive_nonfinite} steps in a row",
+                    )
+                    break
+                if rows is not None:
+                    rows.write(t, local, quat, tau, cmd.index, cmd.mu, cmd.rho)
+                np.minimum(q_lo, inp.q, out=q_lo)
+                np.maximum(q_hi, inp.q, out=q_hi)
+                np.abs(inp.dq, out=abs7)
+                np.maximum(dq_max, abs7, out=dq_max)
+                np.dot(wrench, ctl.dynamics.J, out=tau_ext)
+                np.abs(tau_ext, out=tau_ext)
+                np.maximum(tau_ext_max, tau_ext, out=tau_ext_max)
+                m0, m1, m2 = wrench[3], wrench[4], wrench[5]
+                moment_max = max(moment_max, math.sqrt(m0 * m0 + m1 * m1 + m2 * m2))
+                v0, v1, v2, w0, w1, w2 = twist.tolist()
+                speed[0] = max(speed[0], math.sqrt(v0 * v0 + v1 * v1 + v2 * v2))
+                speed[1] = max(speed[1], math.sqrt(w0 * w0 + w1 * w1 + w2 * w2))
+                compute_ns[k] = perf() - t0
+                try:
+                    backend.write(zero if dry_run else tau)
+                    steps += 1
+                    state = backend.read()
+                except BackendError as exc:
+                    cmd.fail(t, str(exc))
+                    break
+                if progress is not None and k % PROGRESS_EVERY == 0:
+                    progress(
+                        Progress(
+                            t,
+                            cmd.label,
+                            cmd.kind,
+                            cmd.mu,
+                            force,
+                            metric * self.scale,
+                            self.target * self.scale,
+                            self.unit,
+                            lim.timeout_s,
+                        )
+                    )
+            else:
+                cmd.fail(n_max * DT, lim.timeout_reason)
+        except KeyboardInterrupt:  # SIGINT: the robot stopped cleanly, the run recorded
+            cmd.fail(steps / RATE_HZ, "interrupted (SIGINT): the robot was stopped")
+        except BackendError as exc:  # e.g. the robot refused to start torque control
+            cmd.fail(steps / RATE_HZ, str(exc))
+        finally:
+            if gc_was:
+                gc.enable()
+            backend.stop()
+            if writer is not None:
+                writer.close()
+        wall = time.perf_counter() - wall0
+        mean = sum_apply / n_apply if n_apply else 0.0
+        std = math.sqrt(max(sq_apply / n_apply - mean * mean, 0.0)) if n_apply else 0.0
+        c = ctl.counters
+        return LoopStats(
+            steps=steps,
+            wall_time_s=wall,
+            contact_force=ContactForce(round(mean, 4), round(std, 4), round(max_force, 4)),
+            mean_in_contact_n=round(sum_contact / n_contact, 4) if n_contact else 0.0,
+            limits=LimitCounts(
+                torque_clipped_steps=c.torque_clipped_steps,
+                torque_rate_clipped_steps=c.torque_rate_clipped_steps,
+                max_torque_rate_demanded_nm_s=round(c.max_torque_step_demanded / DT, 1),
+                max_torque_ratio=round(c.max_torque_ratio, 4),
+                nonfinite_steps=c.nonfinite_steps,
+            ),
+            timing=_timing(compute_ns[: max(steps, 1)]),
+            motion=MotionEnvelope(
+                q_min_rad=[round(v, 5) for v in q_lo.tolist()],
+                q_max_rad=[round(v, 5) for v in q_hi.tolist()],
+                dq_abs_max_rad_s=[round(v, 5) for v in dq_max.tolist()],
+                tip_speed_max_m_s=round(speed[0], 5),
+                tip_angular_speed_max_rad_s=round(speed[1], 5),
+                tau_ext_abs_max_nm=[round(v, 5) for v in tau_ext_max.tolist()],
+                contact_moment_max_nm=round(moment_max, 5),
+            ),
+        )
+
+
+def _timing(ns: np.ndarray) -> LoopTiming:
+    us = ns / 1e3
+    return LoopTiming(
+        compute_p50_us=round(float(np.percentile(us, 50)), 2),
+        compute_p99_us=round(float(np.percentile(us, 99)), 2),
+        compute_p999_us=round(float(np.percentile(us, 99.9)), 2),
+        compute_max_us=round(float(us.max()), 2),
+        cycles_over_1ms=int((us > 1000.0).sum()),
+        cycles=len(us),
+    )

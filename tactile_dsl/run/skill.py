@@ -1,0 +1,247 @@
+"""A compiled skill as the loop's commander: the blended policy of Alg. 1, and its summary.
+
+:class:`SkillCommander` adapts the :class:`~tactile_dsl.policy.blending.Blender` to the loop's
+:class:`~tactile_dsl.run.loop.Commander`; :func:`run_on_backend` runs a compiled skill on a
+backend that has been chosen already and returns its :class:`~tactile_dsl.run.summary.RunSummary`
+(written, with the recording and the plot, into the run directory when there is one).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..backends.base import Backend, BackendState
+from ..compiled import CompiledSkill, FloatArray, PrimitiveKind
+from ..control.impedance import ControllerInput, ImpedanceController
+from ..errors import TskillError
+from ..policy.blending import Blender
+from ..robot.panda import build_pinocchio
+from .loop import DT, LoopLimits, LoopStats, Progress, RunLoop
+from .options import RunOptions
+from .summary import PhaseSummary, RunSummary, write_summary
+
+__all__ = ["RunResult", "SkillCommander", "outcome_of", "run_on_backend"]
+
+OUTCOME_KEYS = {
+    "screw_turns": ("screw_turns", 1.0),
+    "lid_angle": ("lid_angle_deg", 180.0 / math.pi),
+    "cut_depth": ("cut_depth_mm", 1e3),
+}
+
+
+def outcome_of(metrics: dict[str, float]) -> dict[str, float]:
+    """The summary's ``outcome``: the task metrics under their reported names and units."""
+    out = {}
+    for name, value in metrics.items():
+        key, scale = OUTCOME_KEYS.get(name, (name, 1.0))
+        out[key] = round(value * scale, 6)
+    return out
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """A run's summary and its run directory (None when nothing was written)."""
+
+    summary: RunSummary
+    out_dir: Path | None
+
+    @property
+    def success(self) -> bool:
+        return bool(self.summary.success)
+
+
+class SkillCommander:
+    """The blended policy as the loop's commander (see :class:`~tactile_dsl.run.loop.Commander`)."""
+
+    def __init__(self, skill: CompiledSkill, blender: Blender, ctl: ImpedanceController) -> None:
+        self.blender = blender
+        self._ctl_state = ctl.state
+        self._applies = [p.kind is PrimitiveKind.APPLY_FORCE for p in skill.primitives]
+
+    @property
+    def index(self) -> int:
+        return self.blender.index
+
+    @property
+    def mu(self) -> int:
+        return self.blender.mu
+
+    @property
+    def rho(self) -> float:
+        return self._ctl_state.rho
+
+    @property
+    def label(self) -> str:
+        return self.blender.primitive.id
+
+    @property
+    def kind(self) -> str:
+        return self.blender.primitive.kind.symbol
+
+    @property
+    def applying(self) -> bool:
+        return self._applies[self.blender.index]
+
+    def start(self, t: float, state: BackendState, quat: FloatArray, inp: ControllerInput) -> None:
+        self.blender.start(t, state.ee_position.copy(), quat, state.q)
+
+    def step(
+        self,
+        t: float,
+        state: BackendState,
+        quat: FloatArray,
+        force: float,
+        metric: float,
+        inp: ControllerInput,
+    ) -> bool:
+        return self.blender.step(
+            t, state.ee_position, quat, state.ee_rotation, inp.q, state.wrench, metric, inp
+        )
+
+    def fail(self, t: float, reason: str) -> None:
+        self.blender.fail(t, reason)
+
+
+def run_on_backend(
+    path: str | Path,
+    skill: CompiledSkill,
+    backend: Backend,
+    options: RunOptions,
+    progress: Callable[[Progress], None] | None = None,
+) -> RunResult:
+    """Run ``skill`` (compiled from ``path``) on ``backend``, which the caller chose (the run
+    API's :func:`~tactile_dsl.run.api.open_backend`, or a test's); write the run directory."""
+    out = options.out_dir
+    if out is not None:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise TskillError(f"{out}: cannot create the run directory: {exc.strerror}") from None
+    ctl = ImpedanceController(
+        build_pinocchio(skill.tool),
+        skill.primitives[0].gains,
+        compensate_gravity=not backend.compensates_gravity,
+    )
+    blender = Blender(skill, ctl, backend.task_position, backend.task_quaternion)
+    metric_fns = backend.metric_functions()
+    metric = skill.success.metric
+    if metric_fns and metric not in metric_fns:
+        raise TskillError(
+            f"the skill's success metric '{metric}' is not reported by the "
+            f"{backend.describe().get('scene', backend.name)} scene (it reports "
+            f"{', '.join(metric_fns)})"
+        )
+    lim = skill.limits
+
+    def header() -> dict[str, Any]:
+        return {
+            "skill": skill.name,
+            "skill_file": str(path),
+            "source_sha256": skill.source_sha256,
+            **backend.describe(),
+            "primitives": [p.id for p in skill.primitives],
+            "kinds": [p.kind.value for p in skill.primitives],
+            "task_frame": {
+                "name": skill.task_frame,
+                "position": backend.task_position.tolist(),
+                "quaternion": backend.task_quaternion.tolist(),
+            },
+            "frame_of_data": "task",
+            "dt": DT,
+        }
+
+    loop = RunLoop(
+        backend,
+        ctl,
+        SkillCommander(skill, blender, ctl),
+        LoopLimits(
+            max_contact_force=lim.max_contact_force,
+            force_name="limits.max_contact_force",
+            timeout_s=lim.timeout,
+            timeout_reason=f"limits.timeout: the skill ran {lim.timeout:g} s",
+            workspace=(lim.workspace_min, lim.workspace_max),
+        ),
+        header=header,
+        out_dir=out,
+        metric_name=metric,
+        target=skill.success.at_least,
+        unit=skill.success.unit,
+        feedforward=options.feedforward,
+        dry_run=options.dry_run,
+        progress=progress,
+    )
+    stats = loop.run()
+    blender.finish_phase(stats.sim_time_s)
+    summary = _summary(path, skill, backend, blender, options, stats)
+    if out is not None:
+        write_summary(out, summary)
+        from ..plot import plot_run
+
+        plot_run(out, out / f"plot.{options.plot_format}")
+    return RunResult(summary, out)
+
+
+def _summary(
+    path: str | Path,
+    skill: CompiledSkill,
+    backend: Backend,
+    b: Blender,
+    options: RunOptions,
+    stats: LoopStats,
+) -> RunSummary:
+    measured = bool(backend.metric_functions())
+    outcome = outcome_of(backend.metrics())
+    success: bool | None = b.status == "success"
+    reason = b.reason
+    if not measured and b.reason.startswith(("all primitives ran", "the repeated")):
+        # a robot alone cannot measure the task: the skill ran to its end (a repeated block
+        # all its max_count times); the user judges the outcome
+        success = None
+        reason = (
+            f"all primitives ran; {skill.success.metric} cannot be measured on this backend"
+            + (" (the repeated block ran its max_count times)" if skill.repeat else "")
+        )
+    sim_time = stats.sim_time_s
+    wall = stats.wall_time_s
+    return RunSummary(
+        skill=skill.name,
+        skill_file=str(path),
+        backend=backend.describe(),
+        params=dict(skill.params.items()),
+        task_frame={
+            "position": [round(v, 6) for v in backend.task_position.tolist()],
+            "quaternion": [round(v, 6) for v in backend.task_quaternion.tolist()],
+        },
+        feedforward=options.feedforward,
+        dry_run=options.dry_run,
+        success=success,
+        reason=reason,
+        outcome=outcome,
+        phases=[
+            PhaseSummary(
+                id=ph.id,
+                kind=ph.kind,
+                start_s=round(ph.start_s, 4),
+                end_s=round(ph.end_s, 4),
+                attempts=ph.attempt,
+                outcome=ph.outcome,
+                mu=ph.mu,
+            )
+            for ph in b.phases
+        ],
+        attempts={p.id: b.attempts[i] for i, p in enumerate(skill.primitives)},
+        contact_force_n=stats.contact_force,
+        contact_losses=len(b.contact_losses),
+        contact_loss_times_s=[round(t, 4) for t in b.contact_losses],
+        recoveries=b.recoveries,
+        limits=stats.limits,
+        sim_time_s=round(sim_time, 4),
+        wall_time_s=round(wall, 3),
+        real_time_factor=round(sim_time / wall, 2) if wall > 0 else None,
+        timing=stats.timing,
+        motion=stats.motion,
+    )

@@ -1,0 +1,181 @@
+"""A run's result as typed objects; their ``to_dict()`` is ``summary.json``.
+
+:class:`RunSummary` is what ``tskill run`` reports (and what the run API returns to a worker);
+:class:`RecordSummary` what ``tskill record`` reports. Both are built from the loop's
+:class:`~tactile_dsl.run.loop.LoopStats`; numbers are rounded as they are written (forces to
+1e-4 N, times to 0.1 ms, poses to 1e-6), so that two runs compare equal when their physics does.
+Units: SI, named in the keys (``_s``, ``_n``, ``_nm``, ``_rad``, ``_us``).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import TskillError
+
+__all__ = [
+    "ContactForce",
+    "LimitCounts",
+    "LoopTiming",
+    "MotionEnvelope",
+    "PhaseSummary",
+    "RecordSummary",
+    "RunSummary",
+    "write_summary",
+]
+
+
+@dataclass(frozen=True)
+class PhaseSummary:
+    """One activation of a primitive: its id and kind, when it ran [s], which attempt it was,
+    the transition that ended it (``arrived``, ``contact_lost``, ..., ``aborted``) and μ."""
+
+    id: str
+    kind: str
+    start_s: float
+    end_s: float
+    attempts: int
+    outcome: str
+    mu: int
+
+
+@dataclass(frozen=True)
+class ContactForce:
+    """The contact force's magnitude [N]: mean and spread over the apply-force primitives'
+    steps, and its largest value over the run."""
+
+    mean_apply: float
+    std_apply: float
+    max: float
+
+
+@dataclass(frozen=True)
+class LimitCounts:
+    """How often the controller's limits acted: steps with τ clipped to τ_max, steps whose
+    torque rate was limited, the largest rate the law asked for [Nm/s], the largest |τ|/τ_max,
+    steps with non-finite inputs."""
+
+    torque_clipped_steps: int
+    torque_rate_clipped_steps: int
+    max_torque_rate_demanded_nm_s: float
+    max_torque_ratio: float
+    nonfinite_steps: int
+
+
+@dataclass(frozen=True)
+class LoopTiming:
+    """The loop's compute time per cycle (state read -> command sent) [µs]."""
+
+    compute_p50_us: float
+    compute_p99_us: float
+    compute_p999_us: float
+    compute_max_us: float
+    cycles_over_1ms: int
+    cycles: int
+
+
+@dataclass(frozen=True)
+class MotionEnvelope:
+    """The motion's extremes, for the limits' margins: joint range [rad], joint speed [rad/s],
+    tool speed [m/s, rad/s], external torque on each joint |Jᵀ w| [Nm], contact moment [Nm]."""
+
+    q_min_rad: list[float]
+    q_max_rad: list[float]
+    dq_abs_max_rad_s: list[float]
+    tip_speed_max_m_s: float
+    tip_angular_speed_max_rad_s: float
+    tau_ext_abs_max_nm: list[float]
+    contact_moment_max_nm: float
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """A skill's run. ``backend``: the backend's description (its ``backend`` name, and its
+    ``scene`` and ``settings`` or its robot's address and options), written at the top level of
+    the JSON. ``success`` is None when the backend cannot measure the task (a robot)."""
+
+    skill: str
+    skill_file: str
+    backend: Mapping[str, Any]
+    params: Mapping[str, Any]
+    task_frame: Mapping[str, list[float]]  # where the policy was told the workpiece is (world)
+    feedforward: bool
+    dry_run: bool
+    success: bool | None
+    reason: str
+    outcome: Mapping[str, float]
+    phases: list[PhaseSummary]
+    attempts: Mapping[str, int]
+    contact_force_n: ContactForce
+    contact_losses: int
+    contact_loss_times_s: list[float]
+    recoveries: int
+    limits: LimitCounts
+    sim_time_s: float
+    wall_time_s: float
+    real_time_factor: float | None
+    timing: LoopTiming
+    motion: MotionEnvelope
+
+    def to_dict(self) -> dict[str, Any]:
+        """``summary.json``'s content, its keys in their documented order."""
+        d = asdict(self)
+        backend = d.pop("backend")
+        out = {"skill": d.pop("skill"), "skill_file": d.pop("skill_file"), **backend}
+        out.update(d)
+        return out
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> RunSummary:
+        """The inverse of :meth:`to_dict` (a summary read back from its JSON)."""
+        fields = {f for f in cls.__dataclass_fields__}
+        rest = {k: v for k, v in d.items() if k in fields}
+        backend = {k: v for k, v in d.items() if k not in fields}
+        return cls(
+            **{
+                **rest,
+                "backend": backend,
+                "phases": [PhaseSummary(**p) for p in d["phases"]],
+                "contact_force_n": ContactForce(**d["contact_force_n"]),
+                "limits": LimitCounts(**d["limits"]),
+                "timing": LoopTiming(**d["timing"]),
+                "motion": MotionEnvelope(**d["motion"]),
+            }
+        )
+
+
+@dataclass(frozen=True)
+class RecordSummary:
+    """A teleoperated demonstration (``tskill record``): ``completed`` False with the
+    ``reason`` when it stopped before its operator finished; the contact force's mean while in
+    contact (over 1 N) and its largest value [N]."""
+
+    operator: str
+    backend: str
+    scene: str
+    settings: Mapping[str, float]
+    completed: bool
+    reason: str
+    outcome: Mapping[str, float]
+    contact_force_n: Mapping[str, float]
+    limits: Mapping[str, float]
+    sim_time_s: float
+    wall_time_s: float
+    real_time_factor: float | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def write_summary(out_dir: Path, summary: RunSummary | RecordSummary) -> Path:
+    """Write ``out_dir/summary.json``."""
+    path = out_dir / "summary.json"
+    try:
+        path.write_text(json.dumps(summary.to_dict(), indent=2) + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise TskillError(f"{path}: cannot write the summary: {exc.strerror or exc}") from None
+    return path

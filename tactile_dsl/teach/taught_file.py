@@ -1,0 +1,64 @@
+"""A taught skill written to its file: named, checked against the language, then written.
+
+What was learned must compile as written (with the template's sections, or the defaults); a
+file that does not is not written, so that ``tskill teach`` never leaves a skill that
+``tskill validate`` refuses.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from ..compiler import check_document
+from ..errors import TskillError
+from ..source import parse_source_text
+from .teach import TeachResult, teach
+
+__all__ = ["skill_name_for", "teach_to_file"]
+
+
+def skill_name_for(output: Path) -> str:
+    """A skill name from the output file's name: its stem before the first dot, with what is
+    not a letter, digit or underscore replaced, starting with a letter or underscore."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", output.stem.split(".")[0]) or "taught"
+    return name if re.match(r"[A-Za-z_]", name) else f"taught_{name}"
+
+
+def teach_to_file(
+    recording: Path,
+    output: Path,
+    *,
+    name: str | None = None,
+    template: Path | None = None,
+    episode: int = 0,
+    pose_topic: str | None = None,
+    wrench_topic: str | None = None,
+    force: bool = False,
+) -> TeachResult:
+    """Teach from ``recording`` (``episode`` counted from 0) and write the skill to ``output``
+    (refused if it exists, unless ``force``)."""
+    if output.exists() and not force:
+        raise TskillError(f"{output}: exists; give --force to overwrite it")
+    result = teach(
+        recording,
+        name=name or skill_name_for(output),
+        template=template,
+        episode=episode,
+        pose_topic=pose_topic,
+        wrench_topic=wrench_topic,
+    )
+    check = check_document(parse_source_text(result.text, str(output)))
+    if not check.ok:
+        # what was learned does not fit the template's sections (its force thresholds, limits)
+        source = f"the template {template}" if template is not None else "the defaults"
+        raise TskillError(
+            f"{recording}: what was taught does not fit {source}; nothing was written:\n"
+            + "\n".join(p.format() for p in check.errors)
+        )
+    try:
+        output.parent.mkdir(parents=True, exist_ok=True)
+        output.write_text(result.text, encoding="utf-8")
+    except OSError as exc:
+        raise TskillError(f"{output}: cannot write: {exc.strerror or exc}") from None
+    return result
