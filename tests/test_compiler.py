@@ -20,6 +20,7 @@ from tactile_dsl.errors import SkillFileError
 from tactile_dsl.source import parse_source_text
 
 from .conftest import SKILLS
+from .edits import CUT, LEVER, UNSCREW, edit, problems
 
 
 def messages(text: str, *overrides: str) -> list[str]:
@@ -285,3 +286,88 @@ def test_simulation_section_is_checked_against_its_scene(unscrew_text: str) -> N
         "simulation.settings.inclination_deg: must lie in [0, 45], got 60" in f for f in found
     ), found
     assert "success.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'" in found
+
+
+INCONSISTENT_CASES = [
+    # a negative virtual stiffness through θ
+    (
+        CUT,
+        "press_stiffness: [0.0, 0.0, 1000.0]",
+        "press_stiffness: [0.0, 0.0, -1000.0]",
+        "force.stiffness: every element must be 0 or more",
+    ),
+    # a desired force below the contact-loss threshold loses contact by design
+    (
+        UNSCREW,
+        "value: 5.0\n    unit: N",
+        "value: 0.5\n    unit: N",
+        "the desired force 0.5 N is not above the force below which contact_lost counts "
+        "contact as lost (1 N)",
+    ),
+    # a primitive that can only fail
+    (
+        UNSCREW,
+        "      - {when: force_above, threshold: 2.0}\n"
+        "      - {when: timeout, after: 8.0, then: fail}",
+        "      - {when: timeout, after: 8.0, then: fail}",
+        "'engage' has no transition that leads on",
+    ),
+    # motion longer than the skill's timeout, without a repeat block
+    (LEVER, "      duration: 2.0\n", "      duration: 500.0\n", "the skill would always time out"),
+]
+
+
+@pytest.mark.parametrize(
+    ("path", "old", "new", "expected"),
+    INCONSISTENT_CASES,
+    ids=[c[3][:40] for c in INCONSISTENT_CASES],
+)
+def test_inconsistent_skill_is_reported_at_its_position(
+    path: Path, old: str, new: str, expected: str
+) -> None:
+    found = problems(edit(path, old, new))
+    assert any(expected in p for p in found), found
+    assert all(p.startswith("t.yaml:") for p in found), found
+
+
+def test_apply_force_after_break_contact_is_refused() -> None:
+    # insert P1, pry P2, open P2, withdraw P3 (jumps to again), touch P1, again P2, away P3
+    tail = (
+        "    transitions: [{when: arrived, then: again}]\n"
+        "  - id: touch\n    kind: establish_contact\n    motion: {offset: {}, duration: 1.0}\n"
+        "  - id: again\n    kind: apply_force\n    motion: {offset: {}, duration: 1.0}\n"
+        "    force: {wrench: [0, 0, 6, 0, 0, 0]}\n"
+        "  - id: away\n    kind: break_contact\n"
+        "    motion: {offset: {translation: [0, 0, 0.01]}, duration: 1.0}\n"
+    )
+    old = "      offset: {translation: [0.03, 0.0, 0.03], frame: task}\n      duration: 2.0\n"
+    found = problems(edit(LEVER, old, old + tail))
+    assert len(found) == 1, found
+    assert "after 'withdraw' the tool is out of contact, but 'again' starts in contact" in found[0]
+
+
+def test_contact_hysteresis_check_reads_referenced_thresholds() -> None:
+    text = edit(
+        UNSCREW, "{when: force_above, threshold: 2.0}", "{when: force_above, threshold: $thr}"
+    )
+    text = text.replace("params:                           # θ", "params:\n  thr: 0.5\n  # θ", 1)
+    found = problems(text)
+    assert any("not below the 0.5 N at which 'engage' counts it as made" in p for p in found), found
+
+
+def test_offset_rotation_over_pi_keeps_its_winding() -> None:
+    text = (
+        UNSCREW.read_text()
+        .replace("value: 2.6", "value: 3.5")
+        .replace("      duration: 5.0\n", "      duration: 7.0\n")
+        .replace("      duration: 4.0\n", "      duration: 7.0\n")
+    )
+    result = check_document(parse_source_text(text, "t.yaml"))
+    assert result.policy is not None, [p.format() for p in result.problems]
+    r = result.policy.primitive("turn").motion.rotation
+    assert r is not None and abs(r[2] - 3.5) < 1e-12  # not wrapped to 3.5 - 2π
+
+
+def test_skill_level_problem_is_reported_once() -> None:
+    found = problems(edit(UNSCREW, "delta_frc: 0.005", "delta_frc: $contact_depth"))
+    assert len(found) == 1 and "gains.delta_frc" in found[0]

@@ -7,6 +7,8 @@ import pytest
 from tactile_dsl.errors import SkillFileError
 from tactile_dsl.overrides import parse_overrides
 
+from .edits import UNSCREW, problems
+
 
 def test_numbers_and_vectors() -> None:
     a, b, c = parse_overrides(["params.f=5", "params.p=[0, 0, 0.02]", "params.n=-1e-3"])
@@ -31,4 +33,12 @@ def test_every_bad_override_is_reported() -> None:
         "--set nodot=1",
         "--set params.b=true",
         "--set params.c=[1, x]",
+    ]
+
+
+def test_nan_given_with_set_is_refused() -> None:
+    found = problems(UNSCREW.read_text(), "params.press_force=.nan")
+    assert found == [
+        "--set params.press_force=.nan: params.press_force: value '.nan' is not a "
+        "number or a list of numbers such as [0, 0, 0.01]"
     ]

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -15,6 +17,7 @@ from tactile_dsl.schema import Skill, json_schema, json_schema_text
 from tactile_dsl.source import parse_source_text
 
 from .conftest import ROOT, SKILLS
+from .edits import CUT, UNSCREW, edit, problems
 
 SCHEMA_FILE = ROOT / "schemas" / "skill.schema.json"
 
@@ -159,3 +162,42 @@ def test_model_dumped_to_yaml_and_loaded_again_is_equal(data: dict[str, Any]) ->
         for d in (a, b):
             del d["source_path"], d["source_sha256"]
         assert a == b
+
+
+VALUE_CASES = [
+    # non-finite numbers, literal and through θ
+    (UNSCREW, "value: 5.0\n    unit: N", "value: .nan\n    unit: N", "must be a finite number"),
+    (UNSCREW, "value: 2.6", "value: .inf", "must be a finite number"),
+    # strict types: booleans and quoted numbers are not numbers
+    (UNSCREW, "mass: 0.35", "mass: true", "tool.mass: Input should be a valid number, got True"),
+    (
+        UNSCREW,
+        "max_count: 12",
+        'max_count: "12"',
+        "repeat.max_count: Input should be a valid integer",
+    ),
+    # a negative virtual stiffness written in place, and a negative success threshold
+    (
+        CUT,
+        "      stiffness: $press_stiffness",
+        "      stiffness: [0, 0, -1000]",
+        "force.stiffness: element 2: must be 0 or more",
+    ),
+    (
+        UNSCREW,
+        "at_least: $turns_to_remove",
+        "at_least: -1",
+        "success.at_least: must be greater than 0",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("path", "old", "new", "expected"), VALUE_CASES, ids=[c[3][:40] for c in VALUE_CASES]
+)
+def test_value_the_models_refuse_is_reported_at_its_position(
+    path: Path, old: str, new: str, expected: str
+) -> None:
+    found = problems(edit(path, old, new))
+    assert any(expected in p for p in found), found
+    assert all(p.startswith("t.yaml:") for p in found), found

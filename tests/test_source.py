@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from tactile_dsl.compiler import check_document
 from tactile_dsl.errors import SkillFileError
 from tactile_dsl.source import parse_source_bytes, parse_source_text
+
+from .edits import UNSCREW, edit, problems
 
 TEXT = """\
 skill: demo
@@ -82,3 +85,30 @@ def test_reading_failures_are_positioned(raw: bytes, message: str, line: int, co
 def test_byte_order_mark_is_accepted() -> None:
     doc = parse_source_bytes("\ufeffa: 1\n".encode(), "bom.yaml")
     assert doc.data == {"a": 1}
+
+
+def test_key_named_off_is_a_string_not_a_boolean() -> None:
+    text = edit(UNSCREW, "  contact_depth:\n", "  off: -0.003\n  contact_depth:\n").replace(
+        "position: [0.0, 0.0, $contact_depth]", "position: [0.0, 0.0, $off]"
+    )
+    result = check_document(parse_source_text(text, "t.yaml"))
+    assert result.ok
+    assert [w.loc for w in result.warnings] == [("params", "contact_depth")]
+
+
+def test_recursive_alias_and_deep_nesting_are_clear_errors() -> None:
+    assert problems("a: &x [*x]\n") == [
+        "t.yaml:1:4: a.0: recursive alias: this node contains itself"
+    ]
+    deep = "x: " + "[" * 600 + "]" * 600 + "\n"
+    (msg,) = problems(deep)
+    assert "nested too deeply" in msg
+
+
+def test_merge_positions_point_at_the_explicit_key() -> None:
+    text = "a: &d {ratio: 1.0}\nb:\n  ratio: -1\n  <<: *d\n"
+    doc = parse_source_text(text, "m.yaml")
+    assert doc.data["b"] == {"ratio": -1}
+    assert doc.position(("b", "ratio")) == (3, 10)
+    with pytest.raises(SkillFileError, match="a merge"):
+        parse_source_text("a:\n  <<: 5\n")
