@@ -121,13 +121,13 @@ class ReferenceLaw:
 
         M_inv = np.linalg.inv(M)
         Lam = np.linalg.inv(J @ M_inv @ J.T + EPSILON * np.eye(6))
-        lam, V = np.linalg.eigh(Lam)
-        Lam_sqrt = V @ np.diag(np.sqrt(lam)) @ V.T
+        lam, vecs = np.linalg.eigh(Lam)
+        lam_sqrt = vecs @ np.diag(np.sqrt(lam)) @ vecs.T
         K = np.diag(g.stiffness)
         if g.damping is None:
             assert g.damping_ratio is not None
-            K4 = np.diag(np.asarray(g.stiffness) ** 0.25)
-            D = 2.0 * g.damping_ratio * K4 @ Lam_sqrt @ K4
+            k4 = np.diag(np.asarray(g.stiffness) ** 0.25)
+            D = 2.0 * g.damping_ratio * k4 @ lam_sqrt @ k4
         else:
             D = np.diag(g.damping)
         ld = np.diag(Lam)
@@ -170,8 +170,8 @@ class ReferenceLaw:
             g.nullspace_stiffness * (inp.q_posture - q)
             - 2.0 * math.sqrt(g.nullspace_stiffness) * dq
         )
-        N = np.eye(7) - J.T @ Lam @ J @ M_inv
-        tau = J.T @ f + N @ tau_ns + bias
+        projector = np.eye(7) - J.T @ Lam @ J @ M_inv
+        tau = J.T @ f + projector @ tau_ns + bias
         return self._limit(tau)
 
     def _hold(self) -> FloatArray:

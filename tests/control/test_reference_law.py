@@ -143,7 +143,7 @@ def test_law_agrees_with_the_reference_over_a_sequence_with_its_limits() -> None
     gains = dataclasses.replace(GAINS, ki=80.0, integral_limit=3.0, kd=0.01)
     ctl, ref = _pair(gains, gravity=True)
     inp = ControllerInput()
-    x0, R0 = _tip(READY_POSE)
+    x0, R_0 = _tip(READY_POSE)
     inp.q_posture[:] = READY_POSE
     amp, omega = rng.uniform(-0.2, 0.2, 7), rng.uniform(1.0, 4.0, 7)
     rho_low = clamped = 0
@@ -153,7 +153,7 @@ def test_law_agrees_with_the_reference_over_a_sequence_with_its_limits() -> None
         inp.dq[:] = amp * omega * np.cos(omega * t)
         x, _ = _tip(inp.q)
         inp.x_d[:] = x0 + [0.0, 0.0, -0.004]
-        inp.R_d[:] = R0
+        inp.R_d[:] = R_0
         inp.f_d[:] = [0, 0, -5.0, 0, 0, 0] if 50 <= k < 450 else 0.0
         inp.f_ext[:] = 0.0
         if 50 <= k < 300:
