@@ -52,8 +52,8 @@ from .compiled import (
 )
 from .errors import Problem, SkillFileError, did_you_mean
 from .overrides import Override, parse_overrides
-from .scene_catalog import SCENE_METRICS, check_settings
-from .schema import METRIC_UNITS, Skill
+from .scene_catalog import METRIC_UNITS, SCENE_METRICS, check_settings
+from .schema import Skill
 from .schema import skill as lang
 from .schema.types import ref_name
 from .source import SourceDocument, load_source, parse_source_text

@@ -392,7 +392,7 @@ def run_on_robot(
         franka = franka_standin
         position, quaternion = scene.perceived_position, scene.task_quaternion
         d = scene.data
-        metrics = {name: bind(fn, d) for name, fn in scene._metric_fns.items()}
+        metrics = {name: bind(fn, d) for name, fn in scene.metric_functions.items()}
     else:
         assert task_pose is not None
         position, quaternion = np.array(task_pose[:3]), np.array(task_pose[3:])

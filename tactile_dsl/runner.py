@@ -33,6 +33,7 @@ from .overrides import parse_overrides
 from .policy.blending import Blender
 from .recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
 from .robot.panda import build_pinocchio
+from .scene_catalog import outcome_of
 from .sim.scenes import Scene, build_scene
 
 __all__ = ["Progress", "RunOptions", "RunResult", "run_skill"]
@@ -41,11 +42,6 @@ DT = 1e-3  # [s]
 RATE_HZ = 1000.0
 OVER_LIMIT_STEPS = 5
 NONFINITE_ABORT_STEPS = 10
-OUTCOME_KEYS = {
-    "screw_turns": ("screw_turns", 1.0),
-    "lid_angle": ("lid_angle_deg", 180.0 / math.pi),
-    "cut_depth": ("cut_depth_mm", 1e3),
-}
 
 
 @dataclass
@@ -165,15 +161,6 @@ def _make_out_dir(out: Path | None) -> None:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise TskillError(f"{out}: cannot create the run directory: {exc.strerror}") from None
-
-
-def outcome_of(metrics: dict[str, float]) -> dict[str, float]:
-    """The summary's ``outcome``: the task metrics under their reported names and units."""
-    out = {}
-    for name, value in metrics.items():
-        key, scale = OUTCOME_KEYS.get(name, (name, 1.0))
-        out[key] = round(value * scale, 6)
-    return out
 
 
 def _no_metric() -> float:

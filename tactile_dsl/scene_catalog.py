@@ -1,8 +1,15 @@
-"""The simulated scenes' settings and task metrics, as plain data.
+"""The simulated scenes as plain data: the one place that names them, their settings, the task
+metrics they report and the module that builds each.
 
-Kept apart from the MuJoCo scenes (:mod:`tactile_dsl.sim.scenes`) so that the compiler can check
-a skill's ``simulation`` section without loading MuJoCo. Settings carry their unit in their
-name; :data:`SCENE_METRICS` names the task-state quantity each scene reports (in SI).
+MuJoCo-free, so that the schema and the compiler can use it without loading MuJoCo. Everything
+else that knows about scenes derives from :data:`SCENES`: the schema's scene names and success
+metrics, :data:`METRIC_UNITS`, :data:`SCENE_METRICS`, the summary's outcome (:func:`outcome_of`)
+and :func:`tactile_dsl.sim.scenes.base.build_scene`, which imports a scene's builder only when
+the scene is built. Adding a scene is one module under :mod:`tactile_dsl.sim.scenes` and one
+:class:`SceneEntry` here.
+
+Settings carry their unit in their name; metrics are in SI, the summary may scale them to a
+readable unit (its key then says which, e.g. ``lid_angle_deg``).
 """
 
 from __future__ import annotations
@@ -10,20 +17,30 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 from .errors import TskillError, did_you_mean
 
-__all__ = ["SCENE_METRICS", "SCENE_SETTINGS", "SceneSetting", "check_settings", "resolve_settings"]
-
-SCENE_METRICS: Mapping[str, str] = {
-    "unscrew": "screw_turns",
-    "lever": "lid_angle",
-    "cut": "cut_depth",
-}
+__all__ = [
+    "METRIC_UNITS",
+    "SCENES",
+    "SCENE_METRICS",
+    "SCENE_NAMES",
+    "SCENE_SETTINGS",
+    "SUCCESS_METRICS",
+    "SceneEntry",
+    "SceneSetting",
+    "TaskMetric",
+    "check_settings",
+    "outcome_of",
+    "resolve_settings",
+]
 
 
 @dataclass(frozen=True, slots=True)
 class SceneSetting:
+    """A scene's setting (``--set scene.NAME=VALUE``): its name ends in its unit."""
+
     name: str
     default: float
     description: str
@@ -32,12 +49,48 @@ class SceneSetting:
     low_open: bool = False
 
     def check(self, value: float) -> str | None:
+        """Why ``value`` is not allowed, or None."""
         if not math.isfinite(value):
             return "must be a finite number"
         if value < self.low or (self.low_open and value <= self.low) or value > self.high:
             lo = "(" if self.low_open else "["
             return f"must lie in {lo}{self.low:g}, {self.high:g}]"
         return None
+
+
+@dataclass(frozen=True, slots=True)
+class TaskMetric:
+    """A task-state quantity a scene reports, in SI ``unit``. The run's summary reports it under
+    ``outcome_key`` as value × ``outcome_scale``, rounded to 6 decimals; ``success`` says whether
+    a skill's success criterion may be written on it."""
+
+    name: str
+    unit: str  # SI, as in the recording's task columns and the success criterion
+    description: str
+    outcome_key: str
+    outcome_scale: float = 1.0
+    success: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class SceneEntry:
+    """A scene: its settings, its metrics and where its builder lives.
+
+    ``metrics`` are in the order the built scene's ``metric_functions`` report them (the order
+    of the recording's task columns); exactly one of them is the success metric. ``builder`` is
+    the module defining ``build(tool, settings, task_pose) -> Scene``, imported lazily (it loads
+    MuJoCo)."""
+
+    name: str
+    settings: tuple[SceneSetting, ...]
+    metrics: tuple[TaskMetric, ...]
+    builder: str
+
+    @property
+    def success_metric(self) -> TaskMetric:
+        """The metric a skill on this scene writes its success criterion on."""
+        (metric,) = (m for m in self.metrics if m.success)
+        return metric
 
 
 _COMMON = (
@@ -53,8 +106,9 @@ _COMMON = (
         "friction_scale", 1.0, "multiplies the tool–workpiece friction [-]", 0.0, 10.0, True
     ),
 )
-SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = {
-    "unscrew": (
+_UNSCREW = SceneEntry(
+    "unscrew",
+    (
         *_COMMON,
         SceneSetting("pitch_mm", 0.5, "thread pitch: rise per turn [mm]", 0.05, 5.0, False),
         SceneSetting(
@@ -77,7 +131,23 @@ SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = {
             True,
         ),
     ),
-    "lever": (
+    (
+        TaskMetric(
+            "screw_turns",
+            "turns",
+            "turns made in the thread, at most turns_required",
+            "screw_turns",
+            success=True,
+        ),
+        TaskMetric(
+            "screw_out", "-", "1 once the thread has run out (loose screw), else 0", "screw_out"
+        ),
+    ),
+    "tactile_dsl.sim.scenes.unscrew",
+)
+_LEVER = SceneEntry(
+    "lever",
+    (
         *_COMMON,
         SceneSetting(
             "snap_torque_nm",
@@ -99,7 +169,21 @@ SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = {
             "hinge_friction_nm", 0.01, "dry friction of the lid's hinge [Nm]", 0.0, 1.0, False
         ),
     ),
-    "cut": (
+    (
+        TaskMetric(
+            "lid_angle",
+            "rad",
+            "opening angle of the lid about its hinge",
+            "lid_angle_deg",
+            180.0 / math.pi,
+            success=True,
+        ),
+    ),
+    "tactile_dsl.sim.scenes.lever",
+)
+_CUT = SceneEntry(
+    "cut",
+    (
         *_COMMON,
         SceneSetting(
             "material_threshold_n",
@@ -121,7 +205,39 @@ SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = {
             "drag_n_per_mm", 1.5, "drag along the cut per mm of depth [N/mm]", 0.0, 20.0, False
         ),
     ),
-}
+    (TaskMetric("cut_depth", "m", "depth of the cut", "cut_depth_mm", 1e3, success=True),),
+    "tactile_dsl.sim.scenes.cut",
+)
+
+SCENES: Mapping[str, SceneEntry] = MappingProxyType({e.name: e for e in (_UNSCREW, _LEVER, _CUT)})
+"""Every scene by name, in the order the schema lists them."""
+
+SCENE_NAMES: tuple[str, ...] = tuple(SCENES)
+SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = MappingProxyType(
+    {name: e.settings for name, e in SCENES.items()}
+)
+SCENE_METRICS: Mapping[str, str] = MappingProxyType(
+    {name: e.success_metric.name for name, e in SCENES.items()}
+)
+"""Scene -> the metric its skills' success criterion is written on."""
+
+SUCCESS_METRICS: tuple[TaskMetric, ...] = tuple(e.success_metric for e in SCENES.values())
+"""The metrics a success criterion may name, in scene order (the schema's enum)."""
+
+_METRICS: Mapping[str, TaskMetric] = {m.name: m for e in SCENES.values() for m in e.metrics}
+METRIC_UNITS: Mapping[str, str] = MappingProxyType({n: m.unit for n, m in _METRICS.items()})
+"""Metric -> its SI unit."""
+
+
+def outcome_of(metrics: Mapping[str, float]) -> dict[str, float]:
+    """The summary's ``outcome``: each task metric under its outcome key, scaled to its unit
+    there and rounded to 6 decimals; a name no scene reports is kept as it is, unscaled."""
+    out = {}
+    for name, value in metrics.items():
+        m = _METRICS.get(name)
+        key, scale = (m.outcome_key, m.outcome_scale) if m is not None else (name, 1.0)
+        out[key] = round(value * scale, 6)
+    return out
 
 
 def check_settings(scene: str, settings: Mapping[str, float]) -> list[tuple[str, str]]:

@@ -74,7 +74,7 @@ class MuJoCoBackend(Backend):
 
     def metric_functions(self) -> dict[str, Callable[[], float]]:
         d = self.scene.data
-        fns = self.scene._metric_fns
+        fns = self.scene.metric_functions
         return {name: bind(fn, d) for name, fn in fns.items()}
 
     def describe(self) -> dict[str, Any]:

@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from .skill import METRIC_UNITS, Skill
+from .skill import Skill
 from .types import is_ref, ref_name
 
-__all__ = ["METRIC_UNITS", "Skill", "is_ref", "json_schema", "json_schema_text", "ref_name"]
+__all__ = ["Skill", "is_ref", "json_schema", "json_schema_text", "ref_name"]
 
 
 def json_schema() -> dict[str, Any]:

@@ -13,7 +13,7 @@ the backend supplies, as perception would. Quaternions are (w, x, y, z).
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import (
     BaseModel,
@@ -26,6 +26,7 @@ from pydantic import (
     WithJsonSchema,
 )
 
+from ..scene_catalog import SCENE_NAMES, SUCCESS_METRICS
 from .types import (
     PARAM_NAME_PATTERN,
     NonNegativeScalar,
@@ -603,16 +604,27 @@ class Limits(StrictModel):
     )
 
 
-Metric = Literal["screw_turns", "lid_angle", "cut_depth"]
-METRIC_UNITS: dict[str, str] = {"screw_turns": "turns", "lid_angle": "rad", "cut_depth": "m"}
+def _listed(items: list[str]) -> str:
+    """'a', 'b' or 'c'."""
+    return f"{', '.join(items[:-1])} or {items[-1]}" if len(items) > 1 else items[0]
+
+
+# the scene catalogue's success metrics and scene names, as enums of the schema
+if TYPE_CHECKING:
+    Metric = str
+    SceneName = str
+else:
+    Metric = Literal[tuple(m.name for m in SUCCESS_METRICS)]
+    SceneName = Literal[SCENE_NAMES]
 
 
 class SuccessCriterion(StrictModel):
     """When the skill has achieved its purpose, on the task state the backend reports."""
 
     metric: Metric = Field(
-        description="Task-state quantity: 'screw_turns' [turns], 'lid_angle' [rad] or "
-        "'cut_depth' [m]."
+        description="Task-state quantity: "
+        + _listed([f"'{m.name}' [{m.unit}]" for m in SUCCESS_METRICS])
+        + "."
     )
     at_least: PositiveScalar = Field(
         description="Success once the metric reaches this value [its unit]."
@@ -631,13 +643,12 @@ class Repeat(StrictModel):
     max_count: int = Field(ge=1, le=1000, description="Most executions of the block [-].")
 
 
-SceneName = Literal["unscrew", "lever", "cut"]
-
-
 class Simulation(StrictModel):
     """The simulated scene this skill is meant for, used by `tskill run --backend mujoco`."""
 
-    scene: SceneName = Field(description="Task scene: 'unscrew', 'lever' or 'cut'.")
+    scene: SceneName = Field(
+        description="Task scene: " + _listed([f"'{n}'" for n in SCENE_NAMES]) + "."
+    )
     settings: dict[ParamName, float] = Field(
         default_factory=dict,
         description="Scene settings, each overridable with `--set scene.NAME=VALUE`; names carry "

@@ -34,7 +34,8 @@ from ..errors import TskillError
 from ..geometry import quat_to_matrix
 from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
 from ..robot.panda import build_pinocchio
-from ..runner import NONFINITE_ABORT_STEPS, OVER_LIMIT_STEPS, RowWriter, outcome_of
+from ..runner import NONFINITE_ABORT_STEPS, OVER_LIMIT_STEPS, RowWriter
+from ..scene_catalog import outcome_of
 from ..sim.scenes import Scene, build_scene
 from .operator import Command, Operator, load_operator
 
@@ -308,7 +309,7 @@ class _Session:
         inp.x_d[:] = d.site_xpos[tip]
         inp.R_d[:] = d.site_xmat[tip].reshape(3, 3)
         d_ = sc.data
-        task_state = [bind(fn, d_) for fn in sc._metric_fns.values()]
+        task_state = [bind(fn, d_) for fn in sc.metric_functions.values()]
         frame = SimpleNamespace(
             task_position=sc.perceived_position, task_quaternion=sc.task_quaternion
         )
