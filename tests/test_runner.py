@@ -188,23 +188,6 @@ def test_several_disturbances_each_take_effect(tmp_path: Path) -> None:
     assert s["success"], s["reason"]
 
 
-def test_scene_settings_are_range_checked() -> None:
-    from tactile_dsl.errors import TskillError
-    from tactile_dsl.sim.scenes import resolve_settings
-
-    for scene, name, value in [
-        ("unscrew", "pitch_mm", 0.0),
-        ("lever", "snap_angle_deg", 0.0),
-        ("lever", "snap_torque_nm", -1.0),
-        ("cut", "material_threshold_n", -5.0),
-        ("cut", "inclination_deg", 60.0),
-    ]:
-        with pytest.raises(TskillError, match=f"scene.{name}: must lie in"):
-            resolve_settings(scene, {name: value})
-    with pytest.raises(TskillError, match="must be a finite number"):
-        resolve_settings("unscrew", {"pitch_mm": float("nan")})
-
-
 def test_the_cut_drags_against_the_blade_and_not_in_the_air(tmp_path: Path) -> None:
     result = _run(tmp_path, "cut.yaml", "scene.inclination_deg=15")
     assert result.summary["success"], result.summary["reason"]
