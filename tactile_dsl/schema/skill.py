@@ -609,7 +609,9 @@ def _listed(items: list[str]) -> str:
     return f"{', '.join(items[:-1])} or {items[-1]}" if len(items) > 1 else items[0]
 
 
-# the scene catalogue's success metrics and scene names, as enums of the schema
+# the scene catalogue's success metrics and scene names, as Literals: pydantic makes them the
+# JSON Schema's enums and names the valid values in its errors. A type checker cannot read a
+# Literal built at run time; to it they are str.
 if TYPE_CHECKING:
     Metric = str
     SceneName = str
