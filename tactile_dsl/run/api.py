@@ -84,7 +84,7 @@ def open_backend(
             franka=franka_standin,
             task_position=scene.perceived_position,
             task_quaternion=scene.task_quaternion,
-            metrics={name: bind(fn, d) for name, fn in scene._metric_fns.items()},
+            metrics={name: bind(fn, d) for name, fn in scene.metric_functions.items()},
             dynamics=robot.dynamics,
             wrench_sign=robot.wrench_sign,
             start_q=scene.start_q,

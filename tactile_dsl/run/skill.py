@@ -8,7 +8,6 @@ backend that has been chosen already and returns its :class:`~tactile_dsl.run.su
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,26 +19,12 @@ from ..control.impedance import ControllerInput, ImpedanceController
 from ..errors import TskillError
 from ..policy.blending import Blender
 from ..robot.panda import build_pinocchio
+from ..scene_catalog import METRICS, outcome_of
 from .loop import DT, LoopLimits, LoopStats, Progress, RunLoop
 from .options import RunOptions
 from .summary import PhaseSummary, RunSummary, write_summary
 
-__all__ = ["RunResult", "SkillCommander", "outcome_of", "run_on_backend"]
-
-OUTCOME_KEYS = {
-    "screw_turns": ("screw_turns", 1.0),
-    "lid_angle": ("lid_angle_deg", 180.0 / math.pi),
-    "cut_depth": ("cut_depth_mm", 1e3),
-}
-
-
-def outcome_of(metrics: dict[str, float]) -> dict[str, float]:
-    """The summary's ``outcome``: the task metrics under their reported names and units."""
-    out = {}
-    for name, value in metrics.items():
-        key, scale = OUTCOME_KEYS.get(name, (name, 1.0))
-        out[key] = round(value * scale, 6)
-    return out
+__all__ = ["RunResult", "SkillCommander", "run_on_backend"]
 
 
 @dataclass(frozen=True)
@@ -136,6 +121,7 @@ def run_on_backend(
             f"{', '.join(metric_fns)})"
         )
     lim = skill.limits
+    shown = METRICS.get(metric)  # progress shows the metric as the summary reports it
 
     def header() -> dict[str, Any]:
         return {
@@ -169,7 +155,8 @@ def run_on_backend(
         out_dir=out,
         metric_name=metric,
         target=skill.success.at_least,
-        unit=skill.success.unit,
+        unit=shown.reported_unit if shown is not None else skill.success.unit,
+        scale=shown.outcome_scale if shown is not None else 1.0,
         feedforward=options.feedforward,
         dry_run=options.dry_run,
         progress=progress,

@@ -33,8 +33,8 @@ from ..geometry import quat_to_matrix
 from ..recording import RECORDING_NAME
 from ..robot.panda import build_pinocchio
 from ..run.loop import DT, LoopLimits, RunLoop
-from ..run.skill import outcome_of
 from ..run.summary import RecordSummary, write_summary
+from ..scene_catalog import outcome_of
 from ..sim.scenes import Scene, build_scene
 from .operator import Command, Operator, load_operator
 
