@@ -21,10 +21,10 @@ import typer
 from rich.console import Console
 
 from tactile_dsl import __version__
-from tactile_dsl.compiler import CheckResult, check_skill
-from tactile_dsl.describe import policy_to_dict, policy_to_mermaid
 from tactile_dsl.errors import TskillError
-from tactile_dsl.schema import json_schema_text
+from tactile_dsl.language.compiler import CheckResult, check_skill
+from tactile_dsl.language.describe import policy_to_dict, policy_to_mermaid
+from tactile_dsl.language.schema import json_schema_text
 
 from .render import policy_tree
 
@@ -679,8 +679,8 @@ def teach(
     accepts and `tskill run` executes."""
     import re
 
-    from tactile_dsl.compiler import check_document
-    from tactile_dsl.source import parse_source_text
+    from tactile_dsl.language.compiler import check_document
+    from tactile_dsl.language.source import parse_source_text
     from tactile_dsl.teach.report import write_report
     from tactile_dsl.teach.teach import teach as teach_skill
 

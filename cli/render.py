@@ -6,7 +6,7 @@ import numpy as np
 from rich.tree import Tree
 
 from tactile_dsl.compiled import CompiledPrimitive, CompiledSkill, FloatArray
-from tactile_dsl.describe import describe_transition
+from tactile_dsl.language.describe import describe_transition
 
 
 def _v(a: FloatArray, scale: float = 1.0) -> str:

@@ -20,8 +20,8 @@ from __future__ import annotations
 from importlib.metadata import PackageNotFoundError, version
 
 from .compiled import CompiledSkill, PrimitiveKind
-from .compiler import CheckResult, check_skill, compile_skill, load_skill
 from .errors import Problem, SkillFileError, TskillError
+from .language import CheckResult, check_skill, compile_skill, load_skill
 
 try:
     __version__ = version("tskill")

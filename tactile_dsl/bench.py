@@ -27,8 +27,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from .compiler import compile_skill
 from .control.impedance import ControllerInput, ImpedanceController
+from .language.compiler import compile_skill
 from .policy.primitive import PrimitivePolicy
 from .robot.panda import build_pinocchio
 from .sim.table import table_scene

@@ -12,34 +12,30 @@ damping (eq. 11); k_p, k_i, k_d force PID gains (eq. 14); δ_frc the shaping wid
 
 from __future__ import annotations
 
+import abc
 import enum
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import numpy.typing as npt
 
 __all__ = [
-    "ArrivedCondition",
+    "CheckContext",
     "CompiledLimits",
     "CompiledPrimitive",
     "CompiledSkill",
     "CompiledTransition",
-    "CompletedCondition",
     "Condition",
-    "ContactLostCondition",
     "ControllerGains",
     "DmpParams",
-    "ForceAboveCondition",
     "ForceProfile",
     "MotionPolicy",
     "PrimitiveKind",
     "RepeatBlock",
-    "SuccessCondition",
     "SuccessSpec",
     "Target",
-    "TimeoutCondition",
     "ToolModel",
 ]
 
@@ -133,56 +129,62 @@ class ControllerGains:
     delta_frc: float  # δ_frc of eq. 16 [m]
 
 
-@dataclass(frozen=True, slots=True)
-class ArrivedCondition:
-    position_tolerance: float  # [m]
-    orientation_tolerance: float  # [rad]
+@dataclass(slots=True)
+class CheckContext:
+    """What a condition's run-time check reads at one control step: plain floats and arrays.
+
+    The blending owns one context per run and updates it in place every step (``tau``, ``t``,
+    ``x``, ``quat``, ``wrench``, ``force``, ``metric``, ``force_error``) and at each activation
+    (``duration``, ``goal_position``, ``goal_quaternion``); conditions only read it. Arrays are
+    references to the loop's own buffers, valid for the step they are read in. World frame.
+    """
+
+    tau: float = 0.0  # time since the active primitive's activation [s]
+    t: float = 0.0  # time since the skill's start [s]
+    duration: float = 0.0  # λ of the active primitive's motion [s]
+    x: FloatArray = field(default_factory=lambda: np.zeros(3))  # (3,) tool-tip position [m]
+    quat: FloatArray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))  # (4,)
+    wrench: FloatArray = field(default_factory=lambda: np.zeros(6))  # (6,) exerted [N, Nm]
+    force: float = 0.0  # |wrench[:3]| [N]
+    metric: float = 0.0  # the task metric [success unit]
+    force_error: float = 0.0  # f̃ along the force direction, the controller's (eq. 14) [N]
+    goal_position: FloatArray = field(default_factory=lambda: np.zeros(3))  # (3,) g [m]
+    goal_quaternion: FloatArray = field(  # (4,) g's orientation (w, x, y, z)
+        default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0])
+    )
+    task_rotation: FloatArray = field(default_factory=lambda: np.eye(3))  # (3, 3) task -> world
+    success_at_least: float = 0.0  # the success criterion's threshold [success unit]
 
 
-@dataclass(frozen=True, slots=True)
-class CompletedCondition:
-    force_tolerance: float | None  # [N]
+class Condition(abc.ABC):
+    """A transition's condition as the blending checks it every control step.
 
+    A subclass is a frozen dataclass of the compiled parameters (named by ``when``, the key of
+    the skill file). Run-time state, when a condition needs some, is a separate object made by
+    :meth:`new_state` once per run and reset by :meth:`reset` at every activation of the
+    primitive, so that one compiled skill can be run any number of times. :meth:`holds` runs
+    at 1 kHz: it reads the context and its state with scalar arithmetic and allocates no array.
+    """
 
-@dataclass(frozen=True, slots=True)
-class ForceAboveCondition:
-    threshold: float  # [N]
-    axis: FloatArray | None  # (3,) unit, task frame; None: magnitude
+    __slots__ = ()
+    when: ClassVar[str]
 
+    def new_state(self) -> Any:
+        """The mutable run-time state this condition needs (None: it needs none)."""
+        return None
 
-@dataclass(frozen=True, slots=True)
-class ContactLostCondition:
-    force_below: float  # [N]
-    min_duration: float  # [s]
+    def reset(self, state: Any, ctx: CheckContext) -> None:
+        """Prepare ``state`` at the activation of the primitive (``ctx`` holds its goal).
+        Default: nothing to prepare."""
+        return None
 
+    @abc.abstractmethod
+    def holds(self, ctx: CheckContext, state: Any) -> bool:
+        """Whether the transition fires at this step."""
 
-@dataclass(frozen=True, slots=True)
-class TimeoutCondition:
-    after: float  # [s]
-
-
-@dataclass(frozen=True, slots=True)
-class SuccessCondition:
-    pass
-
-
-Condition = (
-    ArrivedCondition
-    | CompletedCondition
-    | ForceAboveCondition
-    | ContactLostCondition
-    | TimeoutCondition
-    | SuccessCondition
-)
-
-CONDITION_NAMES: Mapping[type, str] = {
-    ArrivedCondition: "arrived",
-    CompletedCondition: "completed",
-    ForceAboveCondition: "force_above",
-    ContactLostCondition: "contact_lost",
-    TimeoutCondition: "timeout",
-    SuccessCondition: "success",
-}
+    @abc.abstractmethod
+    def describe(self) -> str:
+        """One line for ``tskill show`` and the Mermaid diagram, units stated."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -210,7 +212,8 @@ class CompiledTransition:
 
     @property
     def name(self) -> str:
-        return CONDITION_NAMES[type(self.condition)]
+        """The condition's key in the skill file (``when``)."""
+        return self.condition.when
 
 
 @dataclass(frozen=True, slots=True)

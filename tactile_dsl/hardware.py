@@ -54,8 +54,8 @@ from .backends.franka_backend import (
     FrankaBackend,
     collision_thresholds,
 )
-from .compiler import load_skill
 from .errors import TskillError
+from .language.compiler import load_skill
 from .panda_limits import (
     MAX_ANGULAR_SPEED_RAD_S,
     MAX_TRANSLATIONAL_SPEED_M_S,

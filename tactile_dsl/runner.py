@@ -25,11 +25,11 @@ import numpy as np
 from .backends.base import Backend, BackendError
 from .backends.mujoco_backend import MuJoCoBackend
 from .compiled import CompiledSkill, PrimitiveKind
-from .compiler import load_skill
 from .control.impedance import ControllerInput, ImpedanceController
 from .errors import TskillError
 from .geometry import quat_to_matrix
-from .overrides import parse_overrides
+from .language.compiler import load_skill
+from .language.overrides import parse_overrides
 from .policy.blending import Blender
 from .recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
 from .robot.panda import build_pinocchio

@@ -14,7 +14,7 @@ import pytest
 from tactile_dsl.cli.app import app
 from typer.testing import CliRunner
 
-from tactile_dsl.source import MAX_SKILL_FILE_BYTES
+from tactile_dsl.language.source import MAX_SKILL_FILE_BYTES
 
 from .conftest import CORPUS
 

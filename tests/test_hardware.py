@@ -142,7 +142,7 @@ def test_review_regressions_of_the_hardware_path(
     from tactile_dsl.backends import franka_standin
     from tactile_dsl.backends.base import BackendError
     from tactile_dsl.backends.franka_backend import FrankaBackend
-    from tactile_dsl.compiler import load_skill
+    from tactile_dsl.language.compiler import load_skill
     from tactile_dsl.robot.panda import build_pinocchio
     from tactile_dsl.runner import RunOptions, run_on_backend
     from tactile_dsl.sim.scenes import build_scene
@@ -301,7 +301,7 @@ def _unscrew_on_the_standin(address: str, **kw: Any) -> tuple[CompiledSkill, Bac
     """The unscrew skill and a Franka backend on a stand-in robot in its scene at ``address``."""
     from tactile_dsl.backends import franka_standin
     from tactile_dsl.backends.franka_backend import FrankaBackend
-    from tactile_dsl.compiler import load_skill
+    from tactile_dsl.language.compiler import load_skill
     from tactile_dsl.robot.panda import build_pinocchio
     from tactile_dsl.sim.scenes import build_scene
 

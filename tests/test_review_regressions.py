@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from tactile_dsl.compiler import check_document
-from tactile_dsl.describe import policy_to_dict
 from tactile_dsl.errors import SkillFileError
-from tactile_dsl.source import parse_source_text
+from tactile_dsl.language.compiler import check_document
+from tactile_dsl.language.describe import policy_to_dict
+from tactile_dsl.language.source import parse_source_text
 
 SKILLS_DIR = Path(__file__).resolve().parent.parent / "skills"
 UNSCREW = Path(__file__).resolve().parent / "fixtures" / "turning.yaml"  # offset turns

@@ -30,23 +30,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from ..compiled import (
-    ArrivedCondition,
+    CheckContext,
     CompiledPrimitive,
     CompiledSkill,
     CompiledTransition,
-    CompletedCondition,
-    ContactLostCondition,
+    Condition,
     FloatArray,
-    ForceAboveCondition,
     PrimitiveKind,
-    SuccessCondition,
     Target,
-    TimeoutCondition,
 )
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..geometry import quat_to_matrix
@@ -98,8 +94,12 @@ class Blender:
         self.attempts = [0] * len(self.skill.primitives)
         self._t0 = 0.0
         self._blend_s = FORCE_BLEND_S
-        self._below_since: float | None = None
-        self._had_contact = False
+        # per primitive, its transitions with their conditions and the conditions' run-time
+        # states (made once, reset at each activation): what a step checks, in order
+        self._checks: list[tuple[tuple[CompiledTransition, Condition, Any], ...]] = [
+            tuple((tr, tr.condition, tr.condition.new_state()) for tr in p.transitions)
+            for p in self.skill.primitives
+        ]
         self._last_contact = np.zeros(3)
         self._fd_from = np.zeros(6)  # f_d when the current primitive took over [N, Nm]
         self._fd_last = np.zeros(6)
@@ -111,7 +111,10 @@ class Blender:
         self._recovering = False
         self._losses_in_a_row = 0
         self._q7_start = 0.0
-        self._task_rot = quat_to_matrix(self.task_quaternion)
+        self._ctx = CheckContext(
+            task_rotation=quat_to_matrix(self.task_quaternion),
+            success_at_least=self.skill.success.at_least,
+        )
 
     # ------------------------------------------------------------------ starting primitives
 
@@ -131,10 +134,15 @@ class Blender:
         p = self.skill.primitives[i]
         self.index = i
         self._t0 = t
-        self._below_since = None
-        self._had_contact = False
         self.attempts[i] += 1
-        self.policies[i].activate(x, quat, self.task_position, self.task_quaternion, goal, goal_q)
+        pol = self.policies[i]
+        pol.activate(x, quat, self.task_position, self.task_quaternion, goal, goal_q)
+        ctx = self._ctx
+        ctx.duration = p.motion.duration
+        ctx.goal_position = pol.motion.goal_position
+        ctx.goal_quaternion = pol.motion.goal_quaternion
+        for _, condition, state in self._checks[i]:
+            condition.reset(state, ctx)
         self.controller.set_gains(p.gains)
         self.controller.reset_force_integral()
         self._q7_start = float(q[6])
@@ -173,14 +181,21 @@ class Blender:
             self._last_contact_n[:] = wrench[:3]
             self._last_contact_n /= force
             self._have_contact = True
-        p = self.primitive
         tau = t - self._t0
-        for tr in p.transitions:
-            if self._holds(tr, p, tau, t, x, quat, wrench, force, metric):
+        ctx = self._ctx
+        ctx.tau = tau
+        ctx.t = t
+        ctx.x = x
+        ctx.quat = quat
+        ctx.wrench = wrench
+        ctx.force = force
+        ctx.metric = metric
+        ctx.force_error = self.controller.state.force_error
+        for tr, condition, state in self._checks[self.index]:
+            if condition.holds(ctx, state):
                 self._take(tr, t, x, quat, q, metric)
                 if self.status != "running":
                     return False
-                p = self.primitive
                 tau = 0.0
                 break
         pol = self.policies[self.index]
@@ -193,58 +208,6 @@ class Blender:
         self._fd_last[:] = inp.f_d
         inp.q_posture[6] = self._q7_start + pol.motion.tool_turn_at(k)
         return True
-
-    def _holds(
-        self,
-        tr: CompiledTransition,
-        p: CompiledPrimitive,
-        tau: float,
-        t: float,
-        x: FloatArray,
-        quat: FloatArray,
-        wrench: FloatArray,
-        force: float,
-        metric: float,
-    ) -> bool:
-        c = tr.condition
-        if isinstance(c, TimeoutCondition):
-            return tau >= c.after
-        if isinstance(c, SuccessCondition):
-            return metric >= self.skill.success.at_least
-        if isinstance(c, CompletedCondition):
-            if tau < p.motion.duration:
-                return False
-            if c.force_tolerance is None:
-                return True
-            fd = self.controller.state.force_error
-            return abs(fd) <= c.force_tolerance
-        if isinstance(c, ArrivedCondition):  # (scalar arithmetic: checked every step)
-            m = self.policies[self.index].motion
-            x0, x1, x2 = x.tolist()
-            g0, g1, g2 = m.goal_position.tolist()
-            d0, d1, d2 = x0 - g0, x1 - g1, x2 - g2
-            if d0 * d0 + d1 * d1 + d2 * d2 > c.position_tolerance**2:
-                return False
-            # the angle between two unit quaternions' rotations: 2 acos |⟨q, g⟩|
-            w0, w1, w2, w3 = quat.tolist()
-            h0, h1, h2, h3 = m.goal_quaternion.tolist()
-            dot = abs(w0 * h0 + w1 * h1 + w2 * h2 + w3 * h3)
-            return 2.0 * math.acos(min(dot, 1.0)) <= c.orientation_tolerance
-        if isinstance(c, ForceAboveCondition):
-            if c.axis is None:
-                return force > c.threshold
-            return float((self._task_rot @ c.axis) @ wrench[:3]) > c.threshold
-        if isinstance(c, ContactLostCondition):
-            if force >= c.force_below:
-                self._below_since = None
-                self._had_contact = True
-                return False
-            if not self._had_contact:  # a contact never made in this activation is not lost
-                return False
-            if self._below_since is None:
-                self._below_since = t
-            return t - self._below_since >= c.min_duration
-        return False
 
     def _take(
         self,

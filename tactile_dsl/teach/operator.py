@@ -21,12 +21,12 @@ import numpy as np
 from pydantic import Discriminator, Field, Tag, model_validator
 
 from ..compiled import ControllerGains, FloatArray, ToolModel
-from ..compiler import check_document
 from ..errors import Problem, SkillFileError
-from ..schema.skill import Gains, Simulation, StrictModel, Tool
-from ..schema.types import PlainVec3
-from ..source import SourceDocument, load_source
-from ..validation import validate_model
+from ..language.compiler import check_document
+from ..language.schema.skill import Gains, Simulation, StrictModel, Tool
+from ..language.schema.types import PlainVec3
+from ..language.source import SourceDocument, load_source
+from ..language.validation import validate_model
 
 __all__ = ["Command", "OperatorScript", "load_operator"]
 

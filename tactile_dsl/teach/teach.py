@@ -418,7 +418,7 @@ def teach(
     template_data: dict[str, Any] | None = None
     template_path = None
     if template is not None:
-        from ..compiler import load_skill
+        from ..language.compiler import load_skill
 
         load_skill(template)  # the template itself must be a valid skill
         template_path = str(template)

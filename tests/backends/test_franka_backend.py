@@ -16,7 +16,7 @@ import pytest
 from tactile_dsl.backends import franka_standin
 from tactile_dsl.backends.base import Backend, BackendError
 from tactile_dsl.backends.franka_backend import FrankaBackend, collision_thresholds
-from tactile_dsl.compiler import load_skill
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.robot.dynamics import PinocchioDynamics
 from tactile_dsl.robot.panda import build_pinocchio
 from tactile_dsl.sim.scenes import build_scene

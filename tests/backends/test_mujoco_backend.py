@@ -6,7 +6,7 @@ import pytest
 
 from tactile_dsl.backends.base import Backend
 from tactile_dsl.backends.mujoco_backend import MuJoCoBackend
-from tactile_dsl.compiler import load_skill
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.sim.scenes import build_scene
 
 from ..conftest import ROOT

@@ -11,7 +11,7 @@ from tactile_dsl.cli.app import EXIT_INTERNAL, app
 from typer.testing import CliRunner
 
 import tactile_dsl
-from tactile_dsl.schema import json_schema_text
+from tactile_dsl.language.schema import json_schema_text
 
 from ..conftest import SKILLS
 

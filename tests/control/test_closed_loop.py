@@ -13,8 +13,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from tactile_dsl.compiler import compile_skill, load_skill
 from tactile_dsl.control.impedance import ControllerInput, ImpedanceController
+from tactile_dsl.language.compiler import compile_skill, load_skill
 from tactile_dsl.policy.primitive import PrimitivePolicy
 from tactile_dsl.robot.panda import build_pinocchio
 from tactile_dsl.sim.table import TableScene, table_scene

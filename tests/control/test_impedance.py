@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tactile_dsl.compiler import load_skill
 from tactile_dsl.control.impedance import ControllerInput, ImpedanceController, shaping
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.panda_limits import Q_MAX_RAD, Q_MIN_RAD, TAU_MAX_NM
 from tactile_dsl.robot.panda import build_pinocchio
 from tactile_dsl.sim.table import READY_POSE

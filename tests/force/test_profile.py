@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tactile_dsl.compiler import load_skill
 from tactile_dsl.force.profile import PrimitiveForce, fit_virtual_stiffness
+from tactile_dsl.language.compiler import load_skill
 
 
 def test_fit_recovers_a_known_stiffness_from_noisy_data() -> None:

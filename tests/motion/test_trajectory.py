@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from tactile_dsl.compiler import compile_skill, load_skill
 from tactile_dsl.control.impedance import ControllerInput
+from tactile_dsl.language.compiler import compile_skill, load_skill
 from tactile_dsl.motion.dmp import QuaternionDmp, quat_conj, quat_exp, quat_log, quat_mul
 from tactile_dsl.motion.trajectory import (
     RK4_ROWS_PER_STEP,

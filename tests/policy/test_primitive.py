@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tactile_dsl.compiler import load_skill
 from tactile_dsl.control.impedance import ControllerInput
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.motion.trajectory import quat_to_matrix
 from tactile_dsl.policy.primitive import PrimitivePolicy
 

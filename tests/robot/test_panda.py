@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tactile_dsl.compiler import load_skill
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.panda_limits import Q_MAX_RAD, Q_MIN_RAD, TAU_MAX_NM
 from tactile_dsl.robot.panda import JOINT_NAMES, TIP_FRAME, build_pinocchio, mujoco_panda_spec
 

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from tactile_dsl.compiler import load_skill
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.sim.table import table_scene
 
 

@@ -15,7 +15,7 @@ import pytest
 from tactile_dsl.cli.app import app
 from typer.testing import CliRunner
 
-from tactile_dsl.compiler import check_skill
+from tactile_dsl.language.compiler import check_skill
 from tactile_dsl.recording import read_recording, write_csv
 from tactile_dsl.runner import RunOptions, run_skill
 from tactile_dsl.teach.demonstration import Demonstration, load_demonstration

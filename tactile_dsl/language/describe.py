@@ -11,16 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .compiled import (
-    ArrivedCondition,
-    CompiledPrimitive,
-    CompiledSkill,
-    CompiledTransition,
-    CompletedCondition,
-    ContactLostCondition,
-    ForceAboveCondition,
-    TimeoutCondition,
-)
+from ..compiled import CompiledPrimitive, CompiledSkill, CompiledTransition
 
 __all__ = ["describe_condition", "describe_transition", "policy_to_dict", "policy_to_mermaid"]
 
@@ -64,24 +55,12 @@ def _n(x: float) -> str:
 
 
 def describe_condition(t: CompiledTransition) -> str:
-    c = t.condition
-    if isinstance(c, ArrivedCondition):
-        mm = _n(c.position_tolerance * 1000)
-        return f"arrived within {mm} mm, {_n(c.orientation_tolerance)} rad"
-    if isinstance(c, CompletedCondition):
-        tail = f", force within {_n(c.force_tolerance)} N" if c.force_tolerance is not None else ""
-        return f"completed{tail}"
-    if isinstance(c, ForceAboveCondition):
-        along = "" if c.axis is None else f" along [{', '.join(_n(round(a, 3)) for a in c.axis)}]"
-        return f"force above {_n(c.threshold)} N{along}"
-    if isinstance(c, ContactLostCondition):
-        return f"contact lost (below {_n(c.force_below)} N for {_n(c.min_duration * 1000)} ms)"
-    if isinstance(c, TimeoutCondition):
-        return f"timeout after {_n(c.after)} s"
-    return "success criterion holds"
+    """The transition's condition in one line, units stated."""
+    return t.condition.describe()
 
 
 def describe_transition(t: CompiledTransition, primitives: tuple[CompiledPrimitive, ...]) -> str:
+    """``condition -> target [μ, effects]``, marked when it is a default."""
     effects = [f"μ={t.mu}"]
     if t.reset_goal_to_contact:
         effects.append("g = last pose in contact")

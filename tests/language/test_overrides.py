@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from tactile_dsl.errors import SkillFileError
-from tactile_dsl.overrides import parse_overrides
+from tactile_dsl.language.overrides import parse_overrides
 
 
 def test_numbers_and_vectors() -> None:

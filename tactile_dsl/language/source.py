@@ -22,7 +22,7 @@ import yaml
 from yaml.constructor import SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from .errors import Problem, SkillFileError
+from ..errors import Problem, SkillFileError
 
 __all__ = [
     "MAX_SKILL_FILE_BYTES",

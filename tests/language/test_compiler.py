@@ -8,18 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tactile_dsl.compiled import (
-    CompiledSkill,
-    ContactLostCondition,
-    ForceAboveCondition,
-    PrimitiveKind,
-    TimeoutCondition,
-)
-from tactile_dsl.compiler import check_document, check_skill, compile_skill, load_skill
+from tactile_dsl.compiled import CompiledSkill, PrimitiveKind
 from tactile_dsl.errors import SkillFileError
-from tactile_dsl.source import parse_source_text
+from tactile_dsl.language.compiler import check_document, check_skill, compile_skill, load_skill
+from tactile_dsl.language.conditions.contact_lost import ContactLostCondition
+from tactile_dsl.language.conditions.force_above import ForceAboveCondition
+from tactile_dsl.language.conditions.timeout import TimeoutCondition
+from tactile_dsl.language.source import parse_source_text
 
-from .conftest import SKILLS
+from ..conftest import ROOT, SKILLS
 
 
 def messages(text: str, *overrides: str) -> list[str]:
@@ -59,7 +56,7 @@ def test_shipped_skill_compiles_without_problems(path: Path) -> None:
 
 def test_lever_and_lever_inclined_share_every_primitive_parameter() -> None:
     flat, inclined = (load_skill(Path("skills") / n) for n in ("lever.yaml", "lever_inclined.yaml"))
-    from tactile_dsl.describe import policy_to_dict
+    from tactile_dsl.language.describe import policy_to_dict
 
     a, b = policy_to_dict(flat), policy_to_dict(inclined)
     assert a["primitives"] == b["primitives"]
@@ -254,7 +251,7 @@ def test_load_skill_raises_with_every_problem(tmp_path: Path) -> None:
 
 
 def test_readme_example_is_a_valid_skill() -> None:
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
     block = readme.split("```yaml\n", 1)[1].split("```", 1)[0]
     result = check_document(parse_source_text(block, "README.md"))
     assert result.problems == ()
@@ -285,3 +282,28 @@ def test_simulation_section_is_checked_against_its_scene(unscrew_text: str) -> N
         "simulation.settings.inclination_deg: must lie in [0, 45], got 60" in f for f in found
     ), found
     assert "success.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'" in found
+
+
+def test_transitions_are_checked_in_the_order_written_then_the_defaults() -> None:
+    cut = load_skill("skills/cut.yaml")
+    p2 = next(p for p in cut.primitives if p.kind is PrimitiveKind.APPLY_FORCE)
+    # written: success, completed; appended: the default contact_lost, then the default timeout
+    assert [(t.name, t.implicit) for t in p2.transitions] == [
+        ("success", False),
+        ("completed", False),
+        ("contact_lost", True),
+        ("timeout", True),
+    ]
+
+
+def test_a_primitive_without_transitions_gets_its_kinds_end_then_the_defaults() -> None:
+    text = Path("skills/cut.yaml").read_text()
+    start = text.index("    transitions:\n      - {when: success}")
+    end = text.index("      - {when: completed}\n", start) + len("      - {when: completed}\n")
+    policy = compile_skill(text[:start] + text[end:])
+    p2 = next(p for p in policy.primitives if p.kind is PrimitiveKind.APPLY_FORCE)
+    assert [(t.name, t.implicit) for t in p2.transitions] == [
+        ("completed", True),
+        ("contact_lost", True),
+        ("timeout", True),
+    ]

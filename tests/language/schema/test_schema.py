@@ -9,12 +9,12 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tactile_dsl.compiler import check_document
-from tactile_dsl.describe import policy_to_dict
-from tactile_dsl.schema import Skill, json_schema, json_schema_text
-from tactile_dsl.source import parse_source_text
+from tactile_dsl.language.compiler import check_document
+from tactile_dsl.language.describe import policy_to_dict
+from tactile_dsl.language.schema import Skill, json_schema, json_schema_text
+from tactile_dsl.language.source import parse_source_text
 
-from .conftest import ROOT, SKILLS
+from ...conftest import ROOT, SKILLS
 
 SCHEMA_FILE = ROOT / "schemas" / "skill.schema.json"
 

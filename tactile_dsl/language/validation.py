@@ -16,7 +16,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 from pydantic_core import ErrorDetails
 
-from .errors import Problem, did_you_mean
+from ..errors import Problem, did_you_mean
 from .source import SourceDocument
 
 __all__ = ["problems_from_validation_error", "validate_model"]

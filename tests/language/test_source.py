@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from tactile_dsl.errors import SkillFileError
-from tactile_dsl.source import parse_source_bytes, parse_source_text
+from tactile_dsl.language.source import parse_source_bytes, parse_source_text
 
 TEXT = """\
 skill: demo

@@ -12,7 +12,7 @@ import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from .errors import Problem, SkillFileError
+from ..errors import Problem, SkillFileError
 from .source import parse_source_text
 
 __all__ = ["Override", "parse_overrides"]

@@ -1,0 +1,44 @@
+"""``completed``: the desired motion and force profile was achieved (Alg. 1 line 11): the DMP
+ran its duration and, with a tolerance, the force error |f_ext − f_d| along the force
+direction is within it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from ...compiled import CheckContext, PrimitiveKind
+from ..report import Loc
+from ..schema import skill as lang
+from .base import CompilableCondition, ConditionEnv
+
+__all__ = ["CONDITION", "CompletedCondition"]
+
+
+@dataclass(frozen=True, slots=True)
+class CompletedCondition(CompilableCondition):
+    when: ClassVar[str] = "completed"
+    kinds: ClassVar[frozenset[PrimitiveKind]] = frozenset({PrimitiveKind.APPLY_FORCE})
+
+    force_tolerance: float | None  # [N]; None: the duration alone
+
+    @classmethod
+    def compile(cls, spec: lang.Completed, loc: Loc, env: ConditionEnv) -> CompletedCondition:
+        if spec.force_tolerance is None:
+            return cls(None)
+        return cls(env.resolver.scalar(spec.force_tolerance, (*loc, "force_tolerance"), "positive"))
+
+    def holds(self, ctx: CheckContext, state: Any) -> bool:
+        if ctx.tau < ctx.duration:
+            return False
+        if self.force_tolerance is None:
+            return True
+        return abs(ctx.force_error) <= self.force_tolerance
+
+    def describe(self) -> str:
+        if self.force_tolerance is None:
+            return "completed"
+        return f"completed, force within {self.force_tolerance:g} N"
+
+
+CONDITION = CompletedCondition
