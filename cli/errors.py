@@ -11,8 +11,8 @@ from typing import ParamSpec, TypeVar
 
 import typer
 
-from tactile_dsl.compiler import CheckResult
 from tactile_dsl.errors import TskillError
+from tactile_dsl.language.compiler import CheckResult
 
 __all__ = [
     "EXIT_FAILED",

@@ -11,10 +11,10 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
-from tactile_dsl.compiler import check_skill
-from tactile_dsl.describe import policy_to_dict, policy_to_mermaid
 from tactile_dsl.errors import TskillError
-from tactile_dsl.schema import json_schema_text
+from tactile_dsl.language.compiler import check_skill
+from tactile_dsl.language.describe import policy_to_dict, policy_to_mermaid
+from tactile_dsl.language.schema import json_schema_text
 
 from .errors import EXIT_INVALID, guarded, print_problems
 from .render import policy_tree

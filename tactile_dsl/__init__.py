@@ -24,8 +24,8 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from .compiled import CompiledSkill, PrimitiveKind
-    from .compiler import CheckResult, check_skill, compile_skill, load_skill
     from .errors import Problem, SkillFileError, TskillError
+    from .language.compiler import CheckResult, check_skill, compile_skill, load_skill
 
 try:
     __version__ = version("tskill")
@@ -33,10 +33,10 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
 _LAZY = {
-    "CheckResult": ".compiler",
-    "check_skill": ".compiler",
-    "compile_skill": ".compiler",
-    "load_skill": ".compiler",
+    "CheckResult": ".language.compiler",
+    "check_skill": ".language.compiler",
+    "compile_skill": ".language.compiler",
+    "load_skill": ".language.compiler",
     "CompiledSkill": ".compiled",
     "PrimitiveKind": ".compiled",
     "Problem": ".errors",

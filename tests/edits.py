@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tactile_dsl.compiler import check_document
 from tactile_dsl.errors import SkillFileError
-from tactile_dsl.source import parse_source_text
+from tactile_dsl.language.compiler import check_document
+from tactile_dsl.language.source import parse_source_text
 
 from .conftest import ROOT, TURNING
 

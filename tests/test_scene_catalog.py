@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from tactile_dsl.errors import TskillError
+from tactile_dsl.language.schema import json_schema
 from tactile_dsl.scene_catalog import (
     METRIC_UNITS,
     SCENE_METRICS,
@@ -19,7 +20,6 @@ from tactile_dsl.scene_catalog import (
     outcome_of,
     resolve_settings,
 )
-from tactile_dsl.schema import json_schema
 
 from .conftest import ROOT
 
@@ -93,7 +93,7 @@ def test_the_schemas_enums_are_the_catalogues() -> None:
 
 def test_the_catalogue_and_the_compiler_do_not_load_mujoco() -> None:
     code = (
-        "import sys, tactile_dsl.scene_catalog, tactile_dsl.compiler; "
+        "import sys, tactile_dsl.scene_catalog, tactile_dsl.language.compiler; "
         "assert 'mujoco' not in sys.modules, 'mujoco loaded'"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)

@@ -17,8 +17,8 @@ import numpy as np
 
 from ..backends.base import Backend
 from ..compiled import CompiledSkill
-from ..compiler import load_skill
 from ..errors import TskillError
+from ..language.compiler import load_skill
 from ..sim.scenes import Scene, build_scene
 from .loop import Progress
 from .options import RunOptions, split_overrides

@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 
 from ..errors import TskillError
-from ..overrides import parse_overrides
+from ..language.overrides import parse_overrides
 
 __all__ = [
     "DynamicsSource",

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from ..backends.franka_backend import START_JOINT_TOLERANCE_RAD, collision_thresholds
-from ..compiler import load_skill
+from ..language.compiler import load_skill
 from ..panda_limits import (
     MAX_ANGULAR_SPEED_RAD_S,
     MAX_TRANSLATIONAL_SPEED_M_S,

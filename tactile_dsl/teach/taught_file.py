@@ -10,9 +10,9 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from ..compiler import check_document
 from ..errors import TskillError
-from ..source import parse_source_text
+from ..language.compiler import check_document
+from ..language.source import parse_source_text
 from .teach import TeachResult, teach
 
 __all__ = ["skill_name_for", "teach_to_file"]

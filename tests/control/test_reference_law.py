@@ -17,8 +17,8 @@ import pinocchio as pin
 import pytest
 
 from tactile_dsl.compiled import ControllerGains
-from tactile_dsl.compiler import load_skill
 from tactile_dsl.control.impedance import ControllerInput, ImpedanceController
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.panda_limits import Q_MAX_RAD, Q_MIN_RAD
 from tactile_dsl.robot.panda import build_pinocchio
 from tactile_dsl.sim.table import READY_POSE

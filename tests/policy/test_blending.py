@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tactile_dsl.compiled import CompiledSkill, PrimitiveKind
-from tactile_dsl.compiler import compile_skill
+from tactile_dsl.language.compiler import compile_skill
 from tactile_dsl.policy.blending import (
     FORCE_BLEND_S,
     LOSS_BLEND_S,

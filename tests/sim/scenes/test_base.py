@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from tactile_dsl.compiler import load_skill
 from tactile_dsl.errors import TskillError
 from tactile_dsl.geometry import quat_to_matrix
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.scene_catalog import SCENES
 from tactile_dsl.sim.scenes import Scene, build_scene
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tactile_dsl.compiler import load_skill
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.sim.scenes import build_scene
 from tactile_dsl.sim.scenes.cut import CutScene
 

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from tactile_dsl.compiler import load_skill
+from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.sim.scenes import build_scene
 from tactile_dsl.sim.scenes.lever import LeverScene
 

@@ -26,7 +26,7 @@ from pydantic import (
     WithJsonSchema,
 )
 
-from ..scene_catalog import SCENE_NAMES, SUCCESS_METRICS
+from ...scene_catalog import SCENE_NAMES, SUCCESS_METRICS
 from .types import (
     PARAM_NAME_PATTERN,
     NonNegativeScalar,

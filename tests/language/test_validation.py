@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .edits import UNSCREW, edit, problems
+from ..edits import UNSCREW, edit, problems
 
 
 def test_union_tags_stay_out_of_locations() -> None:

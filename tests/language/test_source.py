@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from tactile_dsl.compiler import check_document
 from tactile_dsl.errors import SkillFileError
-from tactile_dsl.source import parse_source_bytes, parse_source_text
+from tactile_dsl.language.compiler import check_document
+from tactile_dsl.language.source import parse_source_bytes, parse_source_text
 
-from .edits import UNSCREW, edit, problems
+from ..edits import UNSCREW, edit, problems
 
 TEXT = """\
 skill: demo

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 
-from tactile_dsl.compiler import check_document
-from tactile_dsl.describe import policy_to_dict
-from tactile_dsl.source import parse_source_text
+from tactile_dsl.language.compiler import check_document
+from tactile_dsl.language.describe import policy_to_dict
+from tactile_dsl.language.source import parse_source_text
 
-from .edits import UNSCREW
+from ..edits import UNSCREW
 
 
 def test_json_has_no_infinities_and_targets_are_objects() -> None:
