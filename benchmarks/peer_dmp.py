@@ -41,14 +41,9 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from tactile_dsl.motion.dmp import (
-    DmpConstants,
-    PositionDmp,
-    QuaternionDmp,
-    forcing_features,
-    forcing_scale,
-    phase,
-)
+from tactile_dsl.motion.basis import DmpConstants, forcing_features, forcing_scale, phase
+from tactile_dsl.motion.position_dmp import PositionDmp
+from tactile_dsl.motion.quaternion_dmp import QuaternionDmp
 from tactile_dsl.recording import read_recording
 
 try:

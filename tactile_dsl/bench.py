@@ -29,6 +29,8 @@ import numpy as np
 
 from .compiler import compile_skill
 from .control.impedance import ControllerInput, ImpedanceController
+from .geometry import quat_from_matrix
+from .panda_limits import CONTROL_PERIOD_S
 from .policy.primitive import PrimitivePolicy
 from .robot.panda import build_pinocchio
 from .sim.table import table_scene
@@ -99,19 +101,19 @@ def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
     state = backend.start()
     inp = ControllerInput(q=state.q, dq=state.dq, f_ext=state.wrench)
     inp.q_posture[:] = state.q
-    q0 = np.zeros(4)
-    mujoco.mju_mat2Quat(q0, state.ee_rotation.reshape(-1))
+    q0 = quat_from_matrix(state.ee_rotation)
     policy.activate(state.ee_position.copy(), q0, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
     ctl.reset(np.zeros(7))
     samples = np.zeros(steps, dtype=np.int64)
     cycles = np.zeros(steps, dtype=np.int64)
     perf = time.perf_counter_ns
+    dt = CONTROL_PERIOD_S  # a local: read inside the timed loop
     was_enabled = gc.isenabled()
     gc.disable()
     try:
         for i in range(steps):
             t0 = perf()
-            policy.command(i * 1e-3, ctl.state.R, False, inp)
+            policy.command(i * dt, ctl.state.R, False, inp)
             tau = ctl.step(inp)
             t1 = perf()
             backend.write(tau)
@@ -143,8 +145,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
     inp.q_posture[:] = d.qpos[:7]
     tip = scene.tip_site
     x0 = d.site_xpos[tip].copy()
-    q0 = np.zeros(4)
-    mujoco.mju_mat2Quat(q0, d.site_xmat[tip])
+    q0 = quat_from_matrix(d.site_xmat[tip])
     policy.activate(x0, q0, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
     n_settle = int(settle_s / m.opt.timestep)
     for k in range(n_settle):
@@ -175,6 +176,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
     # the closed loop reads the joint state straight from MuJoCo's arrays (views, no copies)
     loop = ControllerInput(q=d.qpos[:7], dq=d.qvel[:7], q_posture=inp.q_posture)
     perf = time.perf_counter_ns
+    dt = CONTROL_PERIOD_S  # a local: read inside the timed loops
     was_enabled = gc.isenabled()
     gc.disable()
     try:
@@ -203,7 +205,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
             start = perf()
             for i in range(steps):
                 scene.sensor.read(d, loop.f_ext)
-                policy.command(t_freeze + i * 1e-3, ctl.state.R, True, loop)
+                policy.command(t_freeze + i * dt, ctl.state.R, True, loop)
                 ctrl[:] = ctl.step(loop)
                 mujoco.mj_step(m, d)
             loop_means.append((perf() - start) / steps / 1e3)
@@ -212,7 +214,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
             ctl.restore(memory)
             for i in range(steps):
                 scene.sensor.read(d, loop.f_ext)
-                policy.command(t_freeze + i * 1e-3, ctl.state.R, True, loop)
+                policy.command(t_freeze + i * dt, ctl.state.R, True, loop)
                 ctrl[:] = controls[i] = ctl.step(loop)
                 mujoco.mj_step(m, d)
             mujoco.mj_setState(m, d, state, kind)

@@ -115,10 +115,6 @@ class ForceProfile:
     stiffness: FloatArray  # (3,) Ω diagonal [N/m]; zeros unless mode == 'stiffness'
     zero_force_position: FloatArray  # (3,) x_zf, task frame [m]
 
-    @property
-    def active(self) -> bool:
-        return self.mode != "none"
-
 
 @dataclass(frozen=True, slots=True)
 class ControllerGains:

@@ -12,6 +12,7 @@ __all__ = [
     "CARTESIAN_REFLEX_FORCE_N",
     "CARTESIAN_REFLEX_TORQUE_NM",
     "CONTROL_PERIOD_S",
+    "CONTROL_RATE_HZ",
     "JOINT_REFLEX_TORQUE_NM",
     "MAX_ANGULAR_SPEED_RAD_S",
     "MAX_PAYLOAD_KG",
@@ -23,7 +24,8 @@ __all__ = [
     "VELOCITY_MAX_RAD_S",
 ]
 
-CONTROL_PERIOD_S: Final = 1e-3  # libfranka kDeltaT [s]
+CONTROL_PERIOD_S: Final = 1e-3  # libfranka kDeltaT [s]: the period of every control loop
+CONTROL_RATE_HZ: Final = 1000.0  # 1 / CONTROL_PERIOD_S [Hz] (exactly, in floating point)
 TAU_MAX_NM: Final = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)  # [Nm]
 MAX_TORQUE_RATE_NM_S: Final = 1000.0  # kMaxTorqueRate [Nm/s], i.e. 1 Nm per 1 ms cycle
 VELOCITY_MAX_RAD_S: Final = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)  # [rad/s]

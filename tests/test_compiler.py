@@ -78,7 +78,7 @@ def test_unscrew_resolves_theta_and_matches_the_seed() -> None:
     assert turn.motion.mode == "goal" and turn.motion.orientation is not None
     assert engage.motion.orientation is not None and release.motion.orientation is not None
     np.testing.assert_allclose(engage.motion.orientation, release.motion.orientation)
-    from tactile_dsl.motion.dmp import quat_conj, quat_mul
+    from tactile_dsl.geometry import quat_conj, quat_mul
 
     rel = quat_mul(turn.motion.orientation, quat_conj(engage.motion.orientation))
     np.testing.assert_allclose(rel[1:3], 0.0, atol=1e-6)  # about the task z axis only

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..compiled import FloatArray
 from ..errors import TskillError
+from ..panda_limits import CONTROL_PERIOD_S
 from ..robot.dynamics import Dynamics
 
 __all__ = ["Backend", "BackendError", "BackendState", "bind"]
@@ -66,7 +67,7 @@ class Backend(ABC):
     """A robot the loop runs against (see the module docstring for the contract)."""
 
     name: str = "backend"
-    dt: float = 1e-3  # the control period [s]
+    dt: float = CONTROL_PERIOD_S  # the control period [s]
     compensates_gravity: bool = False
 
     def __init__(

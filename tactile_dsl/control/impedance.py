@@ -11,10 +11,9 @@
   damping ratio ζ as D_C = 2ζ K^¼ Λ^½ K^¼, Λ^½ from the eigen-decomposition of Λ⁻¹: symmetric
   positive definite for any K, and critical damping (ζ = 1) along every principal direction of
   Λ where K is isotropic (Albu-Schäffer et al.'s factorisation design gives the same there).
-  Damping axis by axis with Λ_ii, Λ treated as diagonal, over-damps a light direction that is
-  not a world axis, e.g. the turn about a tilted tool's axis (5e-3 kg m² against Λ_ii ≈ 0.6):
-  dt D Λ⁻¹ reached 2.7, past the 1 kHz loop's stability bound of 2, and the command chattered
-  at 500 Hz. Λ ≤ 1/ε (the damped inverse) bounds D near singularities.
+  Λ is not treated as diagonal: damping axis by axis with Λ_ii over-damps a light direction
+  that is not a world axis (the turn about a tilted tool's axis), past the explicit loop's
+  stability bound dt D Λ⁻¹ < 2. Λ ≤ 1/ε (the damped inverse) bounds D near singularities.
 - eqs. (13)–(15), force: f_frc = f_d + k_p f̃ + k_i ∫ f̃ dt + k_d f̃̇, f̃ = f_d − f_ext, along the
   unit direction n of the desired force (the seed's task z axis), shaped by ρ_frc and applied
   as τ_frc = Jᵀ ρ_frc f_frc. The integral is clamped (anti-windup) and frozen while ρ_frc ≤ ½;
@@ -228,7 +227,6 @@ class ImpedanceController:
         self.gains = gains
         self._K = np.asarray(gains.stiffness, float).copy()
         self._D_fixed = None if gains.damping is None else np.asarray(gains.damping, float).copy()
-        self._zeta = gains.damping_ratio
         k4 = np.sqrt(np.sqrt(self._K))
         self._damping_scale = (
             2.0 * (gains.damping_ratio or 0.0) * np.outer(k4, k4)
@@ -280,10 +278,11 @@ class ImpedanceController:
         """Compute and limit the joint torque command [Nm]. The returned array belongs to the
         controller and is overwritten by the next step.
 
-        Written for speed (each numpy call costs ~0.4 µs, so calls are what is counted): the
-        dynamics updated in place, M⁻¹ Jᵀ through a kept Eigen LLT factorisation, Λ^½ and
-        Λ through a kept eigen-decomposition, and the task-space wrench of eqs. (11) and
-        (13)–(15) as one product f = G s of a gain matrix G = [Λ | diag K | D | diag c] with
+        Written for speed: on arrays this small numpy's per-call overhead outweighs the
+        arithmetic, so the number of calls is what is kept low: the dynamics updated in place,
+        M⁻¹ Jᵀ through a kept Eigen LLT factorisation, Λ^½ and Λ through a kept
+        eigen-decomposition, and the task-space wrench of eqs. (11) and (13)–(15) as one
+        product f = G s of a gain matrix G = [Λ | diag K | D | diag c] with
         s = [u; x̃; x̃̇; f_d], where u = fade (ẍ_d − J̇ q̇) − J M⁻¹ τ_ns and c holds the force
         terms' scalar factors.
         """

@@ -39,10 +39,6 @@ class PrimitiveForce:
         self._tmp = np.zeros(3)
         self._local = np.zeros(3)
 
-    @property
-    def active(self) -> bool:
-        return self.profile.active
-
     def activate(self, task_position: FloatArray, task_quaternion: FloatArray) -> None:
         """Fix the task frame's pose (world) for this activation."""
         self._task_rot[:] = quat_to_matrix(np.asarray(task_quaternion, float))

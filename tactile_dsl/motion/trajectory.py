@@ -13,14 +13,14 @@ an absolute goal, Δ is known at activation, and for a DMP without learned weigh
 geodesic p(t) = exp(ξ(t) r / 2), r = 2 log Δ (exact: identical per-axis forcing keeps the motion
 on the geodesic); with learned weights p is integrated from the start of the primitive.
 
-Activation only fixes x0, g and the frames (a few hundred scalar operations); the tables are
-filled as they are read, :data:`ROWS_PER_STEP` rows at a time whenever fewer than
-:data:`LEAD_ROWS` lie ahead of the row read (once every 32 control steps; rows a primitive never
-reaches, because a transition ends it early, are never filled), and a row asked for out of turn
-is filled on demand. Each fill is a handful of matrix products: the world quaternions are
-p(t) times one 4×4 matrix, their rotation matrices p ⊗ p times one 16×9 matrix, both fixed at
-activation. Filling whole tables at activation (4000 to 16000 rows) took 1 to 6 ms: on a robot, a
-missed 1 kHz cycle every time a primitive starts.
+Activation only fixes x0, g and the frames (a few hundred scalar operations), so that starting a
+primitive fits inside one control period; the tables are filled as they are read,
+:data:`ROWS_PER_STEP` rows at a time (:data:`RK4_ROWS_PER_STEP` for an RK4-integrated learned
+orientation, which costs more per row) whenever fewer than :data:`LEAD_ROWS` lie ahead of the
+row read. Rows a primitive never reaches, because a transition ends it early, are never
+filled; a row asked for out of turn is filled on demand. Each fill is a handful of matrix
+products: the world quaternions are p(t) times one 4×4 matrix, their rotation matrices p ⊗ p
+times one 16×9 matrix, both fixed at activation.
 """
 
 from __future__ import annotations
@@ -31,63 +31,30 @@ from typing import Any
 import numpy as np
 
 from ..compiled import FloatArray, MotionPolicy
-from ..geometry import quat_conjugate, quat_product, quat_rotation_vector, quat_to_matrix
-from .dmp import (
-    DmpConstants,
-    QuaternionDmp,
-    QuaternionIntegration,
-    forcing_scale,
-    minimum_jerk_weights,
+from ..geometry import (
+    QUAT_ROTATION_QUADRATIC,
+    quat_conjugate,
     quat_exp,
+    quat_left_matrix,
     quat_log,
-    unit_rollout,
+    quat_product,
+    quat_right_matrix,
+    quat_rotation_vector,
+    quat_to_matrix,
 )
+from ..panda_limits import CONTROL_PERIOD_S
+from .basis import DmpConstants, forcing_scale
+from .fit import minimum_jerk_weights
+from .position_dmp import unit_rollout
+from .quaternion_dmp import QuaternionDmp, QuaternionIntegration
 
-__all__ = ["MotionSample", "PrimitiveMotion", "quat_to_matrix"]
+__all__ = ["LEAD_ROWS", "RK4_ROWS_PER_STEP", "ROWS_PER_STEP", "MotionSample", "PrimitiveMotion"]
 
-CONTROL_DT = 1e-3  # [s]
 _IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 SETTLE = 1.0  # tables run on for this many durations after λ, while the DMP settles on g
 ROWS_PER_STEP = 32  # rows filled at most per control step ...
-RK4_ROWS_PER_STEP = 8  # ... (an RK4-integrated orientation costs ~9 µs a row, Euler ~3) ...
+RK4_ROWS_PER_STEP = 8  # ... (for an RK4-integrated learned orientation) ...
 LEAD_ROWS = 8  # ... when fewer than this many rows ahead of the row read are filled
-
-
-def _left_matrix(a: FloatArray) -> FloatArray:
-    """L(a), 4×4: L(a) p = a ∗ p."""
-    w, x, y, z = (float(v) for v in a)
-    return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
-
-
-def _right_matrix(b: FloatArray) -> FloatArray:
-    """R(b), 4×4: R(b) p = p ∗ b."""
-    w, x, y, z = (float(v) for v in b)
-    return np.array([[w, -x, -y, -z], [x, w, z, -y], [y, -z, w, x], [z, y, -x, w]])
-
-
-def _rotation_quadratic() -> FloatArray:
-    """Q (3, 3, 4, 4): the rotation matrix of a unit quaternion q is R_ij = qᵀ Q_ij q."""
-    out = np.zeros((3, 3, 4, 4))
-    w, x, y, z = range(4)
-    terms = {
-        (0, 0): ((1, w, w), (1, x, x), (-1, y, y), (-1, z, z)),
-        (0, 1): ((2, x, y), (-2, w, z)),
-        (0, 2): ((2, x, z), (2, w, y)),
-        (1, 0): ((2, x, y), (2, w, z)),
-        (1, 1): ((1, w, w), (-1, x, x), (1, y, y), (-1, z, z)),
-        (1, 2): ((2, y, z), (-2, w, x)),
-        (2, 0): ((2, x, z), (-2, w, y)),
-        (2, 1): ((2, y, z), (2, w, x)),
-        (2, 2): ((1, w, w), (-1, x, x), (-1, y, y), (1, z, z)),
-    }
-    for (i, j), products in terms.items():
-        for c, k, m in products:
-            out[i, j, k, m] += c
-    out.flags.writeable = False
-    return out
-
-
-_ROTATION_QUADRATIC = _rotation_quadratic()
 
 
 @dataclass(slots=True)
@@ -103,7 +70,7 @@ class MotionSample:
 class PrimitiveMotion:
     """Tables of one primitive's motion; ``activate`` at its start, ``sample`` every step."""
 
-    def __init__(self, policy: MotionPolicy, dt: float = CONTROL_DT) -> None:
+    def __init__(self, policy: MotionPolicy, dt: float = CONTROL_PERIOD_S) -> None:
         self.policy = policy
         self.dt = dt
         d = policy.dmp
@@ -229,9 +196,9 @@ class PrimitiveMotion:
         self._shape[:] = forcing_scale(span, self._pos_fixed)[:, None] * frame_rot.T
         self._frame_t[:] = frame_rot.T
         # q(t) = q_F ∗ p(t) ∗ q̄_F ∗ q0, linear in p; R(q(t)) quadratic in p
-        m = _left_matrix(frame_q) @ _right_matrix(quat_product(quat_conjugate(frame_q), q0))
+        m = quat_left_matrix(frame_q) @ quat_right_matrix(quat_product(quat_conjugate(frame_q), q0))
         self._to_world[:] = m.T
-        q_mat = np.einsum("ijkl,ka,lb->abij", _ROTATION_QUADRATIC, m, m)
+        q_mat = np.einsum("ijkl,ka,lb->abij", QUAT_ROTATION_QUADRATIC, m, m)
         self._to_matrix[:] = q_mat.reshape(16, 9)
         # the turn about the tool's start axis: q(t) ∗ q̄0 = q_F ∗ p ∗ q̄_F, a rotation by R_F log p
         self._turn_axis[:] = frame_rot.T @ quat_to_matrix(q0)[:, 2]

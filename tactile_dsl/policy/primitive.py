@@ -6,7 +6,8 @@ from __future__ import annotations
 from ..compiled import CompiledPrimitive, FloatArray
 from ..control.impedance import ControllerInput
 from ..force.profile import PrimitiveForce
-from ..motion.trajectory import CONTROL_DT, PrimitiveMotion
+from ..motion.trajectory import PrimitiveMotion
+from ..panda_limits import CONTROL_PERIOD_S
 
 __all__ = ["PrimitivePolicy"]
 
@@ -14,13 +15,14 @@ __all__ = ["PrimitivePolicy"]
 class PrimitivePolicy:
     """Tables built once per primitive; ``activate`` at each start, ``command`` every step."""
 
-    def __init__(self, primitive: CompiledPrimitive, dt: float = CONTROL_DT) -> None:
+    def __init__(self, primitive: CompiledPrimitive, dt: float = CONTROL_PERIOD_S) -> None:
         self.primitive = primitive
         self.motion = PrimitiveMotion(primitive.motion, dt)
         self.force = PrimitiveForce(primitive.force)
 
     @property
     def duration(self) -> float:
+        """λ of the primitive's motion [s]."""
         return self.primitive.motion.duration
 
     def activate(

@@ -4,9 +4,9 @@ gravity), and the tool tip's pose and Jacobian J(q).
 
 A :class:`Dynamics` keeps them in arrays allocated once and overwritten by every ``update``
 (the controller holds references to them, so a step copies nothing), except J, which an update
-may replace (pinocchio's frame Jacobian comes as a new array: 0.35 µs, against 1.2 µs for
-transporting its joint Jacobians, the one array held in place, to the tip); the controller reads
-``J`` after each update. Two sources:
+may replace (pinocchio's frame Jacobian, returned as a new array, costs less than transporting
+its joint Jacobians to the tip into an array held in place); the controller reads ``J`` after
+each update. Two sources:
 
 - :class:`PinocchioDynamics`, the default: the URDF model with the skill's tool (forward
   kinematics, joint Jacobians, CRBA for M, RNEA for the bias). Without gravity it runs the same

@@ -28,7 +28,7 @@ import pinocchio as pin
 from ..compiled import ToolModel
 from ..errors import TskillError
 from ..geometry import quat_to_matrix
-from ..panda_limits import TAU_MAX_NM
+from ..panda_limits import CONTROL_PERIOD_S, TAU_MAX_NM
 
 __all__ = [
     "FLANGE_FRAME",
@@ -156,7 +156,7 @@ def mujoco_panda_spec(
     """
     spec = mujoco.MjSpec.from_string(panda_urdf_text())
     spec.compiler.fusestatic = False  # keep the flange and the tool as bodies of their own
-    spec.option.timestep = 1e-3
+    spec.option.timestep = CONTROL_PERIOD_S  # one physics step per control period
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     for geom in spec.geoms:

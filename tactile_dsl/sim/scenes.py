@@ -33,8 +33,7 @@ import numpy as np
 
 from ..compiled import FloatArray, ToolModel
 from ..errors import TskillError, did_you_mean
-from ..geometry import quat_to_matrix
-from ..motion.dmp import quat_exp, quat_mul
+from ..geometry import quat_exp, quat_mul, quat_to_matrix
 from ..robot.ik import solve_ik
 from ..robot.panda import (
     TIP_FRAME,

@@ -9,16 +9,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tactile_dsl.motion.dmp import (
+from tactile_dsl.geometry import quat_conj, quat_exp, quat_log, quat_mul
+from tactile_dsl.motion.basis import (
     DmpConstants,
-    PositionDmp,
-    QuaternionDmp,
+    FloatArray,
+    basis_centres,
+    basis_widths,
+    forcing_scale,
     minimum_jerk,
-    quat_conj,
-    quat_exp,
-    quat_log,
-    quat_mul,
 )
+from tactile_dsl.motion.position_dmp import PositionDmp
+from tactile_dsl.motion.quaternion_dmp import QuaternionDmp
 
 
 def _demo(t: np.ndarray) -> np.ndarray:
@@ -57,7 +58,10 @@ def test_temporal_scaling_changes_duration_not_shape() -> None:
     t = np.linspace(0.0, 2.0, 2001)
     x = _demo(t)
     dmp = PositionDmp.fit(t, x)
-    fast, slow = dmp.rollout(x[0], x[-1]), dmp.with_duration(4.0).rollout(x[0], x[-1])
+    fast, slow = (
+        dmp.rollout(x[0], x[-1]),
+        PositionDmp(dmp.weights, 4.0, dmp.constants, dmp.fixed_scale).rollout(x[0], x[-1]),
+    )
     assert len(slow.x) == pytest.approx(2 * len(fast.x), abs=2)
     # the same path in phase: sample the slow one at twice the time
     np.testing.assert_allclose(slow.x[::2][: len(fast.x)], fast.x, atol=2e-4)
@@ -73,9 +77,39 @@ def test_rk4_and_euler_agree() -> None:
     np.testing.assert_allclose(b.x[:, 0], minimum_jerk(tau)[0], atol=2e-3)
 
 
+class OnlineDmp:
+    """Eqs. (3)–(7) integrated one explicit Euler step at a time, with a goal that may change on
+    the way: state x [m], z = λ ẋ [m], time t [s]."""
+
+    def __init__(self, dmp: PositionDmp, x0: FloatArray, g: FloatArray) -> None:
+        self.dmp = dmp
+        self.x0 = x0.copy()
+        self.g = g.copy()
+        self.x = x0.copy()
+        self.z = np.zeros_like(x0)
+        self.t = 0.0
+        c = basis_centres(dmp.constants.n_basis, dmp.constants.alpha_s)
+        self._c, self._d = c, basis_widths(c)
+
+    def set_goal(self, g: FloatArray) -> None:
+        self.g = np.asarray(g, float).copy()
+
+    def step(self, dt: float) -> FloatArray:
+        k, lam = self.dmp.constants, self.dmp.duration
+        s = math.exp(-k.alpha_s * self.t / lam)
+        psi = np.exp(-((s - self._c) ** 2) / (2.0 * self._d**2))
+        scale = forcing_scale(self.g - self.x0, self.dmp.fixed_scale)
+        f = (self.dmp.weights @ psi) / max(float(psi.sum()), 1e-300) * s * scale
+        dz = (k.alpha_z * (k.beta_z * (self.g - self.x) - self.z) + f) / lam
+        self.x = self.x + dt * self.z / lam
+        self.z = self.z + dt * dz
+        self.t += dt
+        return self.x
+
+
 def test_online_goal_change() -> None:
     dmp = PositionDmp.minimum_jerk(3, 1.0)
-    state = dmp.start(np.zeros(3), np.array([0.1, 0.0, 0.0]))
+    state = OnlineDmp(dmp, np.zeros(3), np.array([0.1, 0.0, 0.0]))
     for _ in range(400):
         state.step(1e-3)
     state.set_goal(np.array([0.1, 0.05, 0.0]))

@@ -10,13 +10,13 @@ import pytest
 
 from tactile_dsl.compiler import compile_skill, load_skill
 from tactile_dsl.control.impedance import ControllerInput
-from tactile_dsl.motion.dmp import QuaternionDmp, quat_conj, quat_exp, quat_log, quat_mul
+from tactile_dsl.geometry import quat_conj, quat_exp, quat_log, quat_mul, quat_to_matrix
+from tactile_dsl.motion.quaternion_dmp import QuaternionDmp
 from tactile_dsl.motion.trajectory import (
     RK4_ROWS_PER_STEP,
     ROWS_PER_STEP,
     MotionSample,
     PrimitiveMotion,
-    quat_to_matrix,
 )
 
 from ..conftest import TURNING

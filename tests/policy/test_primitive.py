@@ -6,7 +6,7 @@ import numpy as np
 
 from tactile_dsl.compiler import load_skill
 from tactile_dsl.control.impedance import ControllerInput
-from tactile_dsl.motion.trajectory import quat_to_matrix
+from tactile_dsl.geometry import quat_to_matrix
 from tactile_dsl.policy.primitive import PrimitivePolicy
 
 from ..conftest import TURNING
