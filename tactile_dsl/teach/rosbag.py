@@ -53,6 +53,8 @@ from rosbags.typesys.stores import ros2_humble as humble
 
 from ..compiled import FloatArray
 from ..errors import TskillError
+from ..geometry import quat_sign_continuous, quat_slerp
+from ..panda_limits import CONTROL_RATE_HZ
 from .demonstration import GAP_FACTOR, Demonstration, DemonstrationError
 
 __all__ = [
@@ -67,7 +69,7 @@ __all__ = [
 
 DEFAULT_POSE_TOPIC = "/tskill/tool_pose"
 DEFAULT_WRENCH_TOPIC = "/tskill/tool_wrench"
-DEFAULT_RATE_HZ = 1000.0  # the time base a bag is resampled onto [Hz]
+DEFAULT_RATE_HZ = CONTROL_RATE_HZ  # the time base a bag is resampled onto [Hz]
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"
 WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
 BAG_VERSION: Literal[9] = 9  # rosbag2 metadata version written
@@ -256,34 +258,12 @@ def _unit_continuous(src: Path, topic: str, q: FloatArray, t: FloatArray) -> Flo
             f"{src}: the orientation on '{topic}' at t = {t[i]:.3f} s is not a rotation "
             f"(quaternion norm {norm[i]:.3g}), {int(bad.sum())} message(s) in all"
         )
-    q = q / norm[:, None]
-    flips = np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0, -1.0, 1.0)
-    sign = np.concatenate(([1.0], np.cumprod(flips)))
-    out: FloatArray = q * sign[:, None]
-    return out
+    return quat_sign_continuous(q)
 
 
 def _interp_rows(x: FloatArray, xp: FloatArray, fp: FloatArray) -> FloatArray:
     """Linear interpolation of each column of ``fp`` (sampled at ``xp``) at ``x``."""
     out: FloatArray = np.column_stack([np.interp(x, xp, fp[:, k]) for k in range(fp.shape[1])])
-    return out
-
-
-def _slerp(x: FloatArray, xp: FloatArray, q: FloatArray) -> FloatArray:
-    """Unit quaternions ``q`` (sign-continuous, sampled at increasing ``xp``) interpolated at ``x``
-    (within [xp[0], xp[-1]]) by slerp between the two neighbouring samples."""
-    j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, len(xp) - 2)
-    u = np.clip((x - xp[j]) / (xp[j + 1] - xp[j]), 0.0, 1.0)[:, None]
-    q0, q1 = q[j], q[j + 1]
-    cos = np.clip(np.einsum("ij,ij->i", q0, q1), -1.0, 1.0)[:, None]
-    angle = np.arccos(cos)
-    sin = np.sin(angle)
-    near = sin < 1e-9  # the same orientation: slerp is lerp
-    safe = np.where(near, 1.0, sin)
-    w0 = np.where(near, 1.0 - u, np.sin((1.0 - u) * angle) / safe)
-    w1 = np.where(near, u, np.sin(u * angle) / safe)
-    out: FloatArray = w0 * q0 + w1 * q1
-    out /= np.linalg.norm(out, axis=1, keepdims=True)
     return out
 
 
@@ -297,7 +277,7 @@ def read_bag(
     """The demonstration in a ROS 2 bag (a directory, or its ``.mcap``/``.db3`` file alone),
     resampled at ``rate_hz`` onto the overlap of the two topics (see the module docstring).
 
-    The result is not checked further (:func:`~tactile_dsl.teach.demonstration.load_demonstration`
+    The result is not checked further (:func:`~tactile_dsl.teach.sources.load_demonstration`
     does that)."""
     src = Path(path)
     if not (math.isfinite(rate_hz) and rate_hz > 0):
@@ -330,7 +310,7 @@ def read_bag(
         source=f"{path} (pose {pose_topic}, wrench {wrench_topic})",
         t=t,
         position=_interp_rows(t, xp_pose, pose.values[:, 0:3]),
-        quaternion=_slerp(t, xp_pose, quat),
+        quaternion=quat_slerp(t, xp_pose, quat),
         wrench=_interp_rows(t, xp_wrench, wrench.values),
         scene=None,
         tool=None,

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..compiled import FloatArray
 from .demonstration import Demonstration, DemonstrationError
+from .filters import moving_average
 
 __all__ = ["Episode", "Segmentation", "segment"]
 
@@ -49,18 +50,6 @@ class Segmentation:
     f_off: float  # [N]
     filtered: FloatArray  # (N,) the filtered |f| the thresholds act on [N]
     noise_n: float  # the free-motion noise floor's σ of the filtered |f| [N]
-
-
-def _smooth(x: FloatArray, n: int) -> FloatArray:
-    """Centred moving average over n samples, per column, edges by reflection."""
-    if n <= 1:
-        return x.copy()
-    pad = n // 2
-    xp = np.pad(x, ((pad, pad), (0, 0)), mode="reflect")
-    c = np.cumsum(xp, axis=0)
-    c = np.vstack((np.zeros((1, x.shape[1])), c))
-    out: FloatArray = (c[n:] - c[:-n])[: len(x)] / n
-    return out
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -117,7 +106,7 @@ def segment(demo: Demonstration, min_duration: float = MIN_DURATION_S) -> Segmen
     """Contact episodes of ``demo``; raises :class:`DemonstrationError` if there is none."""
     dt = demo.dt
     n_filter = max(1, round(FILTER_S / dt))
-    f = np.linalg.norm(_smooth(demo.wrench[:, :3], n_filter), axis=1)
+    f = np.linalg.norm(moving_average(demo.wrench[:, :3], n_filter), axis=1)
     peak = float(np.percentile(f, 99.5))
     # the free-motion level: the samples well below the peak, counted from the lowest fifth (a
     # demonstration may be in contact most of the time); the threshold never above half the peak

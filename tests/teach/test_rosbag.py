@@ -18,13 +18,14 @@ from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.stores import ros2_humble as humble
 
 from tactile_dsl.errors import TskillError
-from tactile_dsl.teach.demonstration import Demonstration, DemonstrationError, load_demonstration
+from tactile_dsl.teach.demonstration import Demonstration, DemonstrationError
 from tactile_dsl.teach.rosbag import (
     DEFAULT_POSE_TOPIC,
     DEFAULT_WRENCH_TOPIC,
     read_bag,
     write_bag,
 )
+from tactile_dsl.teach.sources import load_demonstration
 
 STORE = get_typestore(Stores.ROS2_HUMBLE)
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"

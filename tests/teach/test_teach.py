@@ -18,10 +18,12 @@ from typer.testing import CliRunner
 from tactile_dsl.compiler import check_skill
 from tactile_dsl.recording import read_recording, write_csv
 from tactile_dsl.runner import RunOptions, run_skill
-from tactile_dsl.teach.demonstration import Demonstration, load_demonstration
+from tactile_dsl.teach.demonstration import Demonstration
+from tactile_dsl.teach.fit import fit_primitive
 from tactile_dsl.teach.record import record
 from tactile_dsl.teach.rosbag import write_bag
 from tactile_dsl.teach.segment import segment
+from tactile_dsl.teach.sources import load_demonstration
 from tactile_dsl.teach.teach import teach
 
 from ..conftest import ROOT
@@ -212,9 +214,7 @@ def test_segmentation_holds_under_sensor_noise(unscrew_demo: Path) -> None:
 
 
 def _p2_force(demo: Demonstration) -> list[float]:
-    from tactile_dsl.teach.teach import _fit_primitive
-
-    fit = _fit_primitive(demo, segment(demo).episodes[0].p2, "apply", "apply_force")
+    fit = fit_primitive(demo, segment(demo).episodes[0].p2, "apply", "apply_force")
     assert fit.force is not None and "wrench" in fit.force
     return list(fit.force["wrench"])
 
