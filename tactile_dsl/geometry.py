@@ -93,7 +93,7 @@ def quat_from_axis_angle(axis: FloatArray, angle: float) -> FloatArray:
 
 def quat_product(a: FloatArray, b: FloatArray) -> FloatArray:
     """The Hamilton product a ∗ b of two quaternions (4,)."""
-    # float arithmetic: on one quaternion several times faster than quat_mul's numpy
+    # float arithmetic: on one quaternion numpy's per-call overhead outweighs quat_mul's work
     aw, ax, ay, az = (float(v) for v in a)
     bw, bx, by, bz = (float(v) for v in b)
     return np.array(

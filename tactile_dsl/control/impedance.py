@@ -412,7 +412,7 @@ class ImpedanceController:
             diff = self._diff7
             np.subtract(tau, self._tau_prev, out=diff)
             np.abs(diff, out=a)
-            largest = a.item(a.argmax())  # argmax: 4x cheaper than max, and keeps NaN
+            largest = a.item(a.argmax())  # argmax: cheaper than max here, and keeps NaN
             if largest > c.max_torque_step_demanded:
                 c.max_torque_step_demanded = largest
         else:

@@ -301,6 +301,7 @@ class PrimitiveMotion:
         return float(self._tool_turn[k])
 
     def quaternion_at(self, k: int) -> FloatArray:
+        """q_d (4,) of row ``k``, world frame (a view of the table)."""
         if k >= self.filled:
             self._fill_to(k + 1)
         row: FloatArray = self._quat[k]
