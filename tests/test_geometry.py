@@ -76,10 +76,10 @@ def test_axis_angle_matrix_and_angle() -> None:
 
 def test_per_row_kernels_match_the_vectorised_algebra() -> None:
     g, q = _unit(2)
-    err = rotation_error(tuple(g), tuple(q))  # type: ignore[arg-type]
+    err = rotation_error(tuple(g), tuple(q))
     np.testing.assert_allclose(err, 2.0 * quat_log(quat_mul(g, quat_conj(q))), atol=1e-14)
     v = (0.3, -0.2, 0.5)
-    turned = quat_turn(tuple(q), 0.01, v)  # type: ignore[arg-type]
+    turned = quat_turn(tuple(q), 0.01, v)
     np.testing.assert_allclose(turned, quat_mul(quat_exp(0.01 * np.array(v)), q), atol=1e-15)
 
 

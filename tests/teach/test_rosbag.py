@@ -23,9 +23,10 @@ from tactile_dsl.teach.rosbag import (
     DEFAULT_POSE_TOPIC,
     DEFAULT_WRENCH_TOPIC,
     read_bag,
-    write_bag,
 )
 from tactile_dsl.teach.sources import load_demonstration
+
+from .bags import write_bag
 
 STORE = get_typestore(Stores.ROS2_HUMBLE)
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"

@@ -21,12 +21,12 @@ from tactile_dsl.runner import RunOptions, run_skill
 from tactile_dsl.teach.demonstration import Demonstration
 from tactile_dsl.teach.fit import fit_primitive
 from tactile_dsl.teach.record import record
-from tactile_dsl.teach.rosbag import write_bag
 from tactile_dsl.teach.segment import segment
 from tactile_dsl.teach.sources import load_demonstration
 from tactile_dsl.teach.teach import teach
 
 from ..conftest import ROOT
+from .bags import write_bag
 
 DEMOS = ROOT / "demos"
 SKILLS = ROOT / "skills"
