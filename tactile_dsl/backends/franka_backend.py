@@ -38,6 +38,7 @@ from typing import Any, Literal, NoReturn
 import numpy as np
 
 from ..compiled import FloatArray, ToolModel
+from ..geometry import quat_to_matrix
 from ..robot.dynamics import Dynamics
 from .base import Backend, BackendError, BackendState
 
@@ -54,8 +55,6 @@ DynamicsSource = Literal["pinocchio", "libfranka"]
 
 def _tip_transform(tool: ToolModel) -> FloatArray:
     """F_T_tip: the tool tip in the flange frame, 4×4."""
-    from ..geometry import quat_to_matrix
-
     m = np.eye(4)
     m[:3, :3] = quat_to_matrix(np.asarray(tool.tip_orientation, float))
     m[:3, 3] = np.asarray(tool.tip_position, float)

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..compiled import FloatArray
+from ..geometry import quat_to_matrix
 from ..panda_limits import MAX_TORQUE_RATE_NM_S
 from ..robot.panda import PinocchioPanda
 from ..sim.scenes import Scene
@@ -209,8 +210,6 @@ class Robot:
                 "is served there)"
             )
         self._scene, self._pin = _SERVED[robot_ip_address]
-        from ..geometry import quat_to_matrix
-
         tool = self._pin.tool
         self._f_t_tip = np.eye(4)
         self._f_t_tip[:3, :3] = quat_to_matrix(np.asarray(tool.tip_orientation, float))
