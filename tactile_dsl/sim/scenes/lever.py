@@ -13,8 +13,7 @@ import mujoco
 import numpy as np
 
 from ...compiled import ToolModel
-from ...geometry import quat_to_matrix
-from ...motion.dmp import quat_exp, quat_mul
+from ...geometry import quat_exp, quat_mul, quat_to_matrix
 from ...robot.panda import mujoco_panda_spec
 from ..table import READY_POSE, stiff_friction
 from .base import (
