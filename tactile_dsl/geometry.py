@@ -124,8 +124,9 @@ def quat_rotation_vector(q: FloatArray) -> FloatArray:
 def quat_angle(a: FloatArray, b: FloatArray) -> float:
     """The angle [rad] of the rotation between two unit quaternions (4,): 2 acos |⟨a, b⟩|, in
     [0, π]."""
-    aw, ax, ay, az = (float(v) for v in a)
-    bw, bx, by, bz = (float(v) for v in b)
+    # float arithmetic: an arrived condition asks this every control step
+    aw, ax, ay, az = a.tolist()
+    bw, bx, by, bz = b.tolist()
     dot = abs(aw * bw + ax * bx + ay * by + az * bz)
     return 2.0 * math.acos(min(dot, 1.0))
 

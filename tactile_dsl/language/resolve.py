@@ -16,6 +16,7 @@ import numpy as np
 
 from ..compiled import FloatArray
 from ..errors import Problem, did_you_mean
+from ..geometry import quat_from_axis_angle
 from .overrides import Override
 from .report import Loc, Report
 from .schema import Skill
@@ -25,11 +26,6 @@ from .schema.types import ref_name
 __all__ = ["Param", "ParamValue", "Resolver", "format_vector"]
 
 ParamValue = float | tuple[float, ...]
-
-
-def _quat_from_axis_angle(axis: FloatArray, angle: float) -> FloatArray:
-    half = 0.5 * angle
-    return np.concatenate(([math.cos(half)], math.sin(half) * axis))
 
 
 @dataclass
@@ -194,7 +190,7 @@ class Resolver:
         if isinstance(value, lang.AxisAngle):
             r = self.rotation_vector(value, loc)
             angle = float(np.linalg.norm(r))
-            return _quat_from_axis_angle(r / angle if angle > 0 else r, angle)
+            return quat_from_axis_angle(r / angle if angle > 0 else r, angle)
         q = self.vector(value, 4, loc)
         norm = float(np.linalg.norm(q))
         if not math.isnan(norm) and abs(norm - 1.0) > 1e-3:

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import TskillError
+from ..geometry import quat_angle
 
 __all__ = [
     "POSE_TOLERANCE_M",
@@ -118,8 +119,7 @@ def valid_poses(body: Any) -> list[tuple[list[float], bool]]:
 def pose_distance(a: list[float], b: list[float]) -> tuple[float, float]:
     """Position [m] and rotation [rad] between two poses (x, y, z, qw, qx, qy, qz)."""
     dx = float(np.linalg.norm(np.subtract(a[:3], b[:3])))
-    dot = abs(float(np.dot(a[3:], b[3:])))
-    return dx, 2.0 * math.acos(min(1.0, dot))
+    return dx, quat_angle(np.array(a[3:]), np.array(b[3:]))
 
 
 def within(a: list[float], b: list[float]) -> bool:

@@ -3,11 +3,11 @@ g = x_r)."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from ...compiled import CheckContext, PrimitiveKind
+from ...geometry import quat_angle
 from ..report import Loc
 from ..schema import skill as lang
 from .base import CompilableCondition, ConditionEnv
@@ -37,11 +37,7 @@ class ArrivedCondition(CompilableCondition):
         d0, d1, d2 = x0 - g0, x1 - g1, x2 - g2
         if d0 * d0 + d1 * d1 + d2 * d2 > self.position_tolerance**2:
             return False
-        # the angle between two unit quaternions' rotations: 2 acos |⟨q, g⟩|
-        w0, w1, w2, w3 = ctx.quat.tolist()
-        h0, h1, h2, h3 = ctx.goal_quaternion.tolist()
-        dot = abs(w0 * h0 + w1 * h1 + w2 * h2 + w3 * h3)
-        return 2.0 * math.acos(min(dot, 1.0)) <= self.orientation_tolerance
+        return quat_angle(ctx.quat, ctx.goal_quaternion) <= self.orientation_tolerance
 
     def describe(self) -> str:
         mm = f"{self.position_tolerance * 1000:g}"
