@@ -1,4 +1,5 @@
-"""Where a demonstration comes from (:func:`load_demonstration`):
+"""Where a demonstration comes from (:func:`load_demonstration`), one :class:`InputFormat` each
+in :data:`FORMATS`:
 
 - a directory written by ``tskill run`` or ``tskill record`` (its ``recording.tsrec``), or the
   recording file itself;
@@ -13,8 +14,10 @@ sign-continuous and brought onto a uniform time base.
 from __future__ import annotations
 
 import csv
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -24,7 +27,7 @@ from ..recording import RECORDING_NAME, read_recording
 from ..scene_catalog import SCENE_METRICS
 from .demonstration import Demonstration, DemonstrationError, check_demonstration
 
-__all__ = ["CSV_NEEDED", "load_demonstration"]
+__all__ = ["CSV_NEEDED", "FORMATS", "InputFormat", "ReadOptions", "load_demonstration"]
 
 CSV_NEEDED = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "mx", "my", "mz")
 
@@ -103,6 +106,98 @@ def _from_csv(path: Path) -> Demonstration:
     )
 
 
+@dataclass(frozen=True)
+class ReadOptions:
+    """What a reader may need besides the path: a bag's topics (None: the defaults)."""
+
+    pose_topic: str | None = None
+    wrench_topic: str | None = None
+
+
+class InputFormat(ABC):
+    """A kind of demonstration file: which paths it reads, and how."""
+
+    name: ClassVar[str]
+
+    @abstractmethod
+    def claims(self, path: Path) -> bool:
+        """Whether ``path`` (which exists) is of this format."""
+
+    @abstractmethod
+    def read(self, path: Path, options: ReadOptions) -> Demonstration:
+        """The demonstration in ``path``, unchecked (raises DemonstrationError)."""
+
+
+class RunDirectoryFormat(InputFormat):
+    """A directory written by ``tskill run`` or ``tskill record``: its ``recording.tsrec``."""
+
+    name = "run directory"
+
+    def claims(self, path: Path) -> bool:
+        return path.is_dir() and (path / RECORDING_NAME).exists()
+
+    def read(self, path: Path, options: ReadOptions) -> Demonstration:
+        return _from_recording(path / RECORDING_NAME)
+
+
+class RosBagFormat(InputFormat):
+    """A ROS 2 bag (a directory with ``metadata.yaml``, or an ``.mcap``/``.db3`` file) with a
+    PoseStamped and a WrenchStamped topic (:mod:`tactile_dsl.teach.rosbag`)."""
+
+    name = "ROS 2 bag"
+
+    def claims(self, path: Path) -> bool:
+        return (path.is_dir() and (path / "metadata.yaml").exists()) or path.suffix in (
+            ".mcap",
+            ".db3",
+        )
+
+    def read(self, path: Path, options: ReadOptions) -> Demonstration:
+        # rosbags is loaded only for a bag: importing it takes a noticeable part of a second
+        from .rosbag import DEFAULT_POSE_TOPIC, DEFAULT_WRENCH_TOPIC, read_bag
+
+        return read_bag(
+            path,
+            pose_topic=options.pose_topic or DEFAULT_POSE_TOPIC,
+            wrench_topic=options.wrench_topic or DEFAULT_WRENCH_TOPIC,
+        )
+
+
+class CsvFormat(InputFormat):
+    """The CSV of ``tskill export`` (:data:`CSV_NEEDED` columns, any more ignored)."""
+
+    name = "CSV"
+
+    def claims(self, path: Path) -> bool:
+        return path.is_file() and path.suffix == ".csv"
+
+    def read(self, path: Path, options: ReadOptions) -> Demonstration:
+        return _from_csv(path)
+
+
+class RecordingFileFormat(InputFormat):
+    """A recording file itself (``.tsrec``, or any other file: its header says whether it is
+    one)."""
+
+    name = "recording"
+
+    def claims(self, path: Path) -> bool:
+        return path.is_file()
+
+    def read(self, path: Path, options: ReadOptions) -> Demonstration:
+        return _from_recording(path)
+
+
+FORMATS: tuple[InputFormat, ...] = (
+    RunDirectoryFormat(),
+    RosBagFormat(),
+    CsvFormat(),
+    RecordingFileFormat(),
+)
+"""The formats a demonstration is read from, asked in this order (the first that claims a path
+reads it): a new format is a class here and its place in this tuple."""
+
+
 def load_demonstration(
     path: str | Path,
     *,
@@ -114,26 +209,12 @@ def load_demonstration(
     p = Path(path)
     if not p.exists():
         raise DemonstrationError(f"{p}: no such file or directory")
-    if p.is_dir() and (p / RECORDING_NAME).exists():
-        demo = _from_recording(p / RECORDING_NAME)
-    elif (p.is_dir() and (p / "metadata.yaml").exists()) or p.suffix in (".mcap", ".db3"):
-        # rosbags is loaded only for a bag: importing it takes a noticeable part of a second
-        from .rosbag import DEFAULT_POSE_TOPIC, DEFAULT_WRENCH_TOPIC, read_bag
-
-        demo = read_bag(
-            p,
-            pose_topic=pose_topic or DEFAULT_POSE_TOPIC,
-            wrench_topic=wrench_topic or DEFAULT_WRENCH_TOPIC,
-        )
-    elif p.is_dir():
+    reader = next((f for f in FORMATS if f.claims(p)), None)
+    if reader is None:
         raise DemonstrationError(
             f"{p}: neither a run directory (no {RECORDING_NAME}) nor a ROS 2 bag (no metadata.yaml)"
         )
-    elif p.suffix == ".csv":
-        demo = _from_csv(p)
-    else:
-        demo = _from_recording(p)
-    demo = check_demonstration(demo)
+    demo = check_demonstration(reader.read(p, ReadOptions(pose_topic, wrench_topic)))
     return _uniform(
         Demonstration(
             demo.source,

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
+
+import pytest
 
 from ..conftest import ROOT
 
@@ -38,3 +43,29 @@ def test_console_script_validates_and_reports_without_traceback() -> None:
     assert bad.returncode == 1
     assert bad.stdout.startswith("tests/corpus/tab_indent.yaml:12:1: YAML syntax error: tab")
     assert "Traceback" not in bad.stdout + bad.stderr
+
+
+@pytest.mark.parametrize("after_s", [0.3, 1.5])
+def test_ctrl_c_during_start_up_ends_with_one_line_not_a_traceback(
+    after_s: float, tmp_path: Path
+) -> None:
+    """SIGINT while the run is still loading (imports, the model, the scene) exits 130 with one
+    line; should the loop have started already, the run itself ends cleanly as a failure whose
+    summary says it was interrupted. Never a traceback."""
+    proc = subprocess.Popen(
+        [*_tskill(), "run", "skills/cut.yaml", "--out", str(tmp_path / "run")],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(after_s)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert "Traceback" not in out + err, err
+    if proc.returncode == 130:
+        assert err.strip().splitlines()[-1] == "tskill: interrupted", err
+    else:
+        assert proc.returncode == 3, (proc.returncode, err)
+        summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+        assert summary["reason"].startswith("interrupted")

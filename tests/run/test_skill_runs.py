@@ -16,7 +16,7 @@ import pytest
 from tactile_dsl.recording import read_recording
 from tactile_dsl.run import RunOptions, RunResult, run_skill
 
-from .conftest import ROOT
+from ..conftest import ROOT
 
 UNSCREW = ROOT / "skills" / "unscrew.yaml"
 

@@ -17,7 +17,7 @@ from tactile_dsl.backends.base import Backend
 from tactile_dsl.compiled import CompiledSkill
 from tactile_dsl.recording import read_recording
 
-from .conftest import ROOT
+from ..conftest import ROOT
 
 UNSCREW = str(ROOT / "skills" / "unscrew.yaml")
 
