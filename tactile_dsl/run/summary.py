@@ -132,9 +132,10 @@ class RunSummary:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> RunSummary:
         """The inverse of :meth:`to_dict` (a summary read back from its JSON)."""
-        fields = {f for f in cls.__dataclass_fields__}
+        fields = set(cls.__dataclass_fields__)
         rest = {k: v for k, v in d.items() if k in fields}
-        backend = {k: v for k, v in d.items() if k not in fields}
+        # the backend's description: its name under "backend", and its keys no field has
+        backend = {k: v for k, v in d.items() if k == "backend" or k not in fields}
         return cls(
             **{
                 **rest,
