@@ -15,6 +15,9 @@ __all__ = ["main"]
 def main() -> None:
     """Console-script entry point."""
     try:
+        from tactile_dsl.signals import stop_on_termination
+
+        stop_on_termination()  # SIGTERM and SIGHUP stop a run as Ctrl-C does
         from .app import app
 
         app()  # exits with the command's code

@@ -238,7 +238,8 @@ def preflight(
         table = Table(title=f"preflight of {file}: {'passed' if report.passed else 'FAILED'}")
         for col in ("check", "value", "limit", "margin", ""):
             table.add_column(col)
-        for c in report.checks:
+        machine = report.machine
+        for c in [*report.checks, *machine.get("checks", [])]:
             table.add_row(
                 c["check"],
                 str(c.get("value", "")),
@@ -247,6 +248,13 @@ def preflight(
                 "ok" if c["ok"] else "EXCEEDED",
             )
         Console(highlight=False).print(table)
+    if not report.machine_ok:
+        typer.echo(
+            f"tskill: this machine ({report.machine.get('host')}) ran the loop too slowly for a "
+            "robot's 1 kHz cycle (the loop timing above): a verdict on the machine, not the "
+            "skill; a robot run from this machine is refused until a preflight here passes it",
+            err=True,
+        )
     if not report.passed:
         raise typer.Exit(EXIT_FAILED)
 

@@ -11,6 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from tactile_dsl.errors import TskillError
+from tactile_dsl.scene_catalog import SCENE_NAMES
 
 from .errors import guarded
 
@@ -19,7 +20,7 @@ __all__ = ["register"]
 
 @guarded
 def record(
-    scene: Annotated[str, typer.Option("--scene", help="Scene: unscrew, lever or cut.")],
+    scene: Annotated[str, typer.Option("--scene", help=f"The scene: {', '.join(SCENE_NAMES)}.")],
     operator: Annotated[
         str,
         typer.Option(

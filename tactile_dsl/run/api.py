@@ -2,16 +2,19 @@
 
 :func:`run_skill` is what ``tskill run`` calls and what a worker process of a sweep calls: it
 compiles the file with its overrides, builds its scene, chooses the backend
-(:func:`open_backend`, the only place a concrete backend is chosen: the MuJoCo scene, or a
-Panda through pylibfranka after a passed preflight), runs the loop and returns the typed
-:class:`~tactile_dsl.run.summary.RunSummary` inside a :class:`~tactile_dsl.run.skill.RunResult`.
+(:func:`open_backend`, with :func:`simulation_backend` the only place a concrete backend is
+chosen: the MuJoCo scene, or a Panda through pylibfranka after a passed preflight), runs the
+loop and returns the typed :class:`~tactile_dsl.run.summary.RunSummary` inside a
+:class:`~tactile_dsl.run.skill.RunResult`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import socket
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,13 +22,17 @@ from ..backends.base import Backend
 from ..compiled import CompiledSkill
 from ..errors import TskillError
 from ..language.compiler import load_skill
+from ..scene_catalog import SCENE_NAMES
 from ..sim.scenes import Scene, build_scene
 from .loop import Progress
 from .options import RunOptions, split_overrides
 from .preflight_record import require_preflight
 from .skill import RunResult, run_on_backend
 
-__all__ = ["open_backend", "prepare", "run_skill"]
+if TYPE_CHECKING:
+    from ..backends.mujoco_backend import MuJoCoBackend
+
+__all__ = ["open_backend", "prepare", "run_skill", "simulation_backend"]
 
 PERCEPTION_ERROR_M = 5e-4  # with a seed, the workpiece's reported position is off by up to this
 
@@ -36,8 +43,8 @@ def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene
     skill = load_skill(path, params)
     if skill.scene is None:
         raise TskillError(
-            f"{path}: the skill names no simulated scene; add 'simulation: {{scene: unscrew}}' "
-            "(or lever, cut) to run it on the MuJoCo backend"
+            f"{path}: the skill names no simulated scene; add 'simulation: {{scene: NAME}}' "
+            f"(NAME one of {', '.join(SCENE_NAMES)}) to run it on the MuJoCo backend"
         )
     settings = {**skill.scene_settings, **scene_overrides}
     pose = None
@@ -54,6 +61,16 @@ def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene
     return skill, scene
 
 
+def simulation_backend(
+    scene: Scene, *, viewer: bool = False, key_callback: Callable[[int], None] | None = None
+) -> MuJoCoBackend:
+    """The simulated Panda in ``scene`` (``viewer``: MuJoCo's viewer, which calls
+    ``key_callback`` with each key pressed in it)."""
+    from ..backends.mujoco_backend import MuJoCoBackend
+
+    return MuJoCoBackend(scene, viewer=viewer, key_callback=key_callback)
+
+
 def open_backend(
     path: str | Path, skill: CompiledSkill, scene: Scene, options: RunOptions
 ) -> Backend:
@@ -64,9 +81,7 @@ def open_backend(
         scene.schedule_disturbance(t)
     robot = options.robot
     if robot is None:
-        from ..backends.mujoco_backend import MuJoCoBackend
-
-        return MuJoCoBackend(scene, viewer=options.viewer)
+        return simulation_backend(scene, viewer=options.viewer)
     from ..backends import franka_standin
     from ..backends.base import bind
     from ..backends.franka_backend import FrankaBackend, collision_thresholds
@@ -121,7 +136,10 @@ def _check_robot_options(path: str | Path, options: RunOptions) -> RunOptions:
                 "--task-pose x,y,z,qw,qx,qy,qz is needed on a robot: the workpiece's task frame "
                 "in the robot's base frame, as perception or a calibration gives it"
             )
-    require_preflight(path, options.overrides, options.feedforward, robot.task_pose)
+    # the loop's timing matters where a real robot's 1 kHz cycle waits for it, not for the
+    # stand-in, which waits for the loop
+    host = None if robot.simulated else socket.gethostname()
+    require_preflight(path, options.overrides, options.feedforward, robot.task_pose, host)
     if robot.task_pose is not None:
         options = dataclasses.replace(options, task_pose=robot.task_pose)
     return options

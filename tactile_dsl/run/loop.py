@@ -11,8 +11,9 @@ Guards end the run through :meth:`Commander.fail` with a reason the summary repo
 contact force held above the limit for :data:`OVER_LIMIT_STEPS` cycles (a reflex acts on a
 filtered estimate: an impact's one-cycle spike is reported, not fatal), the tip outside the
 workspace box (task frame), :data:`NONFINITE_ABORT_STEPS` cycles of non-finite controller
-inputs, a backend error, the timeout, and SIGINT (KeyboardInterrupt): the backend is stopped
-and the recording closed in every case.
+inputs, a backend error, the timeout, and SIGINT, SIGTERM or SIGHUP (a KeyboardInterrupt, see
+:mod:`~tactile_dsl.signals`): the backend is stopped and the recording closed in every case,
+with a second signal held back until they are.
 
 Nothing is allocated per cycle: the state arrays are the backend's (views), the buffers are
 made before the first cycle, scalars are checked in scalar arithmetic, and the garbage
@@ -36,7 +37,10 @@ from ..backends.base import Backend, BackendError, BackendState
 from ..compiled import FloatArray
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..geometry import quat_to_matrix
+from ..panda_limits import CONTROL_PERIOD_S as DT
+from ..panda_limits import CONTROL_RATE_HZ as RATE_HZ
 from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
+from ..signals import SignalShield, signal_name
 from .rows import RowWriter
 from .summary import ContactForce, LimitCounts, LoopTiming, MotionEnvelope
 
@@ -49,10 +53,9 @@ __all__ = [
     "LoopStats",
     "Progress",
     "RunLoop",
+    "loop_timing",
 ]
 
-RATE_HZ = 1000.0  # the control rate [Hz]; times are k / RATE_HZ (31.298 s, not 31.29800...02)
-DT = 1.0 / RATE_HZ  # the control period [s]
 OVER_LIMIT_STEPS = 5  # cycles the contact force may stay above its limit
 NONFINITE_ABORT_STEPS = 10  # cycles of non-finite controller inputs that end the run
 CONTACT_FORCE_N = 1.0  # "in contact" above this force, for the in-contact mean [N]
@@ -163,7 +166,10 @@ class RunLoop:
     it found there); ``out_dir``: where ``recording.tsrec`` goes (None: nothing recorded);
     ``metric_name``: the task-state quantity the commander is given each cycle; ``target`` and
     ``unit``: its criterion and the unit reports show it in (``scale`` from SI to that unit);
-    ``feedforward``: f_d's feed-forward term; ``dry_run``: every command sent is zero torque.
+    ``feedforward``: f_d's feed-forward term; ``dry_run``: every command sent is zero torque;
+    ``shield``: held from the loop's end (signals wait while the robot is stopped and the
+    recording closed), released by the caller once its summary is written (None: the loop
+    releases its own before it returns).
     """
 
     def __init__(
@@ -182,15 +188,18 @@ class RunLoop:
         feedforward: bool = True,
         dry_run: bool = False,
         progress: Callable[[Progress], None] | None = None,
+        shield: SignalShield | None = None,
     ) -> None:
         self.backend, self.ctl, self.commander, self.limits = backend, ctl, commander, limits
         self.header, self.out_dir = header, out_dir
         self.metric_name, self.target, self.unit, self.scale = metric_name, target, unit, scale
         self.feedforward, self.dry_run, self.progress = feedforward, dry_run, progress
         self.metric_fns = backend.metric_functions()
+        self.shield = shield
 
     def run(self) -> LoopStats:
         backend, ctl, cmd, lim = self.backend, self.ctl, self.commander, self.limits
+        shield = self.shield or SignalShield()
         # connect and configure, no control yet (a refusal leaves no files behind); all that is
         # slow happens before start(), whose state the first command must follow within 1 ms
         state = backend.connect()
@@ -258,7 +267,7 @@ class RunLoop:
             state = backend.start()
             for k in range(n_max):
                 t0 = perf()
-                t = k / RATE_HZ
+                t = k / RATE_HZ  # k / 1000, not k * 1e-3: times read back as 31.298 s
                 x = state.ee_position
                 mujoco.mju_mat2Quat(quat, rot_flat)
                 metric = float(metric_fn())
@@ -335,16 +344,20 @@ class RunLoop:
                     )
             else:
                 cmd.fail(n_max * DT, lim.timeout_reason)
-        except KeyboardInterrupt:  # SIGINT: the robot stopped cleanly, the run recorded
-            cmd.fail(steps / RATE_HZ, "interrupted (SIGINT): the robot was stopped")
+        except KeyboardInterrupt as exc:  # SIGINT, SIGTERM, SIGHUP: the robot stopped cleanly
+            shield.hold()
+            cmd.fail(steps / RATE_HZ, f"interrupted ({signal_name(exc)}): the robot was stopped")
         except BackendError as exc:  # e.g. the robot refused to start torque control
             cmd.fail(steps / RATE_HZ, str(exc))
         finally:
+            shield.hold()  # a second signal waits: the robot is stopped, the recording closed
             if gc_was:
                 gc.enable()
             backend.stop()
             if writer is not None:
                 writer.close()
+        if self.shield is None:
+            shield.release()
         wall = time.perf_counter() - wall0
         mean = sum_apply / n_apply if n_apply else 0.0
         std = math.sqrt(max(sq_apply / n_apply - mean * mean, 0.0)) if n_apply else 0.0
@@ -361,7 +374,7 @@ class RunLoop:
                 max_torque_ratio=round(c.max_torque_ratio, 4),
                 nonfinite_steps=c.nonfinite_steps,
             ),
-            timing=_timing(compute_ns[: max(steps, 1)]),
+            timing=loop_timing(compute_ns[: max(steps, 1)]),
             motion=MotionEnvelope(
                 q_min_rad=[round(v, 5) for v in q_lo.tolist()],
                 q_max_rad=[round(v, 5) for v in q_hi.tolist()],
@@ -374,7 +387,8 @@ class RunLoop:
         )
 
 
-def _timing(ns: np.ndarray) -> LoopTiming:
+def loop_timing(ns: np.ndarray) -> LoopTiming:
+    """The compute times per cycle ``ns`` [ns] as the summary reports them [µs]."""
     us = ns / 1e3
     return LoopTiming(
         compute_p50_us=round(float(np.percentile(us, 50)), 2),

@@ -13,11 +13,13 @@ the skill succeeds and no limit is exceeded, and reports the margin to each:
   Cartesian reflex thresholds;
 - joint positions (:data:`JOINT_MARGIN_RAD` inside the limits) and velocities, the tool's
   Cartesian speeds;
-- the loop's compute time per cycle on this machine: its 99th percentile within
+- and, as a verdict on the machine rather than the skill (:func:`machine_timing`), the loop's
+  compute time per cycle on this machine: its 99th percentile within
   :data:`LOOP_P99_LIMIT_US`, half the 1 ms period (libfranka needs the rest), and at most
   :data:`OVERRUN_SHARE` of the cycles over 1 ms (a robot stops on a run of lost commands; an
   occasional one is the host's, a periodic one the skill's); its 99.9th percentile and maximum
-  are reported.
+  are reported. The preflight passes on the skill's checks; the machine's verdict is recorded
+  beside it, per host.
 
 A pass is recorded with every task pose it passed at
 (:mod:`~tactile_dsl.run.preflight_record`), which a run on a robot requires.
@@ -25,6 +27,7 @@ A pass is recorded with every task pose it passed at
 
 from __future__ import annotations
 
+import socket
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,9 +45,9 @@ from ..panda_limits import (
 from .api import run_skill
 from .options import RunOptions, split_overrides
 from .preflight_record import preflight_key, record_pass
-from .summary import RunSummary
+from .summary import LoopTiming, RunSummary
 
-__all__ = ["PreflightReport", "preflight"]
+__all__ = ["PreflightReport", "machine_timing", "preflight"]
 
 # a joint must stay this far inside its limits [rad]: 0.05, and as far again as a robot's start
 # may differ from the preflight's (the posture the controller holds starts from it)
@@ -52,20 +55,57 @@ JOINT_MARGIN_RAD = 0.05 + START_JOINT_TOLERANCE_RAD
 RATE_LIMITED_SHARE = 0.005  # at most this share of the steps may have their torque rate limited
 LOOP_P99_LIMIT_US = 500.0  # the loop's compute time per cycle, 99th percentile [µs]
 # at most this share of the cycles may take over 1 ms (1 a second): isolated overruns are the
-# host's (a shared machine here saw bursts of over 11 in 100 s), a skill's are periodic (a stall
-# every 32nd cycle is 3 %)
+# host's, a skill's are periodic (a stall every 32nd cycle is 3 %)
 OVERRUN_SHARE = 1e-3
 
 
 @dataclass
 class PreflightReport:
+    """The preflight's verdict. ``passed``: the skill's checks (``checks``: name, value, limit,
+    margin, ok), what the robot would see. ``machine``: this machine's loop timing, a separate
+    verdict on the host, not the skill (its host name, ``ok``, its checks): a slow or busy
+    machine fails it and the skill still passes; a robot run from a host whose timing failed
+    is refused (:func:`~tactile_dsl.run.preflight_record.require_preflight`)."""
+
     key: str
     passed: bool
-    checks: list[dict[str, Any]] = field(default_factory=list)  # name, value, limit, margin, ok
+    checks: list[dict[str, Any]] = field(default_factory=list)
+    machine: dict[str, Any] = field(default_factory=dict)
     summary: RunSummary | None = None
 
+    @property
+    def machine_ok(self) -> bool:
+        return bool(self.machine.get("ok", False))
+
     def as_dict(self) -> dict[str, Any]:
-        return {"key": self.key, "passed": self.passed, "checks": self.checks}
+        return {
+            "key": self.key,
+            "passed": self.passed,
+            "checks": self.checks,
+            "machine_timing": self.machine,
+        }
+
+
+def machine_timing(timing: LoopTiming, host: str) -> dict[str, Any]:
+    """The loop-timing verdict on ``host``: the 99th percentile of the compute time per cycle
+    within :data:`LOOP_P99_LIMIT_US`, and at most :data:`OVERRUN_SHARE` of the cycles (at least
+    one) over 1 ms."""
+    steps = max(int(timing.cycles), 1)
+    loop_check = _check(
+        "loop compute time per cycle, 99th percentile",
+        timing.compute_p99_us,
+        LOOP_P99_LIMIT_US,
+        "µs",
+    )
+    loop_check.update(p999_us=timing.compute_p999_us, max_us=timing.compute_max_us)
+    overrun_check = _check(
+        "loop cycles whose compute took over 1 ms",
+        timing.cycles_over_1ms,
+        max(1, round(OVERRUN_SHARE * steps)),
+        "cycles",
+    )
+    checks = [loop_check, overrun_check]
+    return {"host": host, "ok": all(c["ok"] for c in checks), "checks": checks}
 
 
 def _check(name: str, value: float, limit: float, unit: str) -> dict[str, Any]:
@@ -109,19 +149,6 @@ def preflight(
         "steps",
     )
     rate_check["demanded_max_nm_s"] = lim.max_torque_rate_demanded_nm_s
-    loop_check = _check(
-        "loop compute time per cycle, 99th percentile",
-        timing.compute_p99_us,
-        LOOP_P99_LIMIT_US,
-        "µs",
-    )
-    loop_check.update(p999_us=timing.compute_p999_us, max_us=timing.compute_max_us)
-    overrun_check = _check(
-        "loop cycles whose compute took over 1 ms",
-        timing.cycles_over_1ms,
-        max(1, round(OVERRUN_SHARE * steps)),
-        "cycles",
-    )
     checks = [
         {"check": "skill succeeded", "value": s.success, "ok": bool(s.success)},
         _check("torque |τ|/τ_max", lim.max_torque_ratio, 1.0, "-"),
@@ -139,8 +166,6 @@ def preflight(
             min(upper_force[3:]),
             "Nm",
         ),
-        loop_check,
-        overrun_check,
         _check("tool speed", motion.tip_speed_max_m_s, MAX_TRANSLATIONAL_SPEED_M_S, "m/s"),
         _check(
             "tool angular speed",
@@ -179,7 +204,7 @@ def preflight(
             )
         )
     passed = all(c["ok"] for c in checks)
-    report = PreflightReport(key, passed, checks, s)
+    report = PreflightReport(key, passed, checks, machine_timing(timing, socket.gethostname()), s)
     if passed:
         frame = s.task_frame
         simulated = [float(v) for v in (*frame["position"], *frame["quaternion"])]

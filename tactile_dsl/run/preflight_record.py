@@ -74,13 +74,20 @@ def record_pass(
     known: list[tuple[list[float], bool]] = []
     with contextlib.suppress(OSError, ValueError):  # none yet, or unreadable: written anew
         known = valid_poses(json.loads(record.read_text(encoding="utf-8")))
+    hosts: dict[str, Any] = {}
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        hosts = dict(json.loads(record.read_text(encoding="utf-8")).get("machine_timing") or {})
     if not any(within(pose, p) and own == scene_own for p, own in known):
         known.append((pose, scene_own))
     poses = [{"pose": p, "scene_own": own} for p, own in known]
+    timing = dict(body.get("machine_timing") or {})
+    if "host" in timing:  # the latest verdict of each host that ran the preflight
+        hosts[str(timing.pop("host"))] = timing
     body = {
         "skill_file": str(path),
         "overrides": sorted(overrides),
         **body,
+        "machine_timing": hosts,
         "task_poses": poses,
     }
     try:
@@ -132,9 +139,12 @@ def require_preflight(
     overrides: list[str],
     feedforward: bool = True,
     task_pose: tuple[float, ...] | None = None,
+    host: str | None = None,
 ) -> str:
     """The key of a passed preflight of this file and parameters, at ``task_pose`` (within
-    tolerance) if given, else at the scene's own; raises if there is none."""
+    tolerance) if given, else at the scene's own; raises if there is none. ``host``: the
+    machine that will drive a robot; refused if the preflight measured its loop timing and it
+    failed there (a preflight run elsewhere says nothing about it)."""
     key = preflight_key(path, overrides, feedforward)
     record = store_dir() / f"{key}.json"
     sets = "".join(f" --set {o}" for o in sorted(overrides))
@@ -146,8 +156,10 @@ def require_preflight(
             f"{path}: no passed preflight for this file with these parameters; the robot is not "
             f"moved. {command}"
         )
+    body: Any = None
     try:
-        known = valid_poses(json.loads(record.read_text(encoding="utf-8")))
+        body = json.loads(record.read_text(encoding="utf-8"))
+        known = valid_poses(body)
     except (OSError, ValueError) as exc:
         known, why = [], str(exc)
     else:
@@ -157,6 +169,8 @@ def require_preflight(
             f"{record}: an unreadable or outdated preflight record ({why}); the robot is not "
             f"moved. {command}"
         )
+    if host is not None:
+        _require_machine_timing(body, host, path)
     if task_pose is None:
         if not any(own for _, own in known):
             raise TskillError(
@@ -174,3 +188,22 @@ def require_preflight(
             f"the robot is not moved. {command}"
         )
     return key
+
+
+def _require_machine_timing(body: Any, host: str, path: str | Path) -> None:
+    """Refuse when the record holds a failed loop-timing verdict of ``host``."""
+    hosts = body.get("machine_timing") if isinstance(body, dict) else None
+    verdict = hosts.get(host) if isinstance(hosts, dict) else None
+    if not isinstance(verdict, dict) or verdict.get("ok") is not False:
+        return
+    failed = [
+        f"{c.get('check')} {c.get('value')} (limit {c.get('limit')} {c.get('unit', '')})"
+        for c in verdict.get("checks", [])
+        if isinstance(c, dict) and not c.get("ok")
+    ]
+    raise TskillError(
+        f"{path}: the preflight on this machine ({host}) measured a loop too slow to drive the "
+        f"robot's 1 kHz cycle: {'; '.join(failed)}; the robot is not moved. The skill's own "
+        "checks passed: run on a real-time kernel with the machine otherwise idle, and run "
+        "`tskill preflight` again here."
+    )

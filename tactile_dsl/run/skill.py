@@ -17,10 +17,12 @@ from ..backends.base import Backend, BackendState
 from ..compiled import CompiledSkill, FloatArray, PrimitiveKind
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..errors import TskillError
+from ..panda_limits import CONTROL_PERIOD_S as DT
 from ..policy.blending import Blender
 from ..robot.panda import build_pinocchio
 from ..scene_catalog import METRICS, outcome_of
-from .loop import DT, LoopLimits, LoopStats, Progress, RunLoop
+from ..signals import SignalShield
+from .loop import LoopLimits, LoopStats, Progress, RunLoop
 from .options import RunOptions
 from .summary import PhaseSummary, RunSummary, write_summary
 
@@ -140,6 +142,7 @@ def run_on_backend(
             "dt": DT,
         }
 
+    shield = SignalShield()
     loop = RunLoop(
         backend,
         ctl,
@@ -160,12 +163,17 @@ def run_on_backend(
         feedforward=options.feedforward,
         dry_run=options.dry_run,
         progress=progress,
+        shield=shield,
     )
-    stats = loop.run()
-    blender.finish_phase(stats.sim_time_s)
-    summary = _summary(path, skill, backend, blender, options, stats)
+    try:
+        stats = loop.run()
+        blender.finish_phase(stats.sim_time_s)
+        summary = _summary(path, skill, backend, blender, options, stats)
+        if out is not None:
+            write_summary(out, summary)
+    finally:
+        shield.release()  # a second signal: acted on now that the summary is written
     if out is not None:
-        write_summary(out, summary)
         from ..plot import plot_run
 
         plot_run(out, out / f"plot.{options.plot_format}")

@@ -24,17 +24,19 @@ from typing import Any, Protocol
 import mujoco
 import numpy as np
 
-from ..backends.base import BackendState
-from ..backends.mujoco_backend import MuJoCoBackend
+from ..backends.base import Backend, BackendState
 from ..compiled import ControllerGains, FloatArray
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..errors import TskillError
 from ..geometry import quat_to_matrix
+from ..panda_limits import CONTROL_PERIOD_S as DT
 from ..recording import RECORDING_NAME
 from ..robot.panda import build_pinocchio
-from ..run.loop import DT, LoopLimits, RunLoop
+from ..run.api import simulation_backend
+from ..run.loop import LoopLimits, LoopStats, RunLoop
 from ..run.summary import RecordSummary, write_summary
 from ..scene_catalog import outcome_of
+from ..signals import SignalShield
 from ..sim.scenes import Scene, build_scene
 from .operator import Command, Operator, load_operator
 
@@ -340,7 +342,7 @@ def _run_session(
     out_dir: Path,
     keyboard: KeyboardOperator | None,
 ) -> RecordResult:
-    backend = MuJoCoBackend(
+    backend = simulation_backend(
         scene, viewer=keyboard is not None, key_callback=keyboard.key if keyboard else None
     )
     if keyboard is not None:
@@ -374,9 +376,31 @@ def _run_session(
         timeout_s=SESSION_LIMIT_S,
         timeout_reason="the session reached its 15-minute limit",
     )
-    stats = RunLoop(backend, ctl, commander, limits, header=header, out_dir=out_dir).run()
-    stopped = commander.reason
-    summary = RecordSummary(
+    shield = SignalShield()
+    try:
+        stats = RunLoop(
+            backend, ctl, commander, limits, header=header, out_dir=out_dir, shield=shield
+        ).run()
+        summary = _summary(op, scene, backend, commander.reason, stats)
+        write_summary(out_dir, summary)
+    finally:
+        shield.release()  # a second signal: acted on now that the summary is written
+    from ..plot import plot_run
+
+    if stats.steps >= 2:
+        plot_run(out_dir, out_dir / "plot.png")
+    if commander.reason:
+        raise TskillError(
+            f"{op.path}: the demonstration stopped: {commander.reason} (recorded up to "
+            f"{stats.sim_time_s:.3f} s in {out_dir})"
+        )
+    return RecordResult(summary, out_dir)
+
+
+def _summary(
+    op: Operator, scene: Scene, backend: Backend, stopped: str, stats: LoopStats
+) -> RecordSummary:
+    return RecordSummary(
         operator=op.path,
         backend="mujoco",
         scene=scene.name,
@@ -397,17 +421,6 @@ def _run_session(
         wall_time_s=round(stats.wall_time_s, 3),
         real_time_factor=stats.real_time_factor,
     )
-    write_summary(out_dir, summary)
-    from ..plot import plot_run
-
-    if stats.steps >= 2:
-        plot_run(out_dir, out_dir / "plot.png")
-    if stopped:
-        raise TskillError(
-            f"{op.path}: the demonstration stopped: {stopped} (recorded up to "
-            f"{stats.sim_time_s:.3f} s in {out_dir})"
-        )
-    return RecordResult(summary, out_dir)
 
 
 def _gains_dict(g: ControllerGains) -> dict[str, Any]:

@@ -15,6 +15,7 @@ from typer.testing import CliRunner, Result
 
 from tactile_dsl.backends.base import Backend
 from tactile_dsl.compiled import CompiledSkill
+from tactile_dsl.errors import TskillError
 from tactile_dsl.recording import read_recording
 
 from ..conftest import ROOT
@@ -287,8 +288,6 @@ def _summary(**changes: object) -> dict[str, object]:
     [
         ({}, None),
         ({"limits__torque_rate_clipped_steps": 600}, "steps whose torque rate"),
-        ({"timing__compute_p99_us": 650.0}, "loop compute time"),
-        ({"timing__cycles_over_1ms": 300, "timing__compute_max_us": 14500.0}, "loop cycles"),
         (
             {"motion__tau_ext_abs_max_nm": [0.4, 8.3, 0.4, 4.0, 0.2, 1.5, 12.5]},
             "joint 7 external torque",
@@ -311,11 +310,71 @@ def test_the_preflight_fails_a_run_the_robot_would_stop(
     )
     report = hardware.preflight(UNSCREW, [])
     bad = [c["check"] for c in report.checks if not c["ok"]]
+    assert report.machine_ok
     if failed is None:
         assert report.passed and not bad
     else:
         assert not report.passed and len(bad) == 1 and bad[0].startswith(failed), bad
         assert not list(store.glob("*.json")) if store.exists() else True
+
+
+@pytest.mark.parametrize(
+    ("change", "failed"),
+    [
+        ({"timing__compute_p99_us": 650.0}, "loop compute time"),
+        ({"timing__cycles_over_1ms": 300, "timing__compute_max_us": 14500.0}, "loop cycles"),
+    ],
+)
+def test_a_slow_machine_fails_its_own_timing_not_the_skill(
+    store: Path, monkeypatch: pytest.MonkeyPatch, change: dict[str, object], failed: str
+) -> None:
+    """A loop too slow for the robot's 1 kHz cycle is the machine's verdict, recorded beside the
+    skill's pass: a robot run from this host is refused, the stand-in's run is not, and a
+    preflight on this host that times well lifts the refusal."""
+    import socket
+
+    from tactile_dsl.run import RunResult, RunSummary, preflight_record
+    from tactile_dsl.run import preflight as hardware
+
+    slow = RunSummary.from_dict(_summary(**change))
+    monkeypatch.setattr(hardware, "run_skill", lambda path, opts: RunResult(slow, None))
+    report = hardware.preflight(UNSCREW, [])
+    assert report.passed and not any(not c["ok"] for c in report.checks)
+    bad = [c["check"] for c in report.machine["checks"] if not c["ok"]]
+    assert not report.machine_ok and len(bad) == 1 and bad[0].startswith(failed), bad
+    host = socket.gethostname()
+    record = json.loads(next(store.glob("*.json")).read_text())
+    assert record["passed"] and record["machine_timing"][host]["ok"] is False
+    with pytest.raises(TskillError, match=rf"this machine \({host}\) measured a loop too slow"):
+        preflight_record.require_preflight(UNSCREW, [], host=host)
+    assert preflight_record.require_preflight(UNSCREW, [], host="another-host")
+    assert preflight_record.require_preflight(UNSCREW, [])  # the stand-in: no timing gate
+    r = _franka_run("172.16.0.2", "--task-pose", "0.5,0,0.2,1,0,0,0")
+    assert r.exit_code == 1 and "too slow to drive" in r.output, r.output
+    # the next preflight here times well: the robot run is no longer refused on timing
+    fast = RunSummary.from_dict(_summary())
+    monkeypatch.setattr(hardware, "run_skill", lambda path, opts: RunResult(fast, None))
+    assert hardware.preflight(UNSCREW, []).machine_ok
+    preflight_record.require_preflight(UNSCREW, [], host=host)
+
+
+def test_the_timing_verdict_reads_a_recorded_trace() -> None:
+    """The machine verdict on compute-time traces [ns] as the loop records them: isolated
+    overruns (a host's preemption) pass, a stall every 32nd cycle (a skill's) does not."""
+    from tactile_dsl.run.loop import loop_timing
+    from tactile_dsl.run.preflight import machine_timing
+
+    quiet = np.full(100_000, 60_000, dtype=np.int64)  # 60 µs a cycle
+    quiet[::10_000] = 3_000_000  # ten isolated 3 ms preemptions in 100 s
+    verdict = machine_timing(loop_timing(quiet), "h")
+    assert verdict["ok"] and verdict["checks"][1]["value"] == 10
+    periodic = np.full(100_000, 60_000, dtype=np.int64)
+    periodic[::32] = 1_500_000
+    verdict = machine_timing(loop_timing(periodic), "h")
+    assert not verdict["ok"] and verdict["checks"][1]["value"] == 3125
+    busy = np.full(100_000, 600_000, dtype=np.int64)  # 600 µs a cycle: p99 over half the period
+    verdict = machine_timing(loop_timing(busy), "h")
+    assert not verdict["ok"] and [c["ok"] for c in verdict["checks"]] == [False, True]
 
 
 def _unscrew_on_the_standin(address: str, **kw: Any) -> tuple[CompiledSkill, Backend]:
@@ -438,3 +497,93 @@ def test_a_damaged_preflight_record_is_refused_clearly_and_rewritten(
     assert (
         preflight_record.require_preflight(UNSCREW, [], task_pose=(0.5, 0, 0.2, 1, 0, 0, 0)) == key
     )
+
+
+@pytest.fixture
+def termination_stops_runs() -> Any:
+    """SIGTERM and SIGHUP raise as the command line makes them (restored afterwards)."""
+    import signal
+
+    from tactile_dsl.signals import stop_on_termination
+
+    saved = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+    stop_on_termination()
+    yield
+    for s, handler in saved.items():
+        signal.signal(s, handler)
+
+
+def _finished_controls(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
+    """The stand-in's torque-control sessions, recorded as they start."""
+    from tactile_dsl.backends import franka_standin
+
+    controls: list[Any] = []
+    real_start = franka_standin.Robot.start_torque_control
+
+    def start(self: franka_standin.Robot) -> franka_standin.ActiveControlBase:
+        c = real_start(self)
+        controls.append(c)
+        return c
+
+    monkeypatch.setattr(franka_standin.Robot, "start_torque_control", start)
+    return controls
+
+
+@pytest.mark.usefixtures("termination_stops_runs")
+def test_sigterm_takes_the_clean_stop_of_ctrl_c_on_the_franka_path(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+    import signal
+
+    from tactile_dsl.run import RunOptions, run_on_backend
+
+    controls = _finished_controls(monkeypatch)
+    skill, backend = _unscrew_on_the_standin("sim-term")
+    sent: list[float] = []
+
+    def terminate(p: Any) -> None:
+        if p.t > 0.5 and not sent:
+            sent.append(p.t)
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    out = tmp_path / "terminated"
+    s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=out), terminate).summary
+    assert s.success is False and s.reason == "interrupted (SIGTERM): the robot was stopped"
+    assert controls and controls[0]._finished  # the last command carried motion_finished
+    written = json.loads((out / "summary.json").read_text())
+    assert written["reason"] == s.reason and abs(written["sim_time_s"] - sent[0]) < 0.01
+    assert len(read_recording(out).column("t")) == round(s.sim_time_s * 1000)
+
+
+def test_a_second_ctrl_c_during_the_clean_stop_still_leaves_the_summary(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The second Ctrl-C comes while the robot is being stopped: it is held until the summary
+    is written, then ends the command (as a KeyboardInterrupt)."""
+    import os
+    import signal
+
+    from tactile_dsl.run import RunOptions, run_on_backend
+
+    controls = _finished_controls(monkeypatch)
+    skill, backend = _unscrew_on_the_standin("sim-twice")
+    real_stop = type(backend)._stop
+
+    def stop_while_interrupted(self: Any) -> None:
+        os.kill(os.getpid(), signal.SIGINT)  # the user presses Ctrl-C again
+        real_stop(self)
+
+    monkeypatch.setattr(type(backend), "_stop", stop_while_interrupted)
+
+    def interrupt(p: Any) -> None:
+        if p.t > 0.3:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "twice"
+    with pytest.raises(KeyboardInterrupt):
+        run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=out), interrupt)
+    written = json.loads((out / "summary.json").read_text())
+    assert written["reason"] == "interrupted (SIGINT): the robot was stopped"
+    assert controls and controls[0]._finished
+    assert len(read_recording(out).column("t")) == round(written["sim_time_s"] * 1000)

@@ -50,7 +50,6 @@ def test_unscrew_takes_the_screw_out_over_repeated_strokes(unscrew_run: RunResul
     assert 4.0 <= s["contact_force_n"]["mean_apply"] <= 6.0  # the seed's ≈ 5 N, ±1 N
     assert s["contact_losses"] == 0
     _assert_limits_respected(s)
-    assert s["real_time_factor"] > 1.0
 
 
 def test_the_thread_runs_out_after_turns_required(tmp_path: Path) -> None:
