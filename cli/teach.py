@@ -39,13 +39,11 @@ def record(
     json_: Annotated[
         bool, typer.Option("--json", help="Print the summary as JSON on stdout.")
     ] = False,
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace a recording already in --out.")
-    ] = False,
 ) -> None:
     """Record a teleoperated demonstration: the operator steers the impedance-controlled Panda
     with velocity commands (the seed's haptic joystick); the motion and the contact wrench are
-    recorded as `tskill run` records them."""
+    recorded as `tskill run` records them. An earlier recording in --out is moved aside to
+    OUT.previous/."""
     import json
 
     from tactile_dsl.run import split_overrides
@@ -64,7 +62,6 @@ def record(
         settings=settings,
         keyboard=keyboard,
         spacemouse=spacemouse,
-        force=force,
     )
     s = result.summary
     if json_:

@@ -46,7 +46,7 @@ def test_a_run_killed_halfway_leaves_a_recording_that_export_reads(tmp_path: Pat
         [
             sys.executable,
             "-m",
-            "tactile_dsl.cli.app",
+            "tactile_dsl.cli",
             "run",
             str(ROOT / "skills" / "unscrew.yaml"),
             "--out",

@@ -20,6 +20,7 @@ from ..errors import TskillError
 from ..panda_limits import CONTROL_PERIOD_S as DT
 from ..policy.blending import Blender
 from ..robot.panda import build_pinocchio
+from ..rundir import RunDirectory
 from ..scene_catalog import METRICS, outcome_of
 from ..signals import SignalShield
 from .loop import LoopLimits, LoopStats, Progress, RunLoop
@@ -102,12 +103,20 @@ def run_on_backend(
 ) -> RunResult:
     """Run ``skill`` (compiled from ``path``) on ``backend``, which the caller chose (the run
     API's :func:`~tactile_dsl.run.api.open_backend`, or a test's); write the run directory."""
+    if options.out_dir is None:
+        return _run(path, skill, backend, options, progress)
+    with RunDirectory(options.out_dir):  # one run at a time; an earlier run moved aside
+        return _run(path, skill, backend, options, progress)
+
+
+def _run(
+    path: str | Path,
+    skill: CompiledSkill,
+    backend: Backend,
+    options: RunOptions,
+    progress: Callable[[Progress], None] | None,
+) -> RunResult:
     out = options.out_dir
-    if out is not None:
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise TskillError(f"{out}: cannot create the run directory: {exc.strerror}") from None
     ctl = ImpedanceController(
         build_pinocchio(skill.tool),
         skill.primitives[0].gains,

@@ -30,11 +30,11 @@ from ..control.impedance import ControllerInput, ImpedanceController
 from ..errors import TskillError
 from ..geometry import quat_to_matrix
 from ..panda_limits import CONTROL_PERIOD_S as DT
-from ..recording import RECORDING_NAME
 from ..robot.panda import build_pinocchio
 from ..run.api import simulation_backend
 from ..run.loop import LoopLimits, LoopStats, RunLoop
 from ..run.summary import RecordSummary, write_summary
+from ..rundir import RunDirectory
 from ..scene_catalog import outcome_of
 from ..signals import SignalShield
 from ..sim.scenes import Scene, build_scene
@@ -216,7 +216,6 @@ def record(
     settings: dict[str, float] | None = None,
     keyboard: bool = False,
     spacemouse: bool = False,
-    force: bool = False,
 ) -> RecordResult:
     """Record a teleoperation session: the scripted operator of ``operator_path`` (or, with
     ``keyboard``, the keyboard in the viewer, with ``spacemouse`` a 3D mouse, the file then
@@ -236,15 +235,8 @@ def record(
         source = SpaceMouseOperator()
     else:
         source = ScriptedOperator(op)
-    if (out_dir / RECORDING_NAME).exists() and not force:
-        raise TskillError(
-            f"{out_dir}: holds a recording already; give another --out, or --force to replace it"
-        )
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise TskillError(f"{out_dir}: cannot create the directory: {exc.strerror}") from None
-    return _run_session(op, scene, source, out_dir, kb)
+    with RunDirectory(out_dir):  # one session at a time; an earlier one moved aside
+        return _run_session(op, scene, source, out_dir, kb)
 
 
 class TeleopCommander:

@@ -426,8 +426,8 @@ def test_template_mismatch_and_overwrite_are_user_errors(tmp_path: Path) -> None
     path.write_text(nt.text, encoding="utf-8")
     s = run_skill(path, RunOptions(out_dir=tmp_path / "nt_run")).summary.to_dict()
     assert s["success"], s["reason"]
-    # a second recording into the same directory is refused, and the first kept
-    before = (demo_dir / "recording.tsrec").stat().st_size
+    # a second recording into the same directory moves the first aside, whole
+    before = (demo_dir / "recording.tsrec").read_bytes()
     r = CliRunner().invoke(
         app,
         [
@@ -440,5 +440,8 @@ def test_template_mismatch_and_overwrite_are_user_errors(tmp_path: Path) -> None
             str(demo_dir),
         ],
     )
-    assert r.exit_code == 1 and "holds a recording already" in r.output
-    assert (demo_dir / "recording.tsrec").stat().st_size == before
+    assert r.exit_code == 0, r.output
+    previous = demo_dir.with_name(demo_dir.name + ".previous")
+    assert (previous / "recording.tsrec").read_bytes() == before
+    assert {p.name for p in previous.iterdir()} == {"recording.tsrec", "summary.json", "plot.png"}
+    assert (demo_dir / "recording.tsrec").stat().st_size == len(before)  # the same demonstration

@@ -1,0 +1,5 @@
+"""``python -m tactile_dsl.cli``: the same as the ``tskill`` console script."""
+
+from . import main
+
+main()
