@@ -14,6 +14,7 @@ import copy
 import dataclasses
 import hashlib
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from ..errors import Problem, SkillFileError
 
 __all__ = [
+    "MAX_PRIMITIVES",
     "MAX_SKILL_FILE_BYTES",
     "Position",
     "SourceDocument",
@@ -33,6 +35,7 @@ __all__ = [
 ]
 
 MAX_SKILL_FILE_BYTES = 1 << 20  # 1 MiB: a skill with learned weights is a few kB
+MAX_PRIMITIVES = 256  # a skill is a few P1-P3 blocks; a taught one from many demonstrations, tens
 _MAX_NODES = 200_000  # guards against alias expansion ("billion laughs")
 _MAX_DEPTH = 64  # a skill file nests about 8 levels deep
 
@@ -115,26 +118,37 @@ def _fail(path: str, message: str, line: int = 0, column: int = 0) -> SkillFileE
 
 
 def load_source(path: str | Path) -> SourceDocument:
-    """Read and parse a skill file; raises :class:`SkillFileError` for every reading problem."""
+    """Read and parse a skill file; raises :class:`SkillFileError` for every reading problem.
+
+    Only a regular file is read (a directory, a FIFO or a device is refused before it is
+    opened, so that reading never blocks), and at most :data:`MAX_SKILL_FILE_BYTES` + 1 bytes of
+    it (a file that grows while it is read is still refused by its size)."""
     shown = str(path)
     p = Path(path)
     try:
-        if p.is_dir():
+        mode = p.stat().st_mode
+        if stat.S_ISDIR(mode):
             raise _fail(shown, "is a directory, not a skill file")
+        if not stat.S_ISREG(mode):
+            kind = "a named pipe (FIFO)" if stat.S_ISFIFO(mode) else "a device or socket"
+            raise _fail(shown, f"is {kind}, not a regular file; give the skill file itself")
         size = p.stat().st_size
-        if size > MAX_SKILL_FILE_BYTES:
-            raise _fail(
-                shown,
-                f"file is {size / 1e6:.1f} MB; skill files are limited to "
-                f"{MAX_SKILL_FILE_BYTES // 1024} KiB (is this really a skill file?)",
-            )
-        raw = p.read_bytes()
+        if size <= MAX_SKILL_FILE_BYTES:
+            with p.open("rb") as f:
+                raw = f.read(MAX_SKILL_FILE_BYTES + 1)
+            size = max(size, len(raw))
     except FileNotFoundError:
         raise _fail(shown, "no such file") from None
     except PermissionError:
         raise _fail(shown, "permission denied") from None
     except OSError as exc:
         raise _fail(shown, f"cannot read the file: {exc.strerror or exc}") from None
+    if size > MAX_SKILL_FILE_BYTES:
+        raise _fail(
+            shown,
+            f"file is {size / 1e6:.1f} MB; skill files are limited to "
+            f"{MAX_SKILL_FILE_BYTES // 1024} KiB (is this really a skill file?)",
+        )
     return parse_source_bytes(raw, shown)
 
 
@@ -178,30 +192,78 @@ def _yaml_error(path: str, exc: yaml.YAMLError) -> SkillFileError:
     return _fail(path, f"YAML syntax error: {exc}")
 
 
+def _yaml12_scalars(cls: type[yaml.SafeLoader] | type[yaml.CSafeLoader]) -> None:
+    """YAML 1.2's plain scalars where 1.1 surprises: ``1e-3`` is a number (1.1 wants
+    ``1.0e-3``), and only true/false are booleans (1.1 also takes on, off, yes, no, y, n, so that
+    a parameter named ``off`` would become ``False``)."""
+    cls.yaml_implicit_resolvers = {
+        first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+        for first, resolvers in copy.deepcopy(yaml.SafeLoader.yaml_implicit_resolvers).items()
+    }
+    cls.add_implicit_resolver(
+        "tag:yaml.org,2002:bool",
+        re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+        list("tTfF"),
+    )
+    cls.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+$"),
+        list("-+0123456789"),
+    )
+
+
 class _Loader(yaml.SafeLoader):
-    """PyYAML's safe loader with YAML 1.2's plain scalars where 1.1 surprises: ``1e-3`` is a
-    number (1.1 wants ``1.0e-3``), and only true/false are booleans (1.1 also takes on, off,
-    yes, no, y, n, so that a parameter named ``off`` would become ``False``)."""
+    """PyYAML's pure-Python safe loader with YAML 1.2's plain scalars: its error messages are
+    the ones reported."""
 
 
-_Loader.yaml_implicit_resolvers = {
-    first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
-    for first, resolvers in copy.deepcopy(yaml.SafeLoader.yaml_implicit_resolvers).items()
-}
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
-)
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
+_yaml12_scalars(_Loader)
+
+if yaml.__with_libyaml__:
+
+    class _FastLoader(yaml.CSafeLoader):
+        """libyaml's composer (several times faster, so that parsing stays well within a second
+        for the largest file allowed) with the same resolvers as :class:`_Loader`."""
+
+    _yaml12_scalars(_FastLoader)
+    _COMPOSER: type[yaml.SafeLoader] | type[yaml.CSafeLoader] = _FastLoader
+else:  # pragma: no cover (PyYAML without libyaml)
+    _COMPOSER = _Loader
+
+
+def _compose(text: str) -> Node | None:
+    """The node graph of ``text``; a YAML error is raised as the pure-Python loader words it."""
+    try:
+        return yaml.compose(text, Loader=_COMPOSER)
+    except yaml.YAMLError as fast_error:
+        if _COMPOSER is _Loader:
+            raise
+        yaml.compose(text, Loader=_Loader)  # raises its own wording of the error
+        raise fast_error from None
+
+
+def _check_size(root: Node, path: str) -> None:
+    """Refuse a document with more primitives than :data:`MAX_PRIMITIVES` before building it."""
+    if not isinstance(root, MappingNode):
+        return
+    for key, value in root.value:
+        named = isinstance(key, ScalarNode) and key.value == "primitives"
+        if named and isinstance(value, SequenceNode) and len(value.value) > MAX_PRIMITIVES:
+            mark = value.start_mark
+            raise _fail(
+                path,
+                f"primitives: {len(value.value)} primitives; a skill has at most "
+                f"{MAX_PRIMITIVES} (a skill is a few blocks of P1-P3; repeat a block with "
+                "'repeat' instead of writing it out)",
+                mark.line + 1,
+                mark.column + 1,
+            )
 
 
 def parse_source_text(text: str, path: str = "<string>") -> SourceDocument:
     """Parse YAML text; raises :class:`SkillFileError` for syntax errors and duplicate keys."""
     try:
-        root = yaml.compose(text, Loader=_Loader)
+        root = _compose(text)
     except yaml.YAMLError as exc:
         raise _yaml_error(path, exc) from None
     except RecursionError:  # PyYAML composes recursively; a skill nests about 8 levels
@@ -210,6 +272,7 @@ def parse_source_text(text: str, path: str = "<string>") -> SourceDocument:
         ) from None
     if root is None:
         raise _fail(path, "file is empty; a skill file starts with 'skill: NAME'", 1, 1)
+    _check_size(root, path)
     builder = _Builder(path)
     data = builder.build(root, (), None)
     if builder.problems:
@@ -228,6 +291,7 @@ class _Builder:
         self._scalars = SafeConstructor()
         self._count = 0
         self._open: set[int] = set()  # nodes being built: a node met again is a recursive alias
+        self._merges = 0  # merges (<<) being built, one inside the other
 
     def _node_problem(self, node: Node, path: Path_, message: str) -> None:
         mark = node.start_mark
@@ -283,12 +347,17 @@ class _Builder:
                 if id(m) in self._open:
                     self._node_problem(m, path, "recursive alias: this node contains itself")
                     continue
+                if self._merges >= _MAX_DEPTH:
+                    self._node_problem(m, path, f"merges (<<) chained more than {_MAX_DEPTH} deep")
+                    continue
                 self._open.add(id(m))
+                self._merges += 1
                 try:
                     for k, v in self._mapping(m, path).items():
                         out.setdefault(k, v)
                 finally:
                     self._open.discard(id(m))
+                    self._merges -= 1
         for key_node, value_node in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":
                 continue

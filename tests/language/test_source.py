@@ -102,7 +102,34 @@ def test_recursive_alias_and_deep_nesting_are_clear_errors() -> None:
     ]
     deep = "x: " + "[" * 600 + "]" * 600 + "\n"
     (msg,) = problems(deep)
+    assert msg.startswith("t.yaml:1:68: x.0.0.") and msg.endswith(
+        ": nested more than 64 levels deep"
+    )
+    deeper = "x: " + "[" * 5000 + "]" * 5000 + "\n"  # past what the YAML parser itself nests
+    (msg,) = problems(deeper)
     assert "nested too deeply" in msg
+
+
+def test_a_chain_of_merges_is_cut_at_the_nesting_limit_without_a_recursion_error() -> None:
+    lines = ["a0: &a0 {x: 1}"] + [f"a{i}: &a{i} {{<<: *a{i - 1}, y{i}: 1}}" for i in range(1, 990)]
+    found = problems("\n".join(lines) + "\n")
+    assert found and all("merges (<<) chained more than 64 deep" in p for p in found)
+    assert found[0] == "t.yaml:1:5: a65: merges (<<) chained more than 64 deep"
+
+
+def test_more_primitives_than_the_cap_are_refused_before_they_are_built() -> None:
+    from tactile_dsl.language.source import MAX_PRIMITIVES
+
+    prims = "".join(
+        f"  - {{id: p{i}, kind: break_contact, motion: {{offset: {{}}, duration: 1}}}}\n"
+        for i in range(MAX_PRIMITIVES + 1)
+    )
+    (msg,) = problems("skill: s\nprimitives:\n" + prims)
+    assert msg == (
+        f"t.yaml:3:3: primitives: {MAX_PRIMITIVES + 1} primitives; a skill has at most "
+        f"{MAX_PRIMITIVES} (a skill is a few blocks of P1-P3; repeat a block with 'repeat' "
+        "instead of writing it out)"
+    )
 
 
 def test_merge_positions_point_at_the_explicit_key() -> None:
