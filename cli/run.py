@@ -15,6 +15,7 @@ from rich.table import Table
 from tactile_dsl.errors import TskillError
 
 from .errors import EXIT_FAILED, guarded
+from .recording import PlotFormat
 
 if TYPE_CHECKING:  # the run package loads MuJoCo: imported when a command runs
     from tactile_dsl.run import RunSummary
@@ -25,11 +26,6 @@ __all__ = ["register"]
 class BackendChoice(enum.StrEnum):
     mujoco = "mujoco"
     franka = "franka"
-
-
-class PlotFormat(enum.StrEnum):
-    png = "png"
-    svg = "svg"
 
 
 class DynamicsChoice(enum.StrEnum):

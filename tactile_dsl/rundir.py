@@ -36,7 +36,8 @@ class RunDirectory:
     """``with RunDirectory(path) as out:`` holds ``path`` for one run (see the module)."""
 
     def __init__(self, path: Path) -> None:
-        self.path = path
+        self.shown = path  # as the user gave it, for messages
+        self.path = path.resolve()  # '.' and 'x/..' have a name, and a sibling for the previous
         self._fd: int | None = None
 
     @property
@@ -50,7 +51,7 @@ class RunDirectory:
             fd = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
             raise TskillError(
-                f"{self.path}: cannot create the run directory: {_why(exc)}"
+                f"{self.shown}: cannot create the run directory: {_why(exc)}"
             ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -58,7 +59,7 @@ class RunDirectory:
             holder = os.read(fd, 64).decode("ascii", "replace").strip() or "unknown"
             os.close(fd)
             raise TskillError(
-                f"{self.path}: another tskill run (PID {holder}) is writing into this directory; "
+                f"{self.shown}: another tskill run (PID {holder}) is writing into this directory; "
                 "wait for it to end or give another --out"
             ) from None
         self._fd = fd
@@ -69,7 +70,7 @@ class RunDirectory:
         except OSError as exc:
             self.__exit__(None, None, None)
             raise TskillError(
-                f"{self.path}: cannot move the earlier run aside to {self.previous}: {_why(exc)}"
+                f"{self.shown}: cannot move the earlier run aside to {self.previous}: {_why(exc)}"
             ) from None
         return self.path
 

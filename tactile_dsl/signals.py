@@ -4,8 +4,8 @@
 Python turns SIGINT into :class:`KeyboardInterrupt`; :func:`stop_on_termination` makes SIGTERM
 and SIGHUP raise :class:`Interrupted`, a KeyboardInterrupt that names its signal, so that every
 place that ends a run cleanly on Ctrl-C (the loop stops the robot, closes the recording, writes
-the summary) does so for all three. :func:`shielded` holds the signals back while that clean
-stop runs: a second Ctrl-C during it is acted on once the summary is written, not half-way
+the summary) does so for all three. A :class:`SignalShield` holds the signals back while that
+clean stop runs: a second Ctrl-C during it is acted on once the summary is written, not half-way
 through writing it.
 """
 
@@ -13,15 +13,12 @@ from __future__ import annotations
 
 import signal
 import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 from types import FrameType
 
 __all__ = [
     "STOP_SIGNALS",
     "Interrupted",
     "SignalShield",
-    "shielded",
     "signal_name",
     "stop_on_termination",
 ]
@@ -49,12 +46,13 @@ def _raise(signum: int, frame: FrameType | None) -> None:
 
 
 def stop_on_termination() -> None:
-    """Make SIGTERM and SIGHUP raise :class:`Interrupted` in the main thread (no-op elsewhere:
-    only the main thread may set handlers)."""
+    """Make SIGTERM and SIGHUP raise :class:`Interrupted` in the main thread, unless the process
+    was started ignoring them (no-op elsewhere: only the main thread may set handlers)."""
     if threading.current_thread() is not threading.main_thread():
         return
     for s in STOP_SIGNALS:
-        if s != signal.SIGINT:
+        # a signal the process was started ignoring (nohup: SIGHUP) stays ignored
+        if s != signal.SIGINT and signal.getsignal(s) is not signal.SIG_IGN:
             signal.signal(s, _raise)
 
 
@@ -87,14 +85,3 @@ class SignalShield:
             first = self._pending[0]
             self._pending.clear()
             signal.raise_signal(first)
-
-
-@contextmanager
-def shielded() -> Iterator[None]:
-    """:class:`SignalShield` for the block."""
-    shield = SignalShield()
-    shield.hold()
-    try:
-        yield
-    finally:
-        shield.release()

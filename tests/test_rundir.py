@@ -70,3 +70,20 @@ def test_two_runs_into_one_out_at_once_leave_one_whole_recording(tmp_path: Path)
     assert len(rows) == round(summary["sim_time_s"] * 1000)
     assert (rows[1:] > rows[:-1]).all()  # one run's rows, in order
     assert not (tmp_path / "run.previous").exists()
+
+
+def test_the_current_directory_and_a_dotted_path_have_a_previous_beside_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "summary.json").write_text("{}")
+    monkeypatch.chdir(run)
+    with RunDirectory(Path(".")):
+        pass
+    assert (tmp_path / "run.previous" / "summary.json").exists()
+    (run / "summary.json").write_text("{}")
+    with RunDirectory(run / "x" / ".."):
+        pass
+    assert not (run / "x").exists() or not list((run / "x").iterdir())
+    assert (tmp_path / "run.previous" / "summary.json").read_text() == "{}"

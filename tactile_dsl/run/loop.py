@@ -39,6 +39,7 @@ from ..control.impedance import ControllerInput, ImpedanceController
 from ..geometry import quat_to_matrix
 from ..panda_limits import CONTROL_PERIOD_S as DT
 from ..panda_limits import CONTROL_RATE_HZ as RATE_HZ
+from ..policy.blending import CONTACT_FORCE_N
 from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
 from ..signals import SignalShield, signal_name
 from .rows import RowWriter
@@ -58,7 +59,6 @@ __all__ = [
 
 OVER_LIMIT_STEPS = 5  # cycles the contact force may stay above its limit
 NONFINITE_ABORT_STEPS = 10  # cycles of non-finite controller inputs that end the run
-CONTACT_FORCE_N = 1.0  # "in contact" above this force, for the in-contact mean [N]
 PROGRESS_EVERY = 50  # cycles between progress reports
 
 
@@ -203,63 +203,71 @@ class RunLoop:
         # connect and configure, no control yet (a refusal leaves no files behind); all that is
         # slow happens before start(), whose state the first command must follow within 1 ms
         state = backend.connect()
-        dynamics = backend.dynamics()  # the robot's own model, where it offers one and is asked
-        if dynamics is not None:
-            ctl.use_dynamics(dynamics)
         writer = None
-        if self.out_dir is not None:
-            task_cols = [f"task.{k}" for k in self.metric_fns]
-            header = self.header() if self.header is not None else {}
-            try:
+        try:  # set-up: whatever ends it (a refusal, a signal) stops the backend it connected
+            dynamics = backend.dynamics()  # the robot's own model, where it offers one and is asked
+            if dynamics is not None:
+                ctl.use_dynamics(dynamics)
+            if self.out_dir is not None:
+                task_cols = [f"task.{k}" for k in self.metric_fns]
+                header = self.header() if self.header is not None else {}
                 writer = RecordingWriter(
                     self.out_dir / RECORDING_NAME, header, [*BASE_COLUMNS, *task_cols]
                 )
-            except BaseException:
-                backend.stop()
-                raise
-        # the joint state and wrench are read straight from the backend's arrays (views)
-        inp = ControllerInput(q=state.q, dq=state.dq, f_ext=state.wrench)
-        inp.q_posture[:] = state.q
-        inp.feedforward = self.feedforward
-        wrench = state.wrench
-        quat = np.zeros(4)
-        rot_flat = state.ee_rotation.reshape(-1)  # a view
-        rt = quat_to_matrix(backend.task_quaternion)
-        tp = backend.task_position
-        metric_fn = self.metric_fns.get(self.metric_name, _no_metric)
-        mujoco.mju_mat2Quat(quat, rot_flat)
-        cmd.start(0.0, state, quat, inp)
-        ctl.reset(backend.hold_torque())  # the rate limit starts from holding the arm
-        n_apply, sum_apply, sq_apply = 0, 0.0, 0.0  # the contact force while applying (P2)
-        n_contact, sum_contact = 0, 0.0  # ... while in contact
-        max_force = 0.0
-        n_max = int(lim.timeout_s / DT)
-        over = 0
-        force_limit = lim.max_contact_force
-        box = lim.workspace
-        lo0, lo1, lo2 = (-math.inf,) * 3 if box is None else (float(v) for v in box[0])
-        hi0, hi1, hi2 = (math.inf,) * 3 if box is None else (float(v) for v in box[1])
-        dx, local = np.zeros(3), np.zeros(3)
-        rows = (
-            None
-            if writer is None
-            else RowWriter(
-                writer, tp, backend.task_quaternion, ctl, inp, wrench, [*self.metric_fns.values()]
+            # the joint state and wrench are read straight from the backend's arrays (views)
+            inp = ControllerInput(q=state.q, dq=state.dq, f_ext=state.wrench)
+            inp.q_posture[:] = state.q
+            inp.feedforward = self.feedforward
+            wrench = state.wrench
+            quat = np.zeros(4)
+            rot_flat = state.ee_rotation.reshape(-1)  # a view
+            rt = quat_to_matrix(backend.task_quaternion)
+            tp = backend.task_position
+            metric_fn = self.metric_fns.get(self.metric_name, _no_metric)
+            mujoco.mju_mat2Quat(quat, rot_flat)
+            cmd.start(0.0, state, quat, inp)
+            ctl.reset(backend.hold_torque())  # the rate limit starts from holding the arm
+            n_apply, sum_apply, sq_apply = 0, 0.0, 0.0  # the contact force while applying (P2)
+            n_contact, sum_contact = 0, 0.0  # ... while in contact
+            max_force = 0.0
+            n_max = int(lim.timeout_s / DT)
+            over = 0
+            force_limit = lim.max_contact_force
+            box = lim.workspace
+            lo0, lo1, lo2 = (-math.inf,) * 3 if box is None else (float(v) for v in box[0])
+            hi0, hi1, hi2 = (math.inf,) * 3 if box is None else (float(v) for v in box[1])
+            dx, local = np.zeros(3), np.zeros(3)
+            rows = (
+                None
+                if writer is None
+                else RowWriter(
+                    writer,
+                    tp,
+                    backend.task_quaternion,
+                    ctl,
+                    inp,
+                    wrench,
+                    [*self.metric_fns.values()],
+                )
             )
-        )
-        compute_ns = np.zeros(max(n_max, 1), dtype=np.int64)  # read returned -> command sent
-        q_lo, q_hi = state.q.copy(), state.q.copy()
-        dq_max, abs7 = np.zeros(7), np.zeros(7)
-        tau_ext, tau_ext_max = np.zeros(7), np.zeros(7)  # |Jᵀ w|: the contact on each joint
-        moment_max = 0.0
-        speed = [0.0, 0.0]  # tip [m/s], [rad/s]
-        twist = ctl.state.twist
-        zero = np.zeros(7)
-        dry_run = self.dry_run
-        progress = self.progress
-        perf = time.perf_counter_ns
-        wall0 = time.perf_counter()
-        steps = 0
+            compute_ns = np.zeros(max(n_max, 1), dtype=np.int64)  # read returned -> command sent
+            q_lo, q_hi = state.q.copy(), state.q.copy()
+            dq_max, abs7 = np.zeros(7), np.zeros(7)
+            tau_ext, tau_ext_max = np.zeros(7), np.zeros(7)  # |Jᵀ w|: the contact on each joint
+            moment_max = 0.0
+            speed = [0.0, 0.0]  # tip [m/s], [rad/s]
+            twist = ctl.state.twist
+            zero = np.zeros(7)
+            dry_run = self.dry_run
+            progress = self.progress
+            perf = time.perf_counter_ns
+            wall0 = time.perf_counter()
+            steps = 0
+        except BaseException:
+            backend.stop()
+            if writer is not None:
+                writer.close()
+            raise
         gc.collect()
         gc_was = gc.isenabled()
         gc.disable()  # no collector pause inside the 1 kHz loop

@@ -75,7 +75,7 @@ def record_pass(
     with contextlib.suppress(OSError, ValueError):  # none yet, or unreadable: written anew
         known = valid_poses(json.loads(record.read_text(encoding="utf-8")))
     hosts: dict[str, Any] = {}
-    with contextlib.suppress(OSError, ValueError, AttributeError):
+    with contextlib.suppress(OSError, ValueError, AttributeError, TypeError):  # written anew
         hosts = dict(json.loads(record.read_text(encoding="utf-8")).get("machine_timing") or {})
     if not any(within(pose, p) and own == scene_own for p, own in known):
         known.append((pose, scene_own))

@@ -182,7 +182,7 @@ def _run(
             write_summary(out, summary)
     finally:
         shield.release()  # a second signal: acted on now that the summary is written
-    if out is not None:
+    if out is not None and stats.steps >= 2:  # a run refused at its start has nothing to plot
         from ..plot import plot_run
 
         plot_run(out, out / f"plot.{options.plot_format}")
@@ -215,7 +215,8 @@ def _summary(
         skill=skill.name,
         skill_file=str(path),
         backend=backend.describe(),
-        params=dict(skill.params.items()),
+        # vectors as lists, as the JSON holds them: a summary read back equals the original
+        params={k: list(v) if isinstance(v, tuple) else v for k, v in skill.params.items()},
         task_frame={
             "position": [round(v, 6) for v in backend.task_position.tolist()],
             "quaternion": [round(v, 6) for v in backend.task_quaternion.tolist()],
@@ -245,7 +246,7 @@ def _summary(
         limits=stats.limits,
         sim_time_s=round(sim_time, 4),
         wall_time_s=round(wall, 3),
-        real_time_factor=round(sim_time / wall, 2) if wall > 0 else None,
+        real_time_factor=stats.real_time_factor,
         timing=stats.timing,
         motion=stats.motion,
     )

@@ -69,6 +69,7 @@ class ScriptedOperator:
         self._held = 0.0  # how long the current command's force condition has held [s]
         self._lin, self._ang = np.zeros(3), np.zeros(3)  # the velocity sent [m/s, rad/s]
         self._lin0, self._ang0 = np.zeros(3), np.zeros(3)  # ... when the command began
+        self._mix = np.zeros(3)
 
     def _done(self, c: Command, elapsed: float, force: float) -> bool:
         if c.duration is not None:
@@ -100,9 +101,11 @@ class ScriptedOperator:
                 # a hand moves the joystick over RAMP_S from one velocity to the next
                 w = 0.5 - 0.5 * math.cos(math.pi * min(1.0, elapsed / RAMP_S))
                 np.multiply(c.linear, w, out=self._lin)
-                self._lin += (1.0 - w) * self._lin0
+                np.multiply(self._lin0, 1.0 - w, out=self._mix)
+                self._lin += self._mix
                 np.multiply(c.angular, w, out=self._ang)
-                self._ang += (1.0 - w) * self._ang0
+                np.multiply(self._ang0, 1.0 - w, out=self._mix)
+                self._ang += self._mix
                 return self._lin, self._ang, c.index
             self._i += 1
             self._t0 = t
@@ -235,8 +238,13 @@ def record(
         source = SpaceMouseOperator()
     else:
         source = ScriptedOperator(op)
+    # the backend first (the keyboard's viewer needs a display): a session that cannot start
+    # moves no earlier demonstration aside
+    backend = simulation_backend(scene, viewer=kb is not None, key_callback=kb.key if kb else None)
+    if kb is not None:
+        kb.is_open = lambda: backend.viewer_running
     with RunDirectory(out_dir):  # one session at a time; an earlier one moved aside
-        return _run_session(op, scene, source, out_dir, kb)
+        return _run_session(op, scene, source, out_dir, backend)
 
 
 class TeleopCommander:
@@ -257,6 +265,8 @@ class TeleopCommander:
         self._q_d = np.zeros(4)  # the set point's orientation (w, x, y, z)
         self._w_body = np.zeros(3)
         self._r_flat = np.zeros(9)
+        self._r_mat = self._r_flat.reshape(3, 3)  # a view
+        self._v_w, self._w_w, self._step = np.zeros(3), np.zeros(3), np.zeros(3)
         self._q7 = 0.0
         self._turn = 0.0  # turned about the tool's axis since the start [rad]
 
@@ -309,17 +319,21 @@ class TeleopCommander:
         if cmd is None:
             return False
         linear, angular, self._index = cmd
-        v_w = self.rt @ linear
-        w_w = self.rt @ angular
+        v_w, w_w = self._v_w, self._w_w  # (3,) world [m/s], [rad/s]
+        np.dot(self.rt, linear, out=v_w)
+        np.dot(self.rt, angular, out=w_w)
         inp.v_d[:3] = v_w
         inp.v_d[3:] = w_w
-        inp.x_d += v_w * DT
+        np.multiply(v_w, DT, out=self._step)
+        inp.x_d += self._step
         # R_d ← exp([ω]× dt) R_d, as q_d ← q_d ∗ exp(R_dᵀ ω dt / 2) (body axes)
         np.dot(w_w, inp.R_d, out=self._w_body)
         mujoco.mju_quatIntegrate(self._q_d, self._w_body, DT)
         mujoco.mju_quat2Mat(self._r_flat, self._q_d)
-        inp.R_d[:] = self._r_flat.reshape(3, 3)
-        self._turn += float(w_w @ inp.R_d[:, 2]) * DT  # about the tool's axis: joint 7's share
+        inp.R_d[:] = self._r_mat
+        w0, w1, w2 = w_w.tolist()  # about the tool's axis (R_d's third column): joint 7's share
+        r = self._r_flat
+        self._turn += (w0 * r[2] + w1 * r[5] + w2 * r[8]) * DT
         inp.q_posture[6] = self._q7 + self._turn
         return True
 
@@ -332,13 +346,8 @@ def _run_session(
     scene: Scene,
     source: OperatorSource,
     out_dir: Path,
-    keyboard: KeyboardOperator | None,
+    backend: Backend,
 ) -> RecordResult:
-    backend = simulation_backend(
-        scene, viewer=keyboard is not None, key_callback=keyboard.key if keyboard else None
-    )
-    if keyboard is not None:
-        keyboard.is_open = lambda: backend.viewer_running
     ctl = ImpedanceController(build_pinocchio(op.tool), op.gains)
     commander = TeleopCommander(source, backend.task_quaternion)
 

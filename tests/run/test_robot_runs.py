@@ -587,3 +587,20 @@ def test_a_second_ctrl_c_during_the_clean_stop_still_leaves_the_summary(
     assert written["reason"] == "interrupted (SIGINT): the robot was stopped"
     assert controls and controls[0]._finished
     assert len(read_recording(out).column("t")) == round(written["sim_time_s"] * 1000)
+
+
+def test_a_hangup_the_process_was_started_ignoring_stays_ignored() -> None:
+    """Under nohup (SIGHUP ignored) the command line keeps ignoring it; SIGTERM still stops."""
+    import signal
+
+    from tactile_dsl.signals import stop_on_termination
+
+    saved = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+        stop_on_termination()
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, signal.SIG_IGN)
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)

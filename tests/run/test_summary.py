@@ -21,7 +21,7 @@ def _summary() -> RunSummary:
         skill="unscrew",
         skill_file="skills/unscrew.yaml",
         backend={"backend": "mujoco", "scene": "unscrew", "settings": {"pitch_mm": 0.5}},
-        params={"press_force": 5.0, "axis": (0.0, 0.0, 1.0)},
+        params={"press_force": 5.0, "axis": [0.0, 0.0, 1.0]},
         task_frame={"position": [0.5, 0.0, 0.2], "quaternion": [1.0, 0.0, 0.0, 0.0]},
         feedforward=True,
         dry_run=False,
@@ -51,8 +51,7 @@ def test_the_summary_json_has_the_backends_keys_at_the_top_and_reads_back() -> N
     assert d["phases"][0]["outcome"] == "force_above"
     text = json.dumps(d)
     back = RunSummary.from_dict(json.loads(text))
-    assert json.dumps(back.to_dict()) == text
-    assert back.contact_force_n == s.contact_force_n and back.timing == s.timing
+    assert back == s and json.dumps(back.to_dict()) == text
 
 
 def test_the_summary_crosses_a_process_boundary_unchanged() -> None:
