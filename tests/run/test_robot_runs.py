@@ -116,8 +116,18 @@ def test_the_dry_run_commands_zero_torque(
 
 
 def test_a_robot_needs_a_task_pose_and_a_real_address_fails_clearly(
-    store: Path, tmp_path: Path
+    store: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    from tactile_dsl.run import preflight as preflight_module
+
+    # this machine's loop timing is beside the point here (on a busy machine it fails, and the
+    # run would be refused on it before the address is tried: see the slow-machine test)
+    real = preflight_module.machine_timing
+    monkeypatch.setattr(
+        preflight_module,
+        "machine_timing",
+        lambda timing, host: {**real(timing, host), "ok": True},
+    )
     r = CliRunner().invoke(app, ["preflight", UNSCREW])
     assert r.exit_code == 0, r.output
     r = _franka_run("192.0.2.1", "--out", str(tmp_path / "a"))
