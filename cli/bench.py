@@ -16,8 +16,10 @@ __all__ = ["register"]
 @guarded
 def bench(
     json_: Annotated[bool, typer.Option("--json", help="Print the figures as JSON.")] = False,
-    repeats: Annotated[int, typer.Option(min=1, help="Timed repeats (medians are reported).")] = 7,
-    steps: Annotated[int, typer.Option(min=100, help="Steps per repeat.")] = 2000,
+    repeats: Annotated[
+        int, typer.Option(min=1, max=1000, help="Timed repeats (medians are reported).")
+    ] = 7,
+    steps: Annotated[int, typer.Option(min=100, max=1_000_000, help="Steps per repeat.")] = 2000,
 ) -> None:
     """Time one control step (policy look-up + control law) against one bare mj_step of a
     Panda pressing a table, in one run, and print both with their ratio."""

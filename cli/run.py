@@ -101,7 +101,10 @@ def run(
     out: Annotated[
         Path | None, typer.Option("--out", help="Run directory (default: runs/SKILL).")
     ] = None,
-    seed: Annotated[int, typer.Option(help="Seed of the perception noise (0: none).")] = 0,
+    seed: Annotated[
+        int,
+        typer.Option(min=0, max=2**32 - 1, help="Seed of the perception noise (0: none)."),
+    ] = 0,
     viewer: Annotated[
         bool, typer.Option("--viewer", help="Show MuJoCo's viewer (needs a display).")
     ] = False,

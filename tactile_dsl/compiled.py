@@ -22,6 +22,8 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "MOTION_TABLE_BUDGET_BYTES",
+    "MOTION_TABLE_BYTES_PER_S",
     "CheckContext",
     "CompiledLimits",
     "CompiledPrimitive",
@@ -40,6 +42,13 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
+
+# The runner tabulates each primitive's motion once, for its duration and as long again while
+# the DMP settles, at the 1 kHz control rate: at most this many bytes per second of a
+# primitive's duration (the motion module's tests hold its tables to it) ...
+MOTION_TABLE_BYTES_PER_S = 1.25e6
+# ... and the compiler refuses a skill whose primitives' tables together would take more.
+MOTION_TABLE_BUDGET_BYTES = 2**30
 
 
 def frozen_array(values: object, shape: tuple[int, ...] | None = None) -> FloatArray:

@@ -11,6 +11,7 @@ exception, so that the command line can report it distinctly, as an internal err
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -22,6 +23,7 @@ __all__ = [
     "TskillError",
     "did_you_mean",
     "format_location",
+    "number_text",
 ]
 
 Severity = Literal["error", "warning"]
@@ -81,3 +83,14 @@ def did_you_mean(name: str, valid: Iterable[str]) -> str:
     elif not close:
         parts.append("(`tskill schema` lists the valid names)")
     return " ".join(parts)
+
+
+def number_text(x: float) -> str:
+    """A number as the file wrote it: the shortest text that reads back as the same float
+    (45.0000001 stays 45.0000001, 5.0 is 5, 1e308 is 1e+308)."""
+    if isinstance(x, int) and not isinstance(x, bool):
+        return str(x)
+    x = float(x)
+    if math.isfinite(x) and x == int(x) and abs(x) < 1e16:
+        return str(int(x))
+    return repr(x)

@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from .errors import TskillError, did_you_mean
+from .errors import TskillError, did_you_mean, number_text
 
 __all__ = [
     "METRICS",
@@ -55,7 +55,7 @@ class SceneSetting:
             return "must be a finite number"
         if value < self.low or (self.low_open and value <= self.low) or value > self.high:
             lo = "(" if self.low_open else "["
-            return f"must lie in {lo}{self.low:g}, {self.high:g}]"
+            return f"must lie in {lo}{number_text(self.low)}, {number_text(self.high)}]"
         return None
 
 
@@ -271,7 +271,7 @@ def check_settings(scene: str, settings: Mapping[str, float]) -> list[tuple[str,
                 (name, f"the {scene} scene has no setting '{name}'; {did_you_mean(name, specs)}")
             )
         elif (why := specs[name].check(float(value))) is not None:
-            problems.append((name, f"{why}, got {value:g}"))
+            problems.append((name, f"{why}, got {number_text(value)}"))
     return problems
 
 

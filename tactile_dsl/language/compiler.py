@@ -14,7 +14,8 @@ Stages, each reporting every problem it finds with its position:
    forces below the skill's limit and the limit below the robot's reflex threshold, speeds
    inside the limits) and its transitions (:mod:`~tactile_dsl.language.transitions`: targets,
    contact loss returning to an establish_contact, Alg. 1 line 10 and eq. 20);
-6. check the total time and the simulated scene.
+6. check the total time, the motion tables' memory budget and the simulated scene, and warn
+   about values that are legal but implausible (:mod:`~tactile_dsl.language.plausibility`).
 
 Pydantic ends here: the compiled policy is frozen dataclasses and read-only numpy arrays.
 """
@@ -30,6 +31,7 @@ from ..compiled import CompiledLimits, CompiledPrimitive, CompiledSkill, Primiti
 from ..errors import Problem, SkillFileError
 from ..scene_catalog import METRIC_UNITS
 from .overrides import Override, parse_overrides
+from .plausibility import check_plausibility
 from .primitives import (
     compile_force,
     compile_gains,
@@ -40,6 +42,7 @@ from .primitives import (
 from .report import Loc, Report
 from .resolve import Resolver
 from .schema import Skill
+from .schema.bounds import SUCCESS_VALUE
 from .source import SourceDocument, load_source, parse_source_text
 from .structure import Layout, check_simulation, check_total_time, layout
 from .transitions import compile_transitions
@@ -88,9 +91,12 @@ def check_document(doc: SourceDocument, overrides: Iterable[str | Override] = ()
         return CheckResult(doc.path, None, exc.problems)
     model, problems = validate_model(Skill, doc)
     if model is None:
-        return CheckResult(doc.path, None, tuple(problems))
+        merged = sorted([*problems, *doc.warnings], key=lambda p: (p.line, p.column))
+        return CheckResult(doc.path, None, tuple(merged))
     assert isinstance(model, Skill)
     report = Report(doc)
+    for warning in doc.warnings:
+        report.add(warning)
     policy = _compile(report, model, parsed)
     return CheckResult(doc.path, None if report.failed else policy, tuple(report.sorted()))
 
@@ -130,9 +136,10 @@ def _compile(report: Report, model: Skill, overrides: Sequence[Override]) -> Com
     success = SuccessSpec(
         model.success.metric,
         METRIC_UNITS[model.success.metric],
-        r.scalar(model.success.at_least, ("success", "at_least"), "positive"),
+        r.scalar(model.success.at_least, ("success", "at_least"), SUCCESS_VALUE),
     )
     check_total_time(report, primitives, lay.repeat, limits)
+    check_plausibility(report, model, primitives, limits)
     check_simulation(report, model)
     r.warn_unused()
     task_frame = model.task_frame

@@ -18,11 +18,28 @@ from ..compiled import (
     ToolModel,
     frozen_array,
 )
-from ..panda_limits import CARTESIAN_REFLEX_TORQUE_NM
+from ..panda_limits import CARTESIAN_REFLEX_TORQUE_NM, CONTROL_PERIOD_S
 from .report import Loc
 from .resolve import Resolver, format_vector
 from .schema import Skill
 from .schema import skill as lang
+from .schema.bounds import (
+    DAMPING_RATIO,
+    DAMPING_ROTATION,
+    DAMPING_TRANSLATION,
+    DELTA_FRC_M,
+    DURATION_S,
+    FORCE_KD_S,
+    FORCE_KI,
+    FORCE_KP,
+    FORCE_N,
+    NULLSPACE_STIFFNESS,
+    POSITION_M,
+    STIFFNESS_OMEGA,
+    STIFFNESS_ROTATION,
+    STIFFNESS_TRANSLATION,
+    WRENCH_COMPONENT,
+)
 
 __all__ = [
     "MIN_JERK_PEAK_SPEED_FACTOR",
@@ -33,6 +50,7 @@ __all__ = [
     "compile_tool",
 ]
 
+_PID_BOUNDS = {"kp": FORCE_KP, "ki": FORCE_KI, "kd": FORCE_KD_S, "integral_limit": FORCE_N}
 MIN_JERK_PEAK_SPEED_FACTOR = 1.875  # peak speed of a minimum-jerk profile = 1.875 d / T
 _TOOL_ROD_RADIUS = 0.015  # [m], for the default tool inertia
 
@@ -94,7 +112,7 @@ def compile_motion(
 ) -> MotionPolicy:
     """The DMP of a primitive (eqs. 3–7): its goal inside the workspace, the peak speeds of a
     minimum-jerk offset inside the limits."""
-    duration = r.scalar(m.duration, (*loc, "duration"), "positive")
+    duration = r.scalar(m.duration, (*loc, "duration"), DURATION_S)
     d = m.dmp
     dmp = DmpParams(
         n_basis=d.basis_functions,
@@ -109,6 +127,7 @@ def compile_motion(
             r, d, "orientation_scale", (*loc, "dmp", "weights", "orientation_scale")
         ),
     )
+    _check_integration(r, dmp, duration, loc)
     position: FloatArray | None = None
     orientation: FloatArray | None = None
     rotation: FloatArray | None = None
@@ -119,7 +138,7 @@ def compile_motion(
         if g.position is None and g.orientation is None:
             r.error((*loc, "goal"), "a goal needs a position, an orientation or both")
         if g.position is not None:
-            position = r.vector(g.position, 3, (*loc, "goal", "position"))
+            position = r.vector(g.position, 3, (*loc, "goal", "position"), POSITION_M)
             if np.all(np.isfinite(position)) and (
                 np.any(position < limits.workspace_min) or np.any(position > limits.workspace_max)
             ):
@@ -135,7 +154,7 @@ def compile_motion(
         mode = "offset"
         o = m.offset
         frame = o.frame
-        position = r.vector(o.translation, 3, (*loc, "offset", "translation"))
+        position = r.vector(o.translation, 3, (*loc, "offset", "translation"), POSITION_M)
         if o.rotation is not None:
             rotation = r.rotation_vector(o.rotation, (*loc, "offset", "rotation"))
             angle = float(np.linalg.norm(rotation))
@@ -172,6 +191,35 @@ def compile_motion(
         frame=frame,
         dmp=dmp,
     )
+
+
+def _check_integration(r: Resolver, dmp: DmpParams, duration: float, loc: Loc) -> None:
+    """The DMP's integration at the control period T is stable: eqs. 3–5 are linear in (y, z)
+    and s, with poles μ = (−α_z ± √(α_z² − 4 α_z β_z)) / (2λ) and −α_s/λ; an Euler step
+    multiplies by 1 + μT, an RK4 step by 1 + μT + (μT)²/2 + (μT)³/6 + (μT)⁴/24, and either
+    must stay within 1 in magnitude, or the tables grow without bound."""
+    if not duration > 0:
+        return
+    a, b = dmp.alpha_z, dmp.beta_z
+    disc = complex(a * a - 4.0 * a * b) ** 0.5
+    poles = (
+        (-a + disc) / (2.0 * duration),
+        (-a - disc) / (2.0 * duration),
+        -dmp.alpha_s / duration,
+    )
+    growth = 0.0
+    for mu in poles:
+        z = mu * CONTROL_PERIOD_S
+        step = 1 + z if dmp.integration == "euler" else 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
+        growth = max(growth, abs(step))
+    if growth > 1.0:
+        r.error(
+            (*loc, "dmp"),
+            f"the DMP's {dmp.integration} integration at {CONTROL_PERIOD_S * 1e3:g} ms diverges "
+            f"for alpha_z = {a:g}, beta_z = {b:g}, alpha_s = {dmp.alpha_s:g} over a duration of "
+            f"{duration:g} s (each step multiplies by {growth:.3g}; eqs. 3–5): lower the "
+            "constants or lengthen the duration",
+        )
 
 
 def _scales(r: Resolver, d: lang.DmpSettings, which: str, loc: Loc) -> FloatArray | None:
@@ -213,7 +261,7 @@ def compile_force(
         return ForceProfile("none", zeros6, "task", zeros3, zeros3)
     f = p.force
     if isinstance(f, lang.WrenchForce):
-        w = r.vector(f.wrench, 6, (*loc, "wrench"))
+        w = r.vector(f.wrench, 6, (*loc, "wrench"), WRENCH_COMPONENT)
         magnitude = float(np.linalg.norm(w[:3]))
         if magnitude >= limits.max_contact_force:
             r.error(
@@ -231,8 +279,8 @@ def compile_force(
         if np.all(w == 0):
             r.warn((*loc, "wrench"), "the desired wrench is zero: this primitive applies no force")
         return ForceProfile("wrench", frozen_array(w), f.frame, zeros3, zeros3)
-    omega = r.vector(f.stiffness, 3, (*loc, "stiffness"), "nonnegative")
-    x_zf = r.vector(f.zero_force_position, 3, (*loc, "zero_force_position"))
+    omega = r.vector(f.stiffness, 3, (*loc, "stiffness"), STIFFNESS_OMEGA)
+    x_zf = r.vector(f.zero_force_position, 3, (*loc, "zero_force_position"), POSITION_M)
     if motion.mode == "goal" and motion.position is not None:
         at_goal = float(np.linalg.norm(omega * (x_zf - motion.position)))
         if at_goal >= limits.max_contact_force:
@@ -264,33 +312,42 @@ def compile_gains(r: Resolver, model: Skill, own: lang.Gains | None, loc: Loc) -
     for g, gl in layers:
         if g.stiffness is not None:
             if g.stiffness.translation is not None:
-                k_t = r.scalar_or_vec3(g.stiffness.translation, (*gl, "stiffness", "translation"))
+                k_t = r.scalar_or_vec3(
+                    g.stiffness.translation,
+                    (*gl, "stiffness", "translation"),
+                    STIFFNESS_TRANSLATION,
+                )
             if g.stiffness.rotation is not None:
-                k_r = r.scalar_or_vec3(g.stiffness.rotation, (*gl, "stiffness", "rotation"))
+                k_r = r.scalar_or_vec3(
+                    g.stiffness.rotation, (*gl, "stiffness", "rotation"), STIFFNESS_ROTATION
+                )
         if isinstance(g.damping, lang.DampingRatio):
             ratio, damping = (
-                r.scalar(g.damping.ratio, (*gl, "damping", "ratio"), "positive"),
+                r.scalar(g.damping.ratio, (*gl, "damping", "ratio"), DAMPING_RATIO),
                 None,
             )
         elif isinstance(g.damping, lang.Damping):
             ratio = None
             damping = np.concatenate(
                 (
-                    r.scalar_or_vec3(g.damping.translation, (*gl, "damping", "translation")),
-                    r.scalar_or_vec3(g.damping.rotation, (*gl, "damping", "rotation")),
+                    r.scalar_or_vec3(
+                        g.damping.translation, (*gl, "damping", "translation"), DAMPING_TRANSLATION
+                    ),
+                    r.scalar_or_vec3(
+                        g.damping.rotation, (*gl, "damping", "rotation"), DAMPING_ROTATION
+                    ),
                 )
             )
         if g.nullspace_stiffness is not None:
             values["nullspace_stiffness"] = r.scalar(
-                g.nullspace_stiffness, (*gl, "nullspace_stiffness"), "positive"
+                g.nullspace_stiffness, (*gl, "nullspace_stiffness"), NULLSPACE_STIFFNESS
             )
         if g.delta_frc is not None:
-            values["delta_frc"] = r.scalar(g.delta_frc, (*gl, "delta_frc"), "positive")
+            values["delta_frc"] = r.scalar(g.delta_frc, (*gl, "delta_frc"), DELTA_FRC_M)
         if g.force_pid is not None:
-            for name in ("kp", "ki", "kd", "integral_limit"):
+            for name, bound in _PID_BOUNDS.items():
                 v = getattr(g.force_pid, name)
                 if v is not None:
-                    bound = "positive" if name == "integral_limit" else "nonnegative"
                     values[name] = r.scalar(v, (*gl, "force_pid", name), bound)
     for stiff, limit, unit, name in (
         (k_t, 5000.0, "N/m", "translation"),

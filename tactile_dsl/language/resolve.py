@@ -15,12 +15,13 @@ from typing import Any
 import numpy as np
 
 from ..compiled import FloatArray
-from ..errors import Problem, did_you_mean
+from ..errors import Problem, did_you_mean, number_text
 from ..geometry import quat_from_axis_angle
 from .overrides import Override
 from .report import Loc, Report
 from .schema import Skill
 from .schema import skill as lang
+from .schema.bounds import ANGLE_RAD, AXIS, QUATERNION_ELEMENT, UNBOUNDED, Bound
 from .schema.types import ref_name
 
 __all__ = ["Param", "ParamValue", "Resolver", "format_vector"]
@@ -42,7 +43,8 @@ class Resolver:
     """θ collected from ``params`` with the command-line overrides applied (eq. 19), and the
     lookups of numbers, vectors and orientations that may be written as ``$ref``.
 
-    ``bound`` of a lookup is '' (any value), 'positive' (> 0) or 'nonnegative' (>= 0).
+    ``bound`` of a lookup is the range of the field it is made for: a number written in the
+    file was checked against it by the schema, a ``$ref``'s value is checked here.
     """
 
     def __init__(self, report: Report, model: Skill, overrides: Sequence[Override]) -> None:
@@ -119,7 +121,7 @@ class Resolver:
         p.used = True
         return p.value, name, sign
 
-    def scalar(self, value: float | str, loc: Loc, bound: str = "") -> float:
+    def scalar(self, value: float | str, loc: Loc, bound: Bound = UNBOUNDED) -> float:
         """A number or ``$ref``, its bound checked; NaN (reported) when it cannot be had."""
         if not isinstance(value, str):
             x = float(value)
@@ -132,11 +134,11 @@ class Resolver:
                 self.error(loc, f"'${name}' is {_shape_text(pv)}; a single number is expected here")
                 return math.nan
             x = sign * pv
-        shown = f"{value} = {x:g}" if isinstance(value, str) else f"{x:g}"
-        if bound == "positive" and not x > 0:
-            self.error(loc, f"must be greater than 0, but is {shown}")
-        elif bound == "nonnegative" and not x >= 0:
-            self.error(loc, f"must be 0 or more, but is {shown}")
+        shown = f"{value} = {number_text(x)}" if isinstance(value, str) else number_text(x)
+        why = bound.problem(x, shown)
+        if why is not None:
+            self.error(loc, why)
+            return math.nan
         return x
 
     def peek(self, value: float | str) -> float | None:
@@ -149,7 +151,7 @@ class Resolver:
         return sign * p.value if p is not None and isinstance(p.value, float) else None
 
     def vector(
-        self, value: Sequence[float | str] | str, n: int, loc: Loc, bound: str = ""
+        self, value: Sequence[float | str] | str, n: int, loc: Loc, bound: Bound = UNBOUNDED
     ) -> FloatArray:
         """(n,) from a list of numbers and ``$ref``s or one ``$ref`` to a list; NaN entries
         (reported) where it cannot be had."""
@@ -162,28 +164,27 @@ class Resolver:
                 self.error(loc, f"'${name}' is {_shape_text(pv)}; {n} numbers are expected here")
                 return np.full(n, math.nan)
             out = sign * np.array(pv, dtype=float)
-            if bound == "positive" and not np.all(out > 0):
-                self.error(
-                    loc, f"every element must be greater than 0, but {value} = {format_vector(out)}"
-                )
-            elif bound == "nonnegative" and not np.all(out >= 0):
-                self.error(
-                    loc, f"every element must be 0 or more, but {value} = {format_vector(out)}"
-                )
+            for i, x in enumerate(out):
+                why = bound.problem(float(x), f"{value} = {format_vector(out)}")
+                if why is not None:
+                    self.error(loc, f"element {i}: {why}")
+                    return np.full(n, math.nan)
             return out
         return np.array(
             [self.scalar(v, (*loc, i), bound) for i, v in enumerate(value)], dtype=float
         )
 
-    def scalar_or_vec3(self, value: float | str | tuple[float | str, ...], loc: Loc) -> FloatArray:
-        """(3,) positive: one number for every axis, or three."""
+    def scalar_or_vec3(
+        self, value: float | str | tuple[float | str, ...], loc: Loc, bound: Bound
+    ) -> FloatArray:
+        """(3,) inside ``bound``: one number for every axis, or three."""
         if isinstance(value, tuple):
-            return self.vector(value, 3, loc, "positive")
+            return self.vector(value, 3, loc, bound)
         if isinstance(value, str):
             found = self._lookup(value, loc)
             if found is not None and isinstance(found[0], tuple):
-                return self.vector(value, 3, loc, "positive")
-        return np.full(3, self.scalar(value, loc, "positive"))
+                return self.vector(value, 3, loc, bound)
+        return np.full(3, self.scalar(value, loc, bound))
 
     def orientation(self, value: Any, loc: Loc) -> FloatArray:
         """(4,) a unit quaternion (w, x, y, z) from a quaternion or {axis, angle}."""
@@ -191,7 +192,7 @@ class Resolver:
             r = self.rotation_vector(value, loc)
             angle = float(np.linalg.norm(r))
             return quat_from_axis_angle(r / angle if angle > 0 else r, angle)
-        q = self.vector(value, 4, loc)
+        q = self.vector(value, 4, loc, QUATERNION_ELEMENT)
         norm = float(np.linalg.norm(q))
         if not math.isnan(norm) and abs(norm - 1.0) > 1e-3:
             self.error(loc, f"not a unit quaternion [w, x, y, z]: its norm is {norm:.4g}")
@@ -202,8 +203,8 @@ class Resolver:
         """(3,) a rotation vector axis·angle [rad]; an {axis, angle} keeps its winding (an
         angle of 4 rad stays 4 rad), a quaternion gives the short way round."""
         if isinstance(value, lang.AxisAngle):
-            axis = self.vector(value.axis, 3, (*loc, "axis"))
-            angle = self.scalar(value.angle, (*loc, "angle"))
+            axis = self.vector(value.axis, 3, (*loc, "axis"), AXIS)
+            angle = self.scalar(value.angle, (*loc, "angle"), ANGLE_RAD)
             norm = float(np.linalg.norm(axis))
             if not math.isnan(norm) and norm < 1e-9:
                 self.error((*loc, "axis"), "the rotation axis must not be zero")
@@ -217,8 +218,8 @@ class Resolver:
 
 
 def format_vector(a: FloatArray) -> str:
-    """``[1, 2.5, 3]``: a vector as messages show it."""
-    return "[" + ", ".join(f"{x:g}" for x in a) + "]"
+    """``[1, 2.5, 3]``: a vector as messages show it (each number as written)."""
+    return "[" + ", ".join(number_text(float(x)) for x in a) + "]"
 
 
 def _shape(v: ParamValue) -> int:

@@ -61,6 +61,7 @@ class SourceDocument:
     data: Any
     positions: dict[Path_, Position]
     sha256: str = ""  # of the file's bytes as read
+    warnings: tuple[Problem, ...] = ()  # what the reading found doubtful (YAML 1.1 numbers)
 
     def position(self, loc: Path_, *, key: bool = False) -> tuple[int, int]:
         """Line and column of the deepest node on ``loc`` that exists in the file.
@@ -192,24 +193,79 @@ def _yaml_error(path: str, exc: yaml.YAMLError) -> SkillFileError:
     return _fail(path, f"YAML syntax error: {exc}")
 
 
+_INT = "tag:yaml.org,2002:int"
+_FLOAT = "tag:yaml.org,2002:float"
+_BOOL = "tag:yaml.org,2002:bool"
+# YAML 1.2's core schema: the only plain scalars that are numbers
+_INT_12 = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_FLOAT_12 = re.compile(
+    r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+)
+# numbers only in YAML 1.1: digits grouped with '_', base 60 (1:30), binary (0b101)
+_NUMBER_11 = re.compile(
+    r"^[-+]?(?:[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?|0b[01_]+|[0-9][0-9_]*_[0-9_]*"
+    r"(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)?|[0-9]*\.[0-9_]*_[0-9_]*(?:[eE][-+]?[0-9]+)?)$"
+)
+
+
 def _yaml12_scalars(cls: type[yaml.SafeLoader] | type[yaml.CSafeLoader]) -> None:
-    """YAML 1.2's plain scalars where 1.1 surprises: ``1e-3`` is a number (1.1 wants
-    ``1.0e-3``), and only true/false are booleans (1.1 also takes on, off, yes, no, y, n, so that
-    a parameter named ``off`` would become ``False``)."""
+    """YAML 1.2's plain scalars (its core schema) where 1.1 surprises: ``1e-3`` is a number
+    (1.1 wants ``1.0e-3``); ``017`` is seventeen (1.1: octal fifteen); ``1_000``, ``1:30`` and
+    ``0b101`` are text (1.1: numbers); only true/false are booleans (1.1 also takes on, off,
+    yes, no, y, n, so that a parameter named ``off`` would become ``False``)."""
     cls.yaml_implicit_resolvers = {
-        first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+        first: [(tag, rx) for tag, rx in resolvers if tag not in (_BOOL, _INT, _FLOAT)]
         for first, resolvers in copy.deepcopy(yaml.SafeLoader.yaml_implicit_resolvers).items()
     }
     cls.add_implicit_resolver(
-        "tag:yaml.org,2002:bool",
-        re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
-        list("tTfF"),
+        _BOOL, re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
     )
-    cls.add_implicit_resolver(
-        "tag:yaml.org,2002:float",
-        re.compile(r"^[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+$"),
-        list("-+0123456789"),
-    )
+    cls.add_implicit_resolver(_INT, _INT_12, list("-+0123456789"))
+    cls.add_implicit_resolver(_FLOAT, _FLOAT_12, list("-+0123456789."))
+
+
+class _Constructor(SafeConstructor):
+    """PyYAML's safe constructor with YAML 1.2's integers: decimal digits are decimal (a leading
+    0 does not make octal), ``0o`` is octal and ``0x`` hexadecimal."""
+
+    def construct_yaml_int(self, node: Node) -> int:
+        text = str(self.construct_scalar(node))  # type: ignore[arg-type]
+        if text.startswith("0o"):
+            return int(text[2:], 8)
+        if text.startswith("0x"):
+            return int(text[2:], 16)
+        return int(text, 10)
+
+
+_Constructor.add_constructor(_INT, _Constructor.construct_yaml_int)  # type: ignore[type-var]
+
+
+def scalar_warning(node: ScalarNode, value: Any) -> str | None:
+    """A warning for a plain scalar a YAML 1.1 reader (PyYAML's own, many editors') reads as
+    another value than YAML 1.2 does, or a number written in another base; None otherwise."""
+    if node.style:  # quoted or block: text in both (plain is None, or '' from libyaml)
+        return None
+    text = node.value
+    if node.tag == _INT and isinstance(value, int):
+        if text.startswith(("0x", "0o")):
+            base = "hexadecimal" if text.startswith("0x") else "octal"
+            return f"'{text}' is read as {value} ({base}); write {value} if that is meant"
+        digits = text.lstrip("+-")
+        octal = set(digits) <= set("01234567")
+        if len(digits) > 1 and digits.startswith("0") and not (octal and int(digits, 8) == value):
+            old = f"octal {int(digits, 8)}" if octal else "text"
+            return (
+                f"'{text}' is read as {value} (YAML 1.2, as this file is read); a YAML 1.1 "
+                f"reader takes it as {old}: write {value}"
+            )
+    if node.tag == "tag:yaml.org,2002:str" and _NUMBER_11.match(text):
+        plain = text.replace("_", "")
+        return (
+            f"'{text}' is a number only in YAML 1.1; this file is read as YAML 1.2, where it is "
+            f"text: write the number plainly{f' ({plain})' if ':' not in plain else ''}"
+        )
+    return None
 
 
 class _Loader(yaml.SafeLoader):
@@ -278,7 +334,7 @@ def parse_source_text(text: str, path: str = "<string>") -> SourceDocument:
     if builder.problems:
         raise SkillFileError(builder.problems)
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
-    return SourceDocument(path, text, data, builder.positions, digest)
+    return SourceDocument(path, text, data, builder.positions, digest, tuple(builder.warnings))
 
 
 class _Builder:
@@ -288,7 +344,8 @@ class _Builder:
         self.path = path
         self.positions: dict[Path_, Position] = {}
         self.problems: list[Problem] = []
-        self._scalars = SafeConstructor()
+        self._scalars = _Constructor()
+        self.warnings: list[Problem] = []
         self._count = 0
         self._open: set[int] = set()  # nodes being built: a node met again is a recursive alias
         self._merges = 0  # merges (<<) being built, one inside the other
@@ -321,13 +378,20 @@ class _Builder:
                 self._open.discard(id(node))
         assert isinstance(node, ScalarNode)
         try:
-            return self._scalars.construct_object(node, deep=True)
+            value = self._scalars.construct_object(node, deep=True)
         except yaml.YAMLError as exc:
             what = (
                 exc.problem if isinstance(exc, yaml.MarkedYAMLError) and exc.problem else str(exc)
             )
             self._node_problem(node, path, f"bad value: {what.splitlines()[0]}")
             return None
+        warning = scalar_warning(node, value)
+        if warning is not None:
+            mark = node.start_mark
+            self.warnings.append(
+                Problem(self.path, mark.line + 1, mark.column + 1, path, warning, "warning")
+            )
+        return value
 
     def _mapping(self, node: MappingNode, path: Path_) -> dict[str, Any]:
         out: dict[str, Any] = {}

@@ -6,7 +6,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..compiled import CompiledLimits, CompiledPrimitive, RepeatBlock
+from ..compiled import (
+    MOTION_TABLE_BUDGET_BYTES,
+    MOTION_TABLE_BYTES_PER_S,
+    CompiledLimits,
+    CompiledPrimitive,
+    RepeatBlock,
+)
 from ..errors import did_you_mean
 from ..scene_catalog import SCENE_METRICS, check_settings
 from .report import Loc, Report
@@ -136,7 +142,22 @@ def check_total_time(
     limits: CompiledLimits,
 ) -> None:
     """The primitives' motions, each repetition counted, fit in ``limits.timeout``: an error
-    without a repeated block (the skill would always time out), a warning with one."""
+    without a repeated block (the skill would always time out), a warning with one. Their
+    motion tables fit in :data:`~tactile_dsl.compiled.MOTION_TABLE_BUDGET_BYTES`."""
+    tables = 0.0
+    for p in primitives:
+        tables += MOTION_TABLE_BYTES_PER_S * p.motion.duration
+        if tables > MOTION_TABLE_BUDGET_BYTES:
+            report.error(
+                ("primitives", p.index, "motion", "duration"),
+                f"with this primitive the motions add up to "
+                f"{sum(q.motion.duration for q in primitives[: p.index + 1]):.0f} s, whose "
+                f"tables would take {tables / 2**20:.0f} MiB, more than the budget of "
+                f"{MOTION_TABLE_BUDGET_BYTES / 2**20:.0f} MiB "
+                f"({MOTION_TABLE_BUDGET_BYTES / MOTION_TABLE_BYTES_PER_S:.0f} s of motion in all, "
+                f"about {MOTION_TABLE_BYTES_PER_S / 2**20:.2g} MiB a second)",
+            )
+            break
     total = 0.0
     for p in primitives:
         count = repeat.max_count if repeat and repeat.first <= p.index <= repeat.last else 1

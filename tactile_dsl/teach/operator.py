@@ -23,8 +23,9 @@ from pydantic import Discriminator, Field, Tag, model_validator
 from ..compiled import ControllerGains, FloatArray, ToolModel
 from ..errors import Problem, SkillFileError
 from ..language.compiler import check_document
+from ..language.schema.bounds import ANGULAR_VELOCITY_RAD_S, VELOCITY_M_S
 from ..language.schema.skill import Gains, Simulation, StrictModel, Tool
-from ..language.schema.types import PlainVec3
+from ..language.schema.types import Vector
 from ..language.source import SourceDocument, load_source
 from ..language.validation import validate_model
 
@@ -60,12 +61,12 @@ class VelocityCommand(StrictModel):
     """Move the tool at a constant velocity (task-frame axes) for a time or until a contact
     condition."""
 
-    linear: PlainVec3 = Field(
+    linear: Annotated[tuple[float, ...], Vector(3, "[x, y, z]", VELOCITY_M_S, refs=False)] = Field(
         (0.0, 0.0, 0.0), description="Tool-tip velocity along the task axes [m/s]."
     )
-    angular: PlainVec3 = Field(
-        (0.0, 0.0, 0.0), description="Tool angular velocity about the task axes [rad/s]."
-    )
+    angular: Annotated[
+        tuple[float, ...], Vector(3, "[x, y, z]", ANGULAR_VELOCITY_RAD_S, refs=False)
+    ] = Field((0.0, 0.0, 0.0), description="Tool angular velocity about the task axes [rad/s].")
     duration: Seconds | None = Field(
         None, description="How long to hold the command [s] (required without `until`)."
     )

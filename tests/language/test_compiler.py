@@ -291,7 +291,8 @@ INCONSISTENT_CASES = [
         CUT,
         "press_stiffness: [0.0, 0.0, 1000.0]",
         "press_stiffness: [0.0, 0.0, -1000.0]",
-        "force.stiffness: every element must be 0 or more",
+        "force.stiffness: element 2: must lie in [0, 100000] N/m, got "
+        "$press_stiffness = [0, 0, -1000]",
     ),
     # a desired force below the contact-loss threshold loses contact by design
     (

@@ -200,3 +200,32 @@ def test_tables_filled_step_by_step_equal_tables_filled_at_once(which: str) -> N
         assert _angle(motion.goal_quaternion, motion.quaternion_at(motion.n_steps - 1)) < 1e-5
         move = float(np.linalg.norm(motion.goal_position - x0))
         np.testing.assert_allclose(motion.goal_position, reference._pos[-1], atol=1e-4 * move)
+
+
+def test_a_primitives_motion_tables_stay_within_the_compilers_bytes_per_second() -> None:
+    """The compiler budgets MOTION_TABLE_BYTES_PER_S for each second of a primitive's duration;
+    the tables (numpy arrays of the motion and its rollouts) must not take more."""
+    import tracemalloc
+
+    from tactile_dsl.compiled import MOTION_TABLE_BYTES_PER_S
+    from tactile_dsl.language import compile_skill, load_skill
+    from tactile_dsl.motion.trajectory import PrimitiveMotion
+
+    from ..conftest import ROOT
+
+    taught = (ROOT / "skills" / "unscrew.yaml").read_text(encoding="utf-8")
+    rows = "[" + ", ".join(["[" + ", ".join(["0.5"] * 25) + "]"] * 3) + "]"
+    taught = taught.replace(
+        "      duration: 5.0\n",
+        f"      duration: 5.0\n      dmp: {{weights: {{position: {rows}, orientation: {rows}}}}}\n",
+    )
+    skills = [load_skill(ROOT / "skills" / f"{n}.yaml") for n in ("unscrew", "cut", "lever")]
+    skills.append(compile_skill(taught))  # learned weights: the orientation is integrated
+    for skill in skills:
+        for p in skill.primitives:
+            tracemalloc.start()
+            motion = PrimitiveMotion(p.motion)
+            taken, _ = tracemalloc.get_traced_memory()
+            tracemalloc.stop()
+            assert motion.n_steps > 0
+            assert taken <= MOTION_TABLE_BYTES_PER_S * p.motion.duration, (skill.name, p.id, taken)

@@ -10,6 +10,7 @@ from ...compiled import CheckContext, PrimitiveKind
 from ...geometry import quat_angle
 from ..report import Loc
 from ..schema import skill as lang
+from ..schema.bounds import ORIENTATION_TOLERANCE_RAD, POSITION_TOLERANCE_M
 from .base import CompilableCondition, ConditionEnv
 
 __all__ = ["CONDITION", "ArrivedCondition"]
@@ -27,8 +28,12 @@ class ArrivedCondition(CompilableCondition):
     def compile(cls, spec: lang.Arrived, loc: Loc, env: ConditionEnv) -> ArrivedCondition:
         r = env.resolver
         return cls(
-            r.scalar(spec.position_tolerance, (*loc, "position_tolerance"), "positive"),
-            r.scalar(spec.orientation_tolerance, (*loc, "orientation_tolerance"), "positive"),
+            r.scalar(spec.position_tolerance, (*loc, "position_tolerance"), POSITION_TOLERANCE_M),
+            r.scalar(
+                spec.orientation_tolerance,
+                (*loc, "orientation_tolerance"),
+                ORIENTATION_TOLERANCE_RAD,
+            ),
         )
 
     def holds(self, ctx: CheckContext, state: Any) -> bool:

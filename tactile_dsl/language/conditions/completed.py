@@ -10,6 +10,7 @@ from typing import Any, ClassVar
 from ...compiled import CheckContext, PrimitiveKind
 from ..report import Loc
 from ..schema import skill as lang
+from ..schema.bounds import FORCE_N
 from .base import CompilableCondition, ConditionEnv
 
 __all__ = ["CONDITION", "CompletedCondition"]
@@ -26,7 +27,7 @@ class CompletedCondition(CompilableCondition):
     def compile(cls, spec: lang.Completed, loc: Loc, env: ConditionEnv) -> CompletedCondition:
         if spec.force_tolerance is None:
             return cls(None)
-        return cls(env.resolver.scalar(spec.force_tolerance, (*loc, "force_tolerance"), "positive"))
+        return cls(env.resolver.scalar(spec.force_tolerance, (*loc, "force_tolerance"), FORCE_N))
 
     def holds(self, ctx: CheckContext, state: Any) -> bool:
         if ctx.tau < ctx.duration:

@@ -14,6 +14,7 @@ import numpy as np
 from ...compiled import CheckContext, PrimitiveKind, Target
 from ..report import Loc
 from ..schema import skill as lang
+from ..schema.bounds import FORCE_N, MIN_DURATION_S
 from .base import CompilableCondition, ConditionEnv
 
 __all__ = ["CONDITION", "ContactLostCondition", "Debounce"]
@@ -43,8 +44,8 @@ class ContactLostCondition(CompilableCondition):
     def compile(cls, spec: lang.ContactLost, loc: Loc, env: ConditionEnv) -> ContactLostCondition:
         r = env.resolver
         return cls(
-            r.scalar(spec.force_below, (*loc, "force_below"), "positive"),
-            r.scalar(spec.min_duration, (*loc, "min_duration"), "positive"),
+            r.scalar(spec.force_below, (*loc, "force_below"), FORCE_N),
+            r.scalar(spec.min_duration, (*loc, "min_duration"), MIN_DURATION_S),
         )
 
     def check_in_skill(self, env: ConditionEnv, target: Target, loc: Loc, implicit: bool) -> None:

@@ -12,6 +12,7 @@ import numpy as np
 from ...compiled import CheckContext, FloatArray, PrimitiveKind, frozen_array
 from ..report import Loc
 from ..schema import skill as lang
+from ..schema.bounds import FORCE_N
 from .base import CompilableCondition, ConditionEnv
 
 __all__ = ["CONDITION", "ForceAboveCondition", "WorldAxis"]
@@ -39,7 +40,7 @@ class ForceAboveCondition(CompilableCondition):
     @classmethod
     def compile(cls, spec: lang.ForceAbove, loc: Loc, env: ConditionEnv) -> ForceAboveCondition:
         r, limits = env.resolver, env.limits
-        threshold = r.scalar(spec.threshold, (*loc, "threshold"), "positive")
+        threshold = r.scalar(spec.threshold, (*loc, "threshold"), FORCE_N)
         if threshold >= limits.max_contact_force:
             r.error(
                 (*loc, "threshold"),

@@ -8,6 +8,7 @@ from typing import Any, ClassVar
 from ...compiled import CheckContext, PrimitiveKind
 from ..report import Loc
 from ..schema import skill as lang
+from ..schema.bounds import TIMEOUT_S
 from .base import CompilableCondition, ConditionEnv
 
 __all__ = ["CONDITION", "TimeoutCondition"]
@@ -22,7 +23,7 @@ class TimeoutCondition(CompilableCondition):
 
     @classmethod
     def compile(cls, spec: lang.Timeout, loc: Loc, env: ConditionEnv) -> TimeoutCondition:
-        after = env.resolver.scalar(spec.after, (*loc, "after"), "positive")
+        after = env.resolver.scalar(spec.after, (*loc, "after"), TIMEOUT_S)
         if after < env.motion.duration:
             env.resolver.warn(
                 (*loc, "after"),

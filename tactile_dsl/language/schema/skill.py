@@ -27,19 +27,49 @@ from pydantic import (
 )
 
 from ...scene_catalog import SCENE_NAMES, SUCCESS_METRICS
+from .bounds import (
+    ALPHA,
+    ANGLE_RAD,
+    DAMPING_RATIO,
+    DAMPING_ROTATION,
+    DAMPING_TRANSLATION,
+    DELTA_FRC_M,
+    DMP_SCALE,
+    DMP_WEIGHT,
+    DURATION_S,
+    FORCE_KD_S,
+    FORCE_KI,
+    FORCE_KP,
+    FORCE_N,
+    INERTIA_KG_M2,
+    MASS_KG,
+    MIN_DURATION_S,
+    NULLSPACE_STIFFNESS,
+    ORIENTATION_TOLERANCE_RAD,
+    POSITION_M,
+    POSITION_TOLERANCE_M,
+    REFLEX_FORCE_N,
+    SPEED_ANGULAR,
+    SPEED_TRANSLATION,
+    STIFFNESS_OMEGA,
+    STIFFNESS_ROTATION,
+    STIFFNESS_TRANSLATION,
+    SUCCESS_VALUE,
+    TIMEOUT_S,
+    TOOL_OFFSET_M,
+    WRENCH_COMPONENT,
+    Bound,
+)
 from .types import (
     PARAM_NAME_PATTERN,
-    NonNegativeScalar,
-    NonNegVec3,
+    Axis,
+    Number,
+    NumberOrVector3,
     ParamNumber,
-    PlainNonNegVec3,
-    PlainVec3,
-    PositiveScalar,
     Quat,
     Scalar,
-    ScalarOrVec3,
-    Vec3,
-    Vec6,
+    Vector,
+    VecValue,
 )
 
 __all__ = [
@@ -90,6 +120,23 @@ TargetName = Annotated[
 ]
 Frame = Literal["task", "tool"]
 
+# numbers and vectors of the language, each with the bound of its quantity (schema.bounds)
+Position = Annotated[VecValue, Vector(3, "[x, y, z]", POSITION_M)]
+Wrench = Annotated[VecValue, Vector(6, "[fx, fy, fz, mx, my, mz]", WRENCH_COMPONENT)]
+Omega = Annotated[VecValue, Vector(3, "[x, y, z]", STIFFNESS_OMEGA)]
+ToolVector = Annotated[tuple[float, ...], Vector(3, "[x, y, z]", TOOL_OFFSET_M, refs=False)]
+Inertia = Annotated[tuple[float, ...], Vector(3, "[x, y, z]", INERTIA_KG_M2, refs=False)]
+Corner = Annotated[tuple[float, ...], Vector(3, "[x, y, z]", POSITION_M, refs=False)]
+PerAxis = Scalar | tuple[Scalar, ...]  # one number for all three axes, or three
+Weight = Annotated[float, Number(DMP_WEIGHT, refs=False)]
+Scale = Annotated[float, Number(DMP_SCALE, refs=False)]
+
+
+def _d(text: str, bound: Bound) -> str:
+    """A field's description with its range and the reason for it."""
+    return f"{text} {bound.describe()}"
+
+
 # Defaults that the compiler fills in; written here so the field descriptions can state them.
 DEFAULT_TRANSLATIONAL_STIFFNESS = 800.0  # [N/m]
 DEFAULT_ROTATIONAL_STIFFNESS = 40.0  # [Nm/rad]
@@ -139,8 +186,10 @@ ParamEntry = Annotated[
 class AxisAngle(StrictModel):
     """A rotation of ``angle`` about ``axis`` (normalised by the compiler)."""
 
-    axis: Vec3 = Field(description="Rotation axis, in the frame of the enclosing field [-].")
-    angle: Scalar = Field(description="Rotation angle about the axis, right-handed [rad].")
+    axis: Axis = Field(description="Rotation axis, in the frame of the enclosing field [-].")
+    angle: Annotated[Scalar, Number(ANGLE_RAD)] = Field(
+        description=_d("Rotation angle about the axis, right-handed [rad].", ANGLE_RAD)
+    )
 
 
 def _orientation_tag(value: Any) -> str:
@@ -156,8 +205,8 @@ Orientation = Annotated[
 class PoseGoal(StrictModel):
     """An absolute goal g of the DMP, in the task frame. An omitted part keeps its start value."""
 
-    position: Vec3 | None = Field(
-        None, description="Goal position of the tool tip in the task frame [m]."
+    position: Position | None = Field(
+        None, description=_d("Goal position of the tool tip in the task frame [m].", POSITION_M)
     )
     orientation: Orientation | None = Field(
         None,
@@ -169,8 +218,9 @@ class PoseGoal(StrictModel):
 class PoseOffset(StrictModel):
     """A goal relative to the primitive's start pose x0 (which the blending updates)."""
 
-    translation: Vec3 = Field(
-        (0.0, 0.0, 0.0), description="Translation from the start position, in `frame` [m]."
+    translation: Position = Field(
+        (0.0, 0.0, 0.0),
+        description=_d("Translation from the start position, in `frame` [m].", POSITION_M),
     )
     rotation: Orientation | None = Field(
         None,
@@ -193,18 +243,18 @@ class DmpWeights(StrictModel):
     term of an axis is scaled by g − x0 (eq. 6), or by a fixed scale written beside the weights
     for an axis the demonstration did not displace (so that its shape is still replayed)."""
 
-    position: list[list[float]] | None = Field(
+    position: list[list[Weight]] | None = Field(
         None, description="3 rows (x, y, z) of N weights each [m-scaled, dimensionless]."
     )
-    orientation: list[list[float]] | None = Field(
+    orientation: list[list[Weight]] | None = Field(
         None, description="3 rows (rotation-vector components) of N weights each [-]."
     )
-    position_scale: list[float | None] | None = Field(
+    position_scale: list[Scale | None] | None = Field(
         None,
         description="Per axis, a fixed forcing-term scale [m] instead of g − x0 (eq. 6), or "
         "null for eq. 6. Written by `tskill teach` for axes that return to their start.",
     )
-    orientation_scale: list[float | None] | None = Field(
+    orientation_scale: list[Scale | None] | None = Field(
         None,
         description="Per rotation axis, a fixed forcing-term scale [rad] instead of eq. 6's, "
         "or null.",
@@ -217,15 +267,18 @@ class DmpSettings(StrictModel):
     basis_functions: int = Field(
         25, ge=2, le=500, description="N, the number of radial basis functions ψ_i of eq. 7 [-]."
     )
-    alpha_z: float = Field(25.0, gt=0, description="α_z of eq. 3 [-]. Default 25.")
-    beta_z: float | None = Field(
-        None, gt=0, description="β_z of eq. 3 [-]. Default α_z/4 (critical damping)."
+    alpha_z: Annotated[float, Number(ALPHA, refs=False)] = Field(
+        25.0, description=_d("α_z of eq. 3 [-]. Default 25.", ALPHA)
     )
-    alpha_s: float = Field(
+    beta_z: Annotated[float, Number(ALPHA, refs=False)] | None = Field(
+        None, description=_d("β_z of eq. 3 [-]. Default α_z/4 (critical damping).", ALPHA)
+    )
+    alpha_s: Annotated[float, Number(ALPHA, refs=False)] = Field(
         4.6,
-        gt=0,
-        description="α_s of the phase eq. 5 [-]. Default 4.6: the phase decays to 1% over the "
-        "duration λ.",
+        description=_d(
+            "α_s of the phase eq. 5 [-]. Default 4.6: the phase decays to 1% over the duration λ.",
+            ALPHA,
+        ),
     )
     integration: Literal["euler", "rk4"] = Field(
         "euler", description="Integration of eqs. 3–5: 'euler' as in the seed, or 'rk4'."
@@ -238,8 +291,10 @@ class DmpSettings(StrictModel):
 
 
 class _MotionBase(StrictModel):
-    duration: PositiveScalar = Field(
-        description="Duration of the motion, the temporal scaling λ of eqs. 3–5 [s]."
+    duration: Annotated[Scalar, Number(DURATION_S)] = Field(
+        description=_d(
+            "Duration of the motion, the temporal scaling λ of eqs. 3–5 [s].", DURATION_S
+        )
     )
     dmp: DmpSettings = Field(default_factory=DmpSettings, description="DMP constants.")
 
@@ -283,9 +338,12 @@ Motion = Annotated[
 class WrenchForce(StrictModel):
     """A desired wrench f_d, constant over the primitive (eqs. 13–15)."""
 
-    wrench: Vec6 = Field(
-        description="Desired wrench the tool exerts on the workpiece, [fx, fy, fz] [N] and "
-        "[mx, my, mz] [Nm], in `frame`."
+    wrench: Wrench = Field(
+        description=_d(
+            "Desired wrench the tool exerts on the workpiece, [fx, fy, fz] [N] and "
+            "[mx, my, mz] [Nm], in `frame`; each component",
+            WRENCH_COMPONENT,
+        )
     )
     frame: Frame = Field("task", description="Frame of the wrench: 'task' or 'tool'.")
 
@@ -293,13 +351,19 @@ class WrenchForce(StrictModel):
 class StiffnessForce(StrictModel):
     """The virtual contact model of eq. 8: f_d = Ω (x_zf − x_d), active in contact (eq. 9)."""
 
-    stiffness: NonNegVec3 = Field(
-        description="Ω, the diagonal virtual stiffness along the task axes [N/m]; 0 leaves an "
-        "axis without force."
+    stiffness: Omega = Field(
+        description=_d(
+            "Ω, the diagonal virtual stiffness along the task axes [N/m]; 0 leaves an axis "
+            "without force.",
+            STIFFNESS_OMEGA,
+        )
     )
-    zero_force_position: Vec3 = Field(
-        description="x_zf, the zero-force point in the task frame [m]: the desired force grows "
-        "as the desired motion x_d moves away from it."
+    zero_force_position: Position = Field(
+        description=_d(
+            "x_zf, the zero-force point in the task frame [m]: the desired force grows as the "
+            "desired motion x_d moves away from it.",
+            POSITION_M,
+        )
     )
 
 
@@ -331,27 +395,39 @@ Force = Annotated[
 class Stiffness(StrictModel):
     """K_C of eq. 11; a number applies to all three axes."""
 
-    translation: ScalarOrVec3 | None = Field(
+    translation: Annotated[PerAxis, NumberOrVector3(STIFFNESS_TRANSLATION)] | None = Field(
         None,
-        description=f"Translational stiffness [N/m]. Default {DEFAULT_TRANSLATIONAL_STIFFNESS:g}.",
+        description=_d(
+            f"Translational stiffness [N/m]. Default {DEFAULT_TRANSLATIONAL_STIFFNESS:g}.",
+            STIFFNESS_TRANSLATION,
+        ),
     )
-    rotation: ScalarOrVec3 | None = Field(
+    rotation: Annotated[PerAxis, NumberOrVector3(STIFFNESS_ROTATION)] | None = Field(
         None,
-        description=f"Rotational stiffness [Nm/rad]. Default {DEFAULT_ROTATIONAL_STIFFNESS:g}.",
+        description=_d(
+            f"Rotational stiffness [Nm/rad]. Default {DEFAULT_ROTATIONAL_STIFFNESS:g}.",
+            STIFFNESS_ROTATION,
+        ),
     )
 
 
 class DampingRatio(StrictModel):
     """D_C of eq. 11 from a damping ratio ζ and the Cartesian inertia: D = 2ζ√(K Λ)."""
 
-    ratio: PositiveScalar = Field(description="Damping ratio ζ [-]; 1 is critical damping.")
+    ratio: Annotated[Scalar, Number(DAMPING_RATIO)] = Field(
+        description=_d("Damping ratio ζ [-]; 1 is critical damping.", DAMPING_RATIO)
+    )
 
 
 class Damping(StrictModel):
     """D_C of eq. 11 given directly."""
 
-    translation: ScalarOrVec3 = Field(description="Translational damping [Ns/m].")
-    rotation: ScalarOrVec3 = Field(description="Rotational damping [Nms/rad].")
+    translation: Annotated[PerAxis, NumberOrVector3(DAMPING_TRANSLATION)] = Field(
+        description=_d("Translational damping [Ns/m].", DAMPING_TRANSLATION)
+    )
+    rotation: Annotated[PerAxis, NumberOrVector3(DAMPING_ROTATION)] = Field(
+        description=_d("Rotational damping [Nms/rad].", DAMPING_ROTATION)
+    )
 
 
 def _damping_tag(value: Any) -> str:
@@ -369,19 +445,23 @@ DampingSpec = Annotated[
 class ForcePid(StrictModel):
     """The force PID of eqs. 14–15 on the force error f̃ = f_d − f_ext."""
 
-    kp: NonNegativeScalar | None = Field(
-        None, description=f"Proportional gain k_p [-]. Default {DEFAULT_FORCE_KP:g}."
+    kp: Annotated[Scalar, Number(FORCE_KP)] | None = Field(
+        None, description=_d(f"Proportional gain k_p [-]. Default {DEFAULT_FORCE_KP:g}.", FORCE_KP)
     )
-    ki: NonNegativeScalar | None = Field(
-        None, description=f"Integral gain k_i [1/s]. Default {DEFAULT_FORCE_KI:g}."
+    ki: Annotated[Scalar, Number(FORCE_KI)] | None = Field(
+        None, description=_d(f"Integral gain k_i [1/s]. Default {DEFAULT_FORCE_KI:g}.", FORCE_KI)
     )
-    kd: NonNegativeScalar | None = Field(
-        None, description=f"Derivative gain k_d [s]. Default {DEFAULT_FORCE_KD:g}."
-    )
-    integral_limit: PositiveScalar | None = Field(
+    kd: Annotated[Scalar, Number(FORCE_KD_S)] | None = Field(
         None,
-        description="Anti-windup: bound on |k_i ∫f̃ dt| per axis [N]. "
-        f"Default {DEFAULT_FORCE_INTEGRAL_LIMIT:g}.",
+        description=_d(f"Derivative gain k_d [s]. Default {DEFAULT_FORCE_KD:g}.", FORCE_KD_S),
+    )
+    integral_limit: Annotated[Scalar, Number(FORCE_N)] | None = Field(
+        None,
+        description=_d(
+            "Anti-windup: bound on |k_i ∫f̃ dt| per axis [N]. "
+            f"Default {DEFAULT_FORCE_INTEGRAL_LIMIT:g}.",
+            FORCE_N,
+        ),
     )
 
 
@@ -395,16 +475,22 @@ class Gains(StrictModel):
         description="Cartesian damping D_C of eq. 11: {ratio: ζ} or {translation, rotation}. "
         f"Default ratio {DEFAULT_DAMPING_RATIO:g}.",
     )
-    nullspace_stiffness: PositiveScalar | None = Field(
+    nullspace_stiffness: Annotated[Scalar, Number(NULLSPACE_STIFFNESS)] | None = Field(
         None,
-        description="Stiffness of the null-space posture term [Nm/rad]. "
-        f"Default {DEFAULT_NULLSPACE_STIFFNESS:g}.",
+        description=_d(
+            "Stiffness of the null-space posture term [Nm/rad]. "
+            f"Default {DEFAULT_NULLSPACE_STIFFNESS:g}.",
+            NULLSPACE_STIFFNESS,
+        ),
     )
     force_pid: ForcePid | None = Field(None, description="Force PID of eqs. 14–15.")
-    delta_frc: PositiveScalar | None = Field(
+    delta_frc: Annotated[Scalar, Number(DELTA_FRC_M)] | None = Field(
         None,
-        description="δ_frc of the shaping function eq. 16: the deviation along the force axis "
-        f"over which force control fades out [m]. Default {DEFAULT_DELTA_FRC:g}.",
+        description=_d(
+            "δ_frc of the shaping function eq. 16: the deviation along the force axis over "
+            f"which force control fades out [m]. Default {DEFAULT_DELTA_FRC:g}.",
+            DELTA_FRC_M,
+        ),
     )
 
 
@@ -415,11 +501,15 @@ class Arrived(StrictModel):
     """The pose reached the DMP goal g (Alg. 1 lines 8 and 13: g = x_r) within tolerances."""
 
     when: Literal["arrived"] = Field(description="Condition: arrived at the goal pose.")
-    position_tolerance: PositiveScalar = Field(
-        0.002, description="Distance of the tool tip from the goal [m]."
+    position_tolerance: Annotated[Scalar, Number(POSITION_TOLERANCE_M)] = Field(
+        0.002,
+        description=_d("Distance of the tool tip from the goal [m].", POSITION_TOLERANCE_M),
     )
-    orientation_tolerance: PositiveScalar = Field(
-        0.05, description="Angle between the tool orientation and the goal's [rad]."
+    orientation_tolerance: Annotated[Scalar, Number(ORIENTATION_TOLERANCE_RAD)] = Field(
+        0.05,
+        description=_d(
+            "Angle between the tool orientation and the goal's [rad].", ORIENTATION_TOLERANCE_RAD
+        ),
     )
     then: TargetName = "next"
 
@@ -429,8 +519,9 @@ class Completed(StrictModel):
     duration and, if a tolerance is given, the contact force is within it of f_d."""
 
     when: Literal["completed"] = Field(description="Condition: motion and force profile done.")
-    force_tolerance: PositiveScalar | None = Field(
-        None, description="Maximum |f_ext − f_d| along the force direction at the end [N]."
+    force_tolerance: Annotated[Scalar, Number(FORCE_N)] | None = Field(
+        None,
+        description=_d("Maximum |f_ext − f_d| along the force direction at the end [N].", FORCE_N),
     )
     then: TargetName = "next"
 
@@ -439,8 +530,10 @@ class ForceAbove(StrictModel):
     """The contact force exceeds a threshold: contact is established."""
 
     when: Literal["force_above"] = Field(description="Condition: contact force above threshold.")
-    threshold: PositiveScalar = Field(description="Force threshold [N].")
-    axis: Vec3 | None = Field(
+    threshold: Annotated[Scalar, Number(FORCE_N)] = Field(
+        description=_d("Force threshold [N].", FORCE_N)
+    )
+    axis: Axis | None = Field(
         None,
         description="Task-frame direction along which the force the tool exerts is measured "
         "[-]; none: the magnitude of the force.",
@@ -453,11 +546,15 @@ class ContactLost(StrictModel):
     establish_contact primitive is repeated (Alg. 1 line 10)."""
 
     when: Literal["contact_lost"] = Field(description="Condition: contact was lost.")
-    force_below: PositiveScalar = Field(
-        1.0, description="Contact counts as lost once the contact force stays below this [N]."
+    force_below: Annotated[Scalar, Number(FORCE_N)] = Field(
+        1.0,
+        description=_d(
+            "Contact counts as lost once the contact force stays below this [N].", FORCE_N
+        ),
     )
-    min_duration: PositiveScalar = Field(
-        0.02, description="... for at least this long, against sensor noise [s]."
+    min_duration: Annotated[Scalar, Number(MIN_DURATION_S)] = Field(
+        0.02,
+        description=_d("... for at least this long, against sensor noise [s].", MIN_DURATION_S),
     )
     then: str | None = Field(
         None,
@@ -470,7 +567,9 @@ class Timeout(StrictModel):
     """The primitive ran too long."""
 
     when: Literal["timeout"] = Field(description="Condition: time in the primitive exceeded.")
-    after: PositiveScalar = Field(description="Time since the primitive started [s].")
+    after: Annotated[Scalar, Number(TIMEOUT_S)] = Field(
+        description=_d("Time since the primitive started [s].", TIMEOUT_S)
+    )
     then: TargetName = "fail"
 
 
@@ -531,22 +630,34 @@ class Tool(StrictModel):
     """The tool mounted at the flange."""
 
     name: str = Field(description="Name of the tool, for the reader (e.g. 'screwdriver').")
-    tip: PlainVec3 = Field(
-        description="Tool-tip position in the flange frame [m] (the TCP the skill controls)."
+    tip: ToolVector = Field(
+        description=_d(
+            "Tool-tip position in the flange frame [m] (the TCP the skill controls); each "
+            "component",
+            TOOL_OFFSET_M,
+        )
     )
     tip_orientation: Quat = Field(
         (1.0, 0.0, 0.0, 0.0),
         description="Tool-tip frame orientation in the flange frame, unit quaternion "
         "[w, x, y, z]. Default: aligned with the flange (z along the tool).",
     )
-    mass: float = Field(ge=0, le=3.0, description="Tool mass [kg]; the Panda's payload is 3 kg.")
-    center_of_mass: PlainVec3 | None = Field(
-        None, description="Centre of mass in the flange frame [m]. Default: half-way to the tip."
+    mass: Annotated[float, Number(MASS_KG, refs=False)] = Field(
+        description=_d("Tool mass [kg].", MASS_KG)
     )
-    inertia: PlainNonNegVec3 | None = Field(
+    center_of_mass: ToolVector | None = Field(
         None,
-        description="Principal moments of inertia about the centre of mass, flange axes "
-        "[kg m²]. Default: a slender rod of the tool's mass and length.",
+        description=_d(
+            "Centre of mass in the flange frame [m]. Default: half-way to the tip.", TOOL_OFFSET_M
+        ),
+    )
+    inertia: Inertia | None = Field(
+        None,
+        description=_d(
+            "Principal moments of inertia about the centre of mass, flange axes [kg m²]. "
+            "Default: a slender rod of the tool's mass and length.",
+            INERTIA_KG_M2,
+        ),
     )
 
 
@@ -572,35 +683,37 @@ TaskFrameSpec = Annotated[
 class Workspace(StrictModel):
     """An axis-aligned box in the task frame that the tool tip must stay inside."""
 
-    min: PlainVec3 = Field(description="Lower corner in the task frame [m].")
-    max: PlainVec3 = Field(description="Upper corner in the task frame [m].")
+    min: Corner = Field(description=_d("Lower corner in the task frame [m].", POSITION_M))
+    max: Corner = Field(description=_d("Upper corner in the task frame [m].", POSITION_M))
 
 
 class Limits(StrictModel):
     """Safety limits of the skill; defaults sit inside the Panda's limits."""
 
-    max_contact_force: float = Field(
-        15.0, gt=0, description="Largest contact force magnitude allowed [N]."
+    max_contact_force: Annotated[float, Number(FORCE_N, refs=False)] = Field(
+        15.0, description=_d("Largest contact force magnitude allowed [N].", FORCE_N)
     )
-    max_tool_speed: float = Field(
-        0.25, gt=0, le=1.7, description="Largest tool-tip speed [m/s] (Panda: 1.7 m/s)."
+    max_tool_speed: Annotated[float, Number(SPEED_TRANSLATION, refs=False)] = Field(
+        0.25, description=_d("Largest tool-tip speed [m/s].", SPEED_TRANSLATION)
     )
-    max_tool_angular_speed: float = Field(
-        1.5, gt=0, le=2.5, description="Largest tool angular speed [rad/s] (Panda: 2.5 rad/s)."
+    max_tool_angular_speed: Annotated[float, Number(SPEED_ANGULAR, refs=False)] = Field(
+        1.5, description=_d("Largest tool angular speed [rad/s].", SPEED_ANGULAR)
     )
     workspace: Workspace = Field(
         default_factory=lambda: Workspace(min=(-0.3, -0.3, -0.05), max=(0.3, 0.3, 0.4)),
         description="Box in the task frame the tool tip stays in. Default ±0.3 m in x and y, "
         "−0.05 to 0.4 m in z.",
     )
-    timeout: float = Field(120.0, gt=0, description="Time allowed for the whole skill [s].")
-    reflex_force: float = Field(
+    timeout: Annotated[float, Number(TIMEOUT_S, refs=False)] = Field(
+        120.0, description=_d("Time allowed for the whole skill [s].", TIMEOUT_S)
+    )
+    reflex_force: Annotated[float, Number(REFLEX_FORCE_N, refs=False)] = Field(
         20.0,
-        gt=0,
-        le=100.0,
-        description="Cartesian force reflex threshold the skill sets on the robot [N] "
-        "(franka_control's default: 20 N). max_contact_force must sit below it. At most 100 N: "
-        "a bound of ours, not Franka's, against typing mistakes.",
+        description=_d(
+            "Cartesian force reflex threshold the skill sets on the robot [N] "
+            "(franka_control's default: 20 N). max_contact_force must sit below it.",
+            REFLEX_FORCE_N,
+        ),
     )
 
 
@@ -628,8 +741,8 @@ class SuccessCriterion(StrictModel):
         + _listed([f"'{m.name}' [{m.unit}]" for m in SUCCESS_METRICS])
         + "."
     )
-    at_least: PositiveScalar = Field(
-        description="Success once the metric reaches this value [its unit]."
+    at_least: Annotated[Scalar, Number(SUCCESS_VALUE)] = Field(
+        description=_d("Success once the metric reaches this value [its unit].", SUCCESS_VALUE)
     )
 
 

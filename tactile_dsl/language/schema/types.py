@@ -1,36 +1,40 @@
-"""Value types of the skill language: numbers that may name a θ parameter, fixed-size vectors.
+"""Value types of the skill language: numbers that may name a θ parameter, fixed-size vectors,
+each checked against the :class:`~tactile_dsl.language.schema.bounds.Bound` of its quantity.
 
 Wherever a number is expected, a skill may write a reference to a parameter of the parameter
 server θ instead: ``$press_force``, or ``-$press_force`` for its negation. A vector may be written
 element by element (``[0, 0, -$press_force]``) or name a vector parameter as a whole
-(``$approach_point``). References are resolved by the compiler, which knows θ.
+(``$approach_point``). References are resolved by the compiler, which knows θ and checks the
+value it finds against the same bound.
+
+A field's type is ``Annotated[Scalar, Number(BOUND)]`` (or :class:`Vector`,
+:class:`NumberOrVector3`): the metadata object validates, serialises (tuples as lists) and
+gives the JSON Schema.
 """
 
 from __future__ import annotations
 
-import math
 import re
-from collections.abc import Callable
 from typing import Annotated, Any
 
-from pydantic import PlainSerializer, PlainValidator, WithJsonSchema
-from pydantic_core import PydanticCustomError
+from pydantic import GetCoreSchemaHandler, GetJsonSchemaHandler
+from pydantic_core import CoreSchema, PydanticCustomError, core_schema
+
+from ...errors import number_text
+from .bounds import AXIS, QUATERNION_ELEMENT, UNBOUNDED, Bound
 
 __all__ = [
     "PARAM_NAME_PATTERN",
     "REF_PATTERN",
-    "NonNegVec3",
-    "NonNegativeScalar",
+    "Axis",
+    "Number",
+    "NumberOrVector3",
     "ParamNumber",
-    "PlainNonNegVec3",
-    "PlainVec3",
-    "PositiveScalar",
     "Quat",
     "Scalar",
-    "ScalarOrVec3",
-    "Vec3",
-    "Vec6",
     "VecValue",
+    "Vector",
+    "check_number",
     "is_ref",
     "ref_name",
 ]
@@ -39,7 +43,7 @@ PARAM_NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
 REF_PATTERN = r"^-?\$[A-Za-z_][A-Za-z0-9_]*$"
 _REF = re.compile(REF_PATTERN)
 
-ScalarValue = float | str
+Scalar = float | str  # a number, or a θ reference ``$name`` / ``-$name``
 VecValue = tuple[float | str, ...] | str
 
 
@@ -67,10 +71,14 @@ def _describe(value: object) -> str:
     return f"{value!r}"
 
 
-def _check_scalar(value: object, bound: str) -> float | str:
+def check_number(value: object, bound: Bound, refs: bool = True) -> float | str:
+    """``value`` as a float inside ``bound`` (or a ``$ref`` when ``refs``); raises the
+    validation error a skill author reads otherwise."""
     if isinstance(value, str):
         if _REF.match(value):
-            return value
+            if refs:
+                return value
+            raise PydanticCustomError("number", "expected a number, got {v}", {"v": value})
         if value.startswith("$") or value.startswith("-$"):
             raise PydanticCustomError(
                 "param_ref",
@@ -78,88 +86,25 @@ def _check_scalar(value: object, bound: str) -> float | str:
                 {"v": value},
             )
     if isinstance(value, int | float) and not isinstance(value, bool):
-        x = float(value)
-        if not math.isfinite(x):
-            raise PydanticCustomError("finite", "must be a finite number, got {v}", {"v": value})
-        if bound == "positive" and x <= 0:
-            raise PydanticCustomError("positive", "must be greater than 0, got {v}", {"v": value})
-        if bound == "nonnegative" and x < 0:
-            raise PydanticCustomError("nonneg", "must be 0 or more, got {v}", {"v": value})
+        try:
+            x = float(value)
+        except OverflowError:  # an integer of hundreds of digits
+            raise PydanticCustomError(
+                "finite",
+                "must be a finite number, got an integer of {n} digits",
+                {"n": len(str(value))},
+            ) from None
+        why = bound.problem(x, number_text(value))
+        if why is not None:
+            raise PydanticCustomError("bound", why)
         return x
     raise PydanticCustomError(
         "scalar",
-        "expected a number or a parameter reference such as $name, got {got}",
+        "expected a number"
+        + (" or a parameter reference such as $name" if refs else "")
+        + ", got {got}",
         {"got": _describe(value)},
     )
-
-
-def _scalar_validator(bound: str) -> Callable[[Any], float | str]:
-    return lambda v: _check_scalar(v, bound)
-
-
-def _vec_validator(
-    n: int, names: str, bound: str = "", refs: bool = True
-) -> Callable[[Any], VecValue]:
-    def check(value: Any) -> VecValue:
-        if refs and isinstance(value, str) and _REF.match(value):
-            return value
-        if not isinstance(value, list | tuple):
-            raise PydanticCustomError(
-                "vector",
-                "expected {n} numbers {names}"
-                + (" or a parameter reference" if refs else "")
-                + ", got {got}",
-                {"n": n, "names": names, "got": _describe(value)},
-            )
-        if len(value) != n:
-            raise PydanticCustomError(
-                "vector_len",
-                "expected {n} numbers {names}, got {m}",
-                {"n": n, "names": names, "m": len(value)},
-            )
-        out: list[float | str] = []
-        for i, item in enumerate(value):
-            try:
-                x = _check_scalar(item, bound)
-                if isinstance(x, str) and not refs:
-                    raise PydanticCustomError("number", "expected a number, got {v}", {"v": x})
-                out.append(x)
-            except PydanticCustomError as exc:
-                raise PydanticCustomError(
-                    "vector_item", "element {i}: {msg}", {"i": i, "msg": exc.message()}
-                ) from None
-        return tuple(out)
-
-    return check
-
-
-def _scalar_or_vec3(value: Any) -> float | str | tuple[float | str, ...]:
-    if isinstance(value, list | tuple):
-        return _vec_validator(3, "[x, y, z]", "positive")(value)
-    return _check_scalar(value, "positive")
-
-
-def _ref_schema() -> dict[str, Any]:
-    return {"type": "string", "pattern": REF_PATTERN, "description": "a θ parameter reference"}
-
-
-def _num_schema(bound: str) -> dict[str, Any]:
-    schema: dict[str, Any] = {"type": "number"}
-    if bound == "positive":
-        schema["exclusiveMinimum"] = 0
-    elif bound == "nonnegative":
-        schema["minimum"] = 0
-    return schema
-
-
-def _scalar_schema(bound: str) -> dict[str, Any]:
-    return {"anyOf": [_num_schema(bound), _ref_schema()]}
-
-
-def _vec_schema(n: int, bound: str = "", refs: bool = True) -> dict[str, Any]:
-    item = _scalar_schema(bound) if refs else _num_schema(bound)
-    array = {"type": "array", "items": item, "minItems": n, "maxItems": n}
-    return {"anyOf": [array, _ref_schema()]} if refs else array
 
 
 def _plain(value: Any) -> Any:
@@ -167,93 +112,142 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
 
-_SER = PlainSerializer(_plain, return_type=Any)
-
-Scalar = Annotated[
-    ScalarValue, PlainValidator(_scalar_validator("")), _SER, WithJsonSchema(_scalar_schema(""))
-]
-PositiveScalar = Annotated[
-    ScalarValue,
-    PlainValidator(_scalar_validator("positive")),
-    _SER,
-    WithJsonSchema(_scalar_schema("positive")),
-]
-NonNegativeScalar = Annotated[
-    ScalarValue,
-    PlainValidator(_scalar_validator("nonnegative")),
-    _SER,
-    WithJsonSchema(_scalar_schema("nonnegative")),
-]
-Vec3 = Annotated[
-    VecValue, PlainValidator(_vec_validator(3, "[x, y, z]")), _SER, WithJsonSchema(_vec_schema(3))
-]
-Vec6 = Annotated[
-    VecValue,
-    PlainValidator(_vec_validator(6, "[fx, fy, fz, mx, my, mz]")),
-    _SER,
-    WithJsonSchema(_vec_schema(6)),
-]
-NonNegVec3 = Annotated[
-    VecValue,
-    PlainValidator(_vec_validator(3, "[x, y, z]", "nonnegative")),
-    _SER,
-    WithJsonSchema(_vec_schema(3, "nonnegative")),
-]
+def _ref_schema() -> dict[str, Any]:
+    return {"type": "string", "pattern": REF_PATTERN, "description": "a θ parameter reference"}
 
 
-def _param_value(value: Any) -> float | tuple[float, ...]:
-    if isinstance(value, list | tuple):
-        if not 1 <= len(value) <= 6:
-            raise PydanticCustomError(
-                "param_len", "a parameter list takes 1 to 6 numbers, got {n}", {"n": len(value)}
-            )
-        out = _vec_validator(len(value), "", refs=False)(value)
-        return tuple(float(v) for v in out)
-    if isinstance(value, str):
-        raise PydanticCustomError(
-            "param", "expected a number or a list of numbers, got {got}", {"got": _describe(value)}
+class _Checked:
+    """Base of the metadata objects: pydantic runs :meth:`check` as a plain validator."""
+
+    def check(self, value: Any) -> Any:
+        raise NotImplementedError
+
+    def json_schema(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def __get_pydantic_core_schema__(
+        self, source: Any, handler: GetCoreSchemaHandler
+    ) -> CoreSchema:
+        return core_schema.no_info_plain_validator_function(
+            self.check, serialization=core_schema.plain_serializer_function_ser_schema(_plain)
         )
-    x = _check_scalar(value, "")
-    assert isinstance(x, float)
-    return x
+
+    def __get_pydantic_json_schema__(
+        self, schema: CoreSchema, handler: GetJsonSchemaHandler
+    ) -> dict[str, Any]:
+        return self.json_schema()
 
 
-ParamNumber = Annotated[
-    float | tuple[float, ...],
-    PlainValidator(_param_value),
-    _SER,
-    WithJsonSchema(
-        {
+class Number(_Checked):
+    """A number inside ``bound``, or (with ``refs``) a θ reference checked by the compiler."""
+
+    def __init__(self, bound: Bound, *, refs: bool = True) -> None:
+        self.bound = bound
+        self.refs = refs
+
+    def check(self, value: Any) -> float | str:
+        return check_number(value, self.bound, self.refs)
+
+    def json_schema(self) -> dict[str, Any]:
+        num = self.bound.json_schema()
+        return {"anyOf": [num, _ref_schema()]} if self.refs else num
+
+
+class Vector(_Checked):
+    """``n`` numbers (``names`` says which, e.g. '[x, y, z]'), each inside ``bound``; with
+    ``refs`` each may be a θ reference, or the whole vector one."""
+
+    def __init__(self, n: int, names: str, bound: Bound, *, refs: bool = True) -> None:
+        self.n, self.names, self.bound, self.refs = n, names, bound, refs
+
+    def check(self, value: Any) -> VecValue:
+        if self.refs and isinstance(value, str) and _REF.match(value):
+            return value
+        if not isinstance(value, list | tuple):
+            raise PydanticCustomError(
+                "vector",
+                "expected {n} numbers {names}"
+                + (" or a parameter reference" if self.refs else "")
+                + ", got {got}",
+                {"n": self.n, "names": self.names, "got": _describe(value)},
+            )
+        if len(value) != self.n:
+            raise PydanticCustomError(
+                "vector_len",
+                "expected {n} numbers {names}, got {m}",
+                {"n": self.n, "names": self.names, "m": len(value)},
+            )
+        out: list[float | str] = []
+        for i, item in enumerate(value):
+            try:
+                out.append(check_number(item, self.bound, self.refs))
+            except PydanticCustomError as exc:
+                raise PydanticCustomError(
+                    "vector_item", "element {i}: {msg}", {"i": i, "msg": exc.message()}
+                ) from None
+        return tuple(out)
+
+    def json_schema(self) -> dict[str, Any]:
+        item = Number(self.bound, refs=self.refs).json_schema()
+        array = {"type": "array", "items": item, "minItems": self.n, "maxItems": self.n}
+        return {"anyOf": [array, _ref_schema()]} if self.refs else array
+
+
+class NumberOrVector3(_Checked):
+    """One number for all three axes, or three, each inside ``bound`` (or θ references)."""
+
+    def __init__(self, bound: Bound) -> None:
+        self.number = Number(bound)
+        self.vector = Vector(3, "[x, y, z]", bound)
+
+    def check(self, value: Any) -> float | str | tuple[float | str, ...]:
+        if isinstance(value, list | tuple):
+            return self.vector.check(value)
+        return self.number.check(value)
+
+    def json_schema(self) -> dict[str, Any]:
+        return {
+            "anyOf": [
+                self.number.bound.json_schema(),
+                self.vector.json_schema()["anyOf"][0],
+                _ref_schema(),
+            ]
+        }
+
+
+class _ParamValue(_Checked):
+    """A θ entry: a number or a list of 1 to 6 numbers, each finite (the fields that use it
+    check its range)."""
+
+    def check(self, value: Any) -> float | tuple[float, ...]:
+        if isinstance(value, list | tuple):
+            if not 1 <= len(value) <= 6:
+                raise PydanticCustomError(
+                    "param_len",
+                    "a parameter list takes 1 to 6 numbers, got {n}",
+                    {"n": len(value)},
+                )
+            out = Vector(len(value), "", UNBOUNDED, refs=False).check(value)
+            return tuple(float(v) for v in out)
+        if isinstance(value, str):
+            raise PydanticCustomError(
+                "param",
+                "expected a number or a list of numbers, got {got}",
+                {"got": _describe(value)},
+            )
+        x = check_number(value, UNBOUNDED, refs=False)
+        assert isinstance(x, float)
+        return x
+
+    def json_schema(self) -> dict[str, Any]:
+        return {
             "anyOf": [
                 {"type": "number"},
                 {"type": "array", "items": {"type": "number"}, "minItems": 1, "maxItems": 6},
             ]
         }
-    ),
-]
-Quat = Annotated[
-    VecValue,
-    PlainValidator(_vec_validator(4, "[w, x, y, z]")),
-    _SER,
-    WithJsonSchema(_vec_schema(4)),
-]
-ScalarOrVec3 = Annotated[
-    float | str | tuple[float | str, ...],
-    PlainValidator(_scalar_or_vec3),
-    _SER,
-    WithJsonSchema(
-        {"anyOf": [_num_schema("positive"), _vec_schema(3, "positive")["anyOf"][0], _ref_schema()]}
-    ),
-]
-PlainVec3 = Annotated[
-    tuple[float, ...],
-    PlainValidator(_vec_validator(3, "[x, y, z]", refs=False)),
-    _SER,
-    WithJsonSchema(_vec_schema(3, refs=False)),
-]
-PlainNonNegVec3 = Annotated[
-    tuple[float, ...],
-    PlainValidator(_vec_validator(3, "[x, y, z]", "nonnegative", refs=False)),
-    _SER,
-    WithJsonSchema(_vec_schema(3, "nonnegative", refs=False)),
-]
+
+
+ParamNumber = Annotated[float | tuple[float, ...], _ParamValue()]
+Quat = Annotated[VecValue, Vector(4, "[w, x, y, z]", QUATERNION_ELEMENT)]
+Axis = Annotated[VecValue, Vector(3, "[x, y, z]", AXIS)]

@@ -169,7 +169,7 @@ VALUE_CASES = [
     (UNSCREW, "value: 5.0\n    unit: N", "value: .nan\n    unit: N", "must be a finite number"),
     (UNSCREW, "value: 2.6", "value: .inf", "must be a finite number"),
     # strict types: booleans and quoted numbers are not numbers
-    (UNSCREW, "mass: 0.35", "mass: true", "tool.mass: Input should be a valid number, got True"),
+    (UNSCREW, "mass: 0.35", "mass: true", "tool.mass: expected a number, got the boolean true"),
     (
         UNSCREW,
         "max_count: 12",
@@ -181,13 +181,13 @@ VALUE_CASES = [
         CUT,
         "      stiffness: $press_stiffness",
         "      stiffness: [0, 0, -1000]",
-        "force.stiffness: element 2: must be 0 or more",
+        "force.stiffness: element 2: must lie in [0, 100000] N/m, got -1000",
     ),
     (
         UNSCREW,
         "at_least: $turns_to_remove",
         "at_least: -1",
-        "success.at_least: must be greater than 0",
+        "success.at_least: must lie in (0, 1000000], got -1",
     ),
 ]
 
