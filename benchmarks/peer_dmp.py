@@ -44,7 +44,7 @@ import numpy.typing as npt
 from tactile_dsl.motion.basis import DmpConstants, forcing_features, forcing_scale, phase
 from tactile_dsl.motion.position_dmp import PositionDmp
 from tactile_dsl.motion.quaternion_dmp import QuaternionDmp
-from tactile_dsl.recording import read_recording
+from tactile_dsl.recording_reader import read_recording
 
 try:
     from movement_primitives.dmp import DMP, CartesianDMP

@@ -21,6 +21,7 @@ __all__ = [
     "EXIT_INVALID",
     "guarded",
     "print_problems",
+    "warn",
 ]
 
 EXIT_INVALID = 1
@@ -61,3 +62,8 @@ def guarded(fn: Callable[P, R]) -> Callable[P, R]:
 def print_problems(result: CheckResult) -> None:
     for problem in result.problems:
         typer.echo(problem.format())
+
+
+def warn(message: str) -> None:
+    """A warning (what was read around, and how): one line on stderr; the exit code is kept."""
+    typer.echo(message, err=True)

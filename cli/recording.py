@@ -10,7 +10,7 @@ import typer
 
 from tactile_dsl.errors import TskillError
 
-from .errors import guarded
+from .errors import guarded, warn
 
 __all__ = ["register"]
 
@@ -27,11 +27,20 @@ def export(
     ],
     csv: Annotated[Path, typer.Option("--csv", help="CSV file to write.")],
 ) -> None:
-    """Write a run's recording as CSV (t, pose, wrench, f_d, primitive, μ, ρ, task state)."""
-    from tactile_dsl.recording import read_recording, write_csv
+    """Write a run's recording as CSV (t, pose, wrench, f_d, primitive, μ, ρ, task state).
 
+    A damaged recording is read as far as it is good: what is damaged, and from which row (rows
+    counted from 0, the first after the header), is a warning on stderr, and the exit code 0.
+    Nothing usable (an unusable header, a column the CSV needs missing, no usable row): exit 1,
+    no CSV written."""
+    from tactile_dsl.recording import CSV_COLUMNS, write_csv
+    from tactile_dsl.recording_reader import read_recording
+
+    rec = read_recording(run_dir, needs=CSV_COLUMNS, min_rows=1)
+    for damage in rec.damage:
+        warn(damage.format())
     try:
-        n = write_csv(read_recording(run_dir), csv)
+        n = write_csv(rec, csv)
     except OSError as exc:
         raise TskillError(f"{csv}: cannot write: {exc.strerror or exc}") from None
     typer.echo(f"wrote {n} rows to {csv}", err=True)
@@ -68,12 +77,20 @@ def plot(
         typer.Option("--format", help="png or svg, for the plot beside the recording."),
     ] = None,
 ) -> None:
-    """Redraw a run's plot (the layout of the seed's Figs. 4–7)."""
-    from tactile_dsl.plot import plot_run
-    from tactile_dsl.recording import resolve_recording_path
+    """Redraw a run's plot (the layout of the seed's Figs. 4–7).
+
+    A damaged recording is read as far as it is good: what is damaged, and from which row (rows
+    counted from 0, the first after the header), is a warning on stderr, and the exit code 0.
+    Nothing usable (an unusable header, a column the plot needs missing, fewer than two usable
+    rows): exit 1, no plot written."""
+    from tactile_dsl.plot import plot_recording, read_for_plot
+    from tactile_dsl.recording_reader import resolve_recording_path
 
     target = plot_target(resolve_recording_path(run_dir), output, format_)
-    plot_run(run_dir, target)
+    rec = read_for_plot(run_dir)
+    for damage in rec.damage:
+        warn(damage.format())
+    plot_recording(rec, target)
     typer.echo(f"wrote {target}", err=True)
 
 

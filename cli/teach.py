@@ -13,7 +13,7 @@ from rich.table import Table
 from tactile_dsl.errors import TskillError
 from tactile_dsl.scene_catalog import SCENE_NAMES
 
-from .errors import guarded
+from .errors import guarded, warn
 
 __all__ = ["register"]
 
@@ -122,7 +122,13 @@ def teach(
 ) -> None:
     """Teach a skill from a demonstration: segment it by contact into P1–P3, fit each
     primitive's DMP and P2's force model, and write a skill file that `tskill validate`
-    accepts and `tskill run` executes."""
+    accepts and `tskill run` executes.
+
+    A damaged recording is read as far as it is good: what is damaged, and from which row (rows
+    counted from 0, the first after the header), is a warning on stderr, and the exit code 0
+    when a skill could be taught from the rest. Exit 1, nothing written, when nothing usable can
+    be read (an unusable header, a pose or wrench column missing, no usable row) or what was
+    read cannot be taught from (a gap where rows were skipped, values that are not finite)."""
     from tactile_dsl.teach.report import write_report
     from tactile_dsl.teach.taught_file import teach_to_file
 
@@ -135,6 +141,7 @@ def teach(
         pose_topic=pose_topic,
         wrench_topic=wrench_topic,
         force=force,
+        warn=warn,
     )
     if report is not None:
         write_report(result, report)

@@ -8,27 +8,44 @@ from pathlib import Path
 import numpy as np
 
 from .errors import TskillError
-from .recording import read_recording
+from .recording import Recording
+from .recording_reader import read_recording
 
-__all__ = ["plot_run"]
+__all__ = ["PLOT_COLUMNS", "plot_recording", "plot_run", "read_for_plot"]
+
+PLOT_COLUMNS: tuple[str, ...] = (
+    "t", "x", "y", "z", "xd_x", "xd_y", "xd_z", "fx", "fy", "fz", "fd_x", "fd_y", "fd_z",
+    "primitive", "mu",
+)  # fmt: skip
+"""The columns the plot draws from (a recording without one of them is refused)."""
 
 _COLOURS = {"establish_contact": "#cfe2f3", "apply_force": "#f4cccc", "break_contact": "#d9ead3"}
 _SYMBOL = {"establish_contact": "P1", "apply_force": "P2", "break_contact": "P3"}
 
 
+def read_for_plot(run: str | Path) -> Recording:
+    """The recording of ``run`` as the plot reads it: :data:`PLOT_COLUMNS` checked, at least
+    two usable rows (what was damaged in ``damage``)."""
+    return read_recording(run, needs=PLOT_COLUMNS, min_rows=2)
+
+
 def plot_run(run: str | Path, out: Path) -> Path:
     """Draw the recording of ``run`` into ``out`` (.png or .svg)."""
+    return plot_recording(read_for_plot(run), out)
+
+
+def plot_recording(rec: Recording, out: Path) -> Path:
+    """Draw ``rec`` (as :func:`read_for_plot` reads it) into ``out`` (.png or .svg)."""
+    fmt = out.suffix.lstrip(".").lower()
+    if fmt not in ("png", "svg"):
+        raise TskillError(f"{out}: the plot is written as .png or .svg")
+    if len(rec.data) < 2:
+        raise TskillError(f"{rec.path}: the recording has fewer than two rows")
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fmt = out.suffix.lstrip(".").lower()
-    if fmt not in ("png", "svg"):
-        raise TskillError(f"{out}: the plot is written as .png or .svg")
-    rec = read_recording(run)
-    if len(rec.data) < 2:
-        raise TskillError(f"{rec.path}: the recording has fewer than two rows")
     t = rec.column("t")
     kinds = rec.header.get("kinds", [])
     ids = rec.primitive_ids

@@ -3,7 +3,8 @@
 Format (``recording.tsrec``): one line of JSON (the header: columns, units, the skill, the task
 frame, primitive ids), then rows of little-endian float64, one per control step, appended in
 chunks and flushed at least every ``flush_every`` steps (100 ms of a 1 kHz run). A process killed
-mid-run leaves a file whose complete rows all read back; a torn last row is ignored.
+mid-run leaves a file whose complete rows all read back. The reader, which checks a file's
+header and rows and reads around what is damaged, is :mod:`tactile_dsl.recording_reader`.
 
 Poses, twists and wrenches are in the task frame (the skill's frame), quaternions (w, x, y, z).
 """
@@ -21,7 +22,16 @@ import numpy as np
 from .compiled import FloatArray
 from .errors import TskillError
 
-__all__ = ["BASE_COLUMNS", "CSV_COLUMNS", "Recording", "RecordingWriter", "read_recording"]
+__all__ = [
+    "BASE_COLUMNS",
+    "CSV_COLUMNS",
+    "FORMAT",
+    "RECORDING_NAME",
+    "Damage",
+    "Recording",
+    "RecordingWriter",
+    "write_csv",
+]
 
 FORMAT = "tskill-recording/1"
 RECORDING_NAME = "recording.tsrec"
@@ -92,11 +102,37 @@ class RecordingWriter:
             self._file = None
 
 
+@dataclass(frozen=True, slots=True)
+class Damage:
+    """One kind of damage found in a recording, and what the reader did about it (the rules:
+    :mod:`tactile_dsl.recording_reader`).
+
+    ``where`` is ``header.FIELD`` or ``row N``; rows are counted from 0, the first row after the
+    header; ``row`` is that first damaged row (None for the header), ``rows`` how many rows the
+    damage affects (skipped, ignored, or kept with the field marked, as ``message`` says).
+    """
+
+    path: str
+    where: str
+    message: str
+    row: int | None = None
+    rows: int = 0
+
+    def format(self) -> str:
+        """The one-line warning ``path: where: warning: message``."""
+        return f"{self.path}: {self.where}: warning: {self.message}"
+
+
 @dataclass(frozen=True)
 class Recording:
+    """A recording as read: the header (less the fields the reader found unusable), the rows
+    that read back whole (in file order, t increasing where there is a t), and what was
+    damaged (``damage``, empty for a sound file)."""
+
     path: Path
     header: dict[str, Any]
     data: FloatArray  # (rows, columns)
+    damage: tuple[Damage, ...] = ()
 
     @property
     def columns(self) -> list[str]:
@@ -113,55 +149,29 @@ class Recording:
         return list(self.header.get("primitives", []))
 
 
-def resolve_recording_path(run: str | Path) -> Path:
-    p = Path(run)
-    if p.is_dir():
-        p = p / RECORDING_NAME
-    if not p.exists():
-        raise TskillError(
-            f"{run}: no recording there (expected {RECORDING_NAME} in a run directory)"
-        )
-    return p
-
-
-def read_recording(run: str | Path) -> Recording:
-    """Read a recording (a run directory or the file), up to its last complete row."""
-    path = resolve_recording_path(run)
-    raw = path.read_bytes()
-    end = raw.find(b"\n")
-    if end < 0:
-        raise TskillError(f"{path}: not a tskill recording (no header)")
-    try:
-        header = json.loads(raw[:end])
-    except json.JSONDecodeError:
-        raise TskillError(f"{path}: not a tskill recording (bad header)") from None
-    if header.get("format") != FORMAT:
-        raise TskillError(f"{path}: unknown recording format {header.get('format')!r}")
-    ncol = len(header["columns"])
-    body = raw[end + 1 :]
-    rows = len(body) // (8 * ncol)
-    data = np.frombuffer(body[: rows * 8 * ncol], dtype="<f8").reshape(rows, ncol)
-    return Recording(path, header, data.astype(np.float64))
-
-
 def write_csv(recording: Recording, out: Path) -> int:
-    """The CSV of ``tskill export``: :data:`CSV_COLUMNS` plus the task-state columns."""
+    """The CSV of ``tskill export``: :data:`CSV_COLUMNS` plus the task-state columns.
+
+    The primitive by its id (as a number where the header names no primitive of that index), μ
+    as 0 or 1 (``nan`` where the reader marked it), other values as ``repr`` of the float."""
     extra = [c for c in recording.columns if c.startswith("task.")]
     cols = [*CSV_COLUMNS, *extra]
     idx = [recording.columns.index(c) for c in cols]
     names = [c.removeprefix("task.") for c in cols]
     ids = recording.primitive_ids
+    prim = recording.columns.index("primitive")
+    mu = recording.columns.index("mu")
     with open(out, "w", encoding="utf-8", newline="") as f:
         f.write(",".join(names) + "\n")
-        prim = recording.columns.index("primitive")
         for row in recording.data:
             cells = []
-            for c, i in zip(cols, idx, strict=True):
-                if i == prim and ids:
-                    cells.append(ids[int(row[i])])
-                elif c in ("mu",):
-                    cells.append(str(int(row[i])))
+            for i in idx:
+                v = float(row[i])
+                if i == prim and v.is_integer() and 0 <= v < len(ids):
+                    cells.append(ids[int(v)])
+                elif i == mu and v.is_integer():
+                    cells.append(str(int(v)))
                 else:
-                    cells.append(repr(float(row[i])))
+                    cells.append(repr(v))
             f.write(",".join(cells) + "\n")
     return len(recording.data)

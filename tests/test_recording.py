@@ -15,7 +15,8 @@ from tactile_dsl.cli.app import app
 from typer.testing import CliRunner
 
 from tactile_dsl.errors import TskillError
-from tactile_dsl.recording import CSV_COLUMNS, RecordingWriter, read_recording
+from tactile_dsl.recording import CSV_COLUMNS, RecordingWriter
+from tactile_dsl.recording_reader import read_recording
 
 from .conftest import ROOT
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from tactile_dsl.errors import TskillError
-from tactile_dsl.recording import read_recording
+from tactile_dsl.recording_reader import read_recording
 from tactile_dsl.rundir import RunDirectory
 
 from .conftest import ROOT

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -23,7 +24,8 @@ import numpy as np
 
 from ..compiled import FloatArray
 from ..geometry import quat_sign_continuous
-from ..recording import RECORDING_NAME, read_recording
+from ..recording import RECORDING_NAME
+from ..recording_reader import read_recording
 from ..scene_catalog import SCENE_METRICS
 from .demonstration import Demonstration, DemonstrationError, check_demonstration
 
@@ -32,17 +34,16 @@ __all__ = ["CSV_NEEDED", "FORMATS", "InputFormat", "ReadOptions", "load_demonstr
 CSV_NEEDED = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "mx", "my", "mz")
 
 
-def _from_recording(path: Path) -> Demonstration:
-    rec = read_recording(path)
+def _from_recording(path: Path, warn: Callable[[str], None]) -> Demonstration:
+    """The demonstration in a recording file: its :data:`CSV_NEEDED` columns, from the rows
+    that read back good (each damage found passed to ``warn``, as one line)."""
+    rec = read_recording(path, needs=CSV_NEEDED, min_rows=1)
+    for damage in rec.damage:
+        warn(damage.format())
     cols = rec.columns
-    need = [c for c in CSV_NEEDED if c not in cols]
-    if need:
-        raise DemonstrationError(f"{rec.path}: the recording lacks the column(s) {', '.join(need)}")
     data = rec.data
     idx = [cols.index(c) for c in CSV_NEEDED]
     block = data[:, idx]
-    if not len(block):
-        raise DemonstrationError(f"{rec.path}: the recording has no samples")
     t = block[:, 0] - block[0, 0]
     head = rec.header
     meta: dict[str, Any] = {
@@ -106,12 +107,18 @@ def _from_csv(path: Path) -> Demonstration:
     )
 
 
+def _ignore(message: str) -> None:
+    pass
+
+
 @dataclass(frozen=True)
 class ReadOptions:
-    """What a reader may need besides the path: a bag's topics (None: the defaults)."""
+    """What a reader may need besides the path: a bag's topics (None: the defaults), and where
+    a warning goes (a damage read around, one line)."""
 
     pose_topic: str | None = None
     wrench_topic: str | None = None
+    warn: Callable[[str], None] = _ignore
 
 
 class InputFormat(ABC):
@@ -137,7 +144,7 @@ class RunDirectoryFormat(InputFormat):
         return path.is_dir() and (path / RECORDING_NAME).exists()
 
     def read(self, path: Path, options: ReadOptions) -> Demonstration:
-        return _from_recording(path / RECORDING_NAME)
+        return _from_recording(path / RECORDING_NAME, options.warn)
 
 
 class RosBagFormat(InputFormat):
@@ -185,7 +192,7 @@ class RecordingFileFormat(InputFormat):
         return path.is_file()
 
     def read(self, path: Path, options: ReadOptions) -> Demonstration:
-        return _from_recording(path)
+        return _from_recording(path, options.warn)
 
 
 FORMATS: tuple[InputFormat, ...] = (
@@ -203,9 +210,11 @@ def load_demonstration(
     *,
     pose_topic: str | None = None,
     wrench_topic: str | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> Demonstration:
     """Read and check a demonstration from a run/record directory, a ``.tsrec`` file, an
-    exported CSV or a ROS 2 bag directory (see the module docstring)."""
+    exported CSV or a ROS 2 bag directory (see the module docstring); what was found damaged
+    and read around goes to ``warn``, one line each, as it is found."""
     p = Path(path)
     if not p.exists():
         raise DemonstrationError(f"{p}: no such file or directory")
@@ -214,7 +223,9 @@ def load_demonstration(
         raise DemonstrationError(
             f"{p}: neither a run directory (no {RECORDING_NAME}) nor a ROS 2 bag (no metadata.yaml)"
         )
-    demo = check_demonstration(reader.read(p, ReadOptions(pose_topic, wrench_topic)))
+    demo = check_demonstration(
+        reader.read(p, ReadOptions(pose_topic, wrench_topic, warn or _ignore))
+    )
     return _uniform(
         Demonstration(
             demo.source,

@@ -8,6 +8,7 @@ file that does not is not written, so that ``tskill teach`` never leaves a skill
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 from ..errors import TskillError
@@ -35,9 +36,11 @@ def teach_to_file(
     pose_topic: str | None = None,
     wrench_topic: str | None = None,
     force: bool = False,
+    warn: Callable[[str], None] | None = None,
 ) -> TeachResult:
     """Teach from ``recording`` (``episode`` counted from 0) and write the skill to ``output``
-    (refused if it exists, unless ``force``)."""
+    (refused if it exists, unless ``force``); ``warn`` receives what of the recording was found
+    damaged and read around, one line each."""
     if output.exists() and not force:
         raise TskillError(f"{output}: exists; give --force to overwrite it")
     result = teach(
@@ -47,6 +50,7 @@ def teach_to_file(
         episode=episode,
         pose_topic=pose_topic,
         wrench_topic=wrench_topic,
+        warn=warn,
     )
     check = check_document(parse_source_text(result.text, str(output)))
     if not check.ok:

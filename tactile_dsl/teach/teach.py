@@ -26,6 +26,7 @@ with default transitions and, for a demonstration of several episodes, a repeat 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -66,9 +67,13 @@ def teach(
     episode: int = 0,
     pose_topic: str | None = None,
     wrench_topic: str | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> TeachResult:
-    """Teach a skill from ``recording``; the result's ``text`` is the skill file."""
-    demo = load_demonstration(recording, pose_topic=pose_topic, wrench_topic=wrench_topic)
+    """Teach a skill from ``recording``; the result's ``text`` is the skill file. ``warn``
+    receives what of the recording was found damaged and read around, one line each."""
+    demo = load_demonstration(
+        recording, pose_topic=pose_topic, wrench_topic=wrench_topic, warn=warn
+    )
     template_data: dict[str, Any] | None = None
     template_path = None
     if template is not None:

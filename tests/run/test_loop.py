@@ -16,7 +16,7 @@ from tactile_dsl.backends.base import Backend, BackendError, BackendState
 from tactile_dsl.compiled import FloatArray
 from tactile_dsl.control.impedance import ControllerInput, ImpedanceController
 from tactile_dsl.language.compiler import load_skill
-from tactile_dsl.recording import read_recording
+from tactile_dsl.recording_reader import read_recording
 from tactile_dsl.robot.dynamics import PinocchioDynamics
 from tactile_dsl.robot.panda import build_pinocchio
 from tactile_dsl.run.loop import OVER_LIMIT_STEPS, LoopLimits, Progress, RunLoop

@@ -16,7 +16,7 @@ from typer.testing import CliRunner, Result
 from tactile_dsl.backends.base import Backend
 from tactile_dsl.compiled import CompiledSkill
 from tactile_dsl.errors import TskillError
-from tactile_dsl.recording import read_recording
+from tactile_dsl.recording_reader import read_recording
 
 from ..conftest import ROOT
 

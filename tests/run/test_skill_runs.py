@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from tactile_dsl.recording import read_recording
+from tactile_dsl.recording_reader import read_recording
 from tactile_dsl.run import RunOptions, RunResult, run_skill
 
 from ..conftest import ROOT

@@ -16,7 +16,8 @@ from tactile_dsl.cli.app import app
 from typer.testing import CliRunner
 
 from tactile_dsl.language.compiler import check_skill
-from tactile_dsl.recording import read_recording, write_csv
+from tactile_dsl.recording import write_csv
+from tactile_dsl.recording_reader import read_recording
 from tactile_dsl.run import RunOptions, run_skill
 from tactile_dsl.teach.demonstration import Demonstration
 from tactile_dsl.teach.fit import fit_primitive
