@@ -9,7 +9,10 @@ their directory. :class:`RunDirectory` holds it for one run:
 - the files of an earlier, finished run are moved aside, into ``DIR.previous/`` (which keeps
   only the latest earlier run), before the new run writes anything: the directory then holds
   one run's files, never a mix (no stale ``plot.svg`` beside a new ``plot.png``). Files that
-  are not a run's are left where they are.
+  are not a run's are left where they are;
+- before the run connects to its robot, the directory is proved to take new files (a
+  read-only directory or file system, a path through a file: refused, nothing moved) and no
+  name a run writes is taken by something that is not a file (a directory ``summary.json``).
 """
 
 from __future__ import annotations
@@ -21,15 +24,14 @@ from pathlib import Path
 from types import TracebackType
 
 from .errors import TskillError
+from .writing import check_directory, os_reason
 
 __all__ = ["LOCK_NAME", "RUN_FILES", "RunDirectory"]
 
 LOCK_NAME = ".tskill.lock"
 RUN_FILES = ("recording.tsrec", "summary.json", "plot.png", "plot.svg")
-
-
-def _why(exc: OSError) -> str:
-    return exc.strerror or str(exc)
+_WHAT = {"recording.tsrec": "recording", "summary.json": "summary", "plot.png": "plot"}
+_WHAT["plot.svg"] = "plot"
 
 
 class RunDirectory:
@@ -48,10 +50,16 @@ class RunDirectory:
     def __enter__(self) -> Path:
         try:
             self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise TskillError(
+                f"{self.shown}: cannot create the run directory: {os_reason(exc)}"
+            ) from None
+        check_directory(self.path, self.shown, create=False)  # (the lock file may exist already)
+        try:
             fd = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
             raise TskillError(
-                f"{self.shown}: cannot create the run directory: {_why(exc)}"
+                f"{self.shown}/{LOCK_NAME}: cannot open the run directory's lock: {os_reason(exc)}"
             ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -63,14 +71,31 @@ class RunDirectory:
                 "wait for it to end or give another --out"
             ) from None
         self._fd = fd
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        except OSError as exc:  # a full disk
+            self.__exit__(None, None, None)
+            raise TskillError(
+                f"{self.shown}/{LOCK_NAME}: cannot write the run directory's lock: {os_reason(exc)}"
+            ) from None
+        taken = [
+            n for n in RUN_FILES if os.path.lexists(self.path / n) and not (self.path / n).is_file()
+        ]
+        if taken:
+            self.__exit__(None, None, None)
+            what = "a directory" if (self.path / taken[0]).is_dir() else "not a regular file"
+            raise TskillError(
+                f"{self.shown}/{taken[0]}: is {what}, where the run writes its "
+                f"{_WHAT[taken[0]]}; remove it or give another --out"
+            )
         try:
             self._move_earlier_run_aside()
         except OSError as exc:
             self.__exit__(None, None, None)
             raise TskillError(
-                f"{self.shown}: cannot move the earlier run aside to {self.previous}: {_why(exc)}"
+                f"{self.shown}: cannot move the earlier run aside to {self.previous}: "
+                f"{os_reason(exc)}"
             ) from None
         return self.path
 

@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import TskillError
+from ..writing import write_whole
 
 __all__ = [
     "ContactForce",
@@ -173,10 +173,8 @@ class RecordSummary:
 
 
 def write_summary(out_dir: Path, summary: RunSummary | RecordSummary) -> Path:
-    """Write ``out_dir/summary.json``."""
+    """Write ``out_dir/summary.json`` whole (a full disk leaves no torn file); raises
+    :class:`~tactile_dsl.errors.TskillError` naming the path and the system's reason."""
     path = out_dir / "summary.json"
-    try:
-        path.write_text(json.dumps(summary.to_dict(), indent=2) + "\n", encoding="utf-8")
-    except OSError as exc:
-        raise TskillError(f"{path}: cannot write the summary: {exc.strerror or exc}") from None
+    write_whole(path, json.dumps(summary.to_dict(), indent=2) + "\n", "summary")
     return path
