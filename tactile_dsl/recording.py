@@ -10,18 +10,29 @@ Poses, twists and wrenches are in the task frame (the skill's frame), quaternion
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, NoReturn
 
 import numpy as np
 
 from .compiled import FloatArray
 from .errors import TskillError
+from .writing import os_reason
 
-__all__ = ["BASE_COLUMNS", "CSV_COLUMNS", "Recording", "RecordingWriter", "read_recording"]
+__all__ = [
+    "BASE_COLUMNS",
+    "CSV_COLUMNS",
+    "Recording",
+    "RecordingWriteError",
+    "RecordingWriter",
+    "read_recording",
+]
 
 FORMAT = "tskill-recording/1"
 RECORDING_NAME = "recording.tsrec"
@@ -49,8 +60,24 @@ UNITS = {
 }  # fmt: skip
 
 
+class RecordingWriteError(TskillError):
+    """The recording could not be written (a full disk, the file or its directory removed):
+    ``path`` the file, ``reason`` the system's reason."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        super().__init__(f"{path}: cannot write the recording: {reason}")
+        self.path, self.reason = path, reason
+
+
 class RecordingWriter:
-    """Appends rows; ``row`` is a preallocated buffer the caller fills, then ``commit``s."""
+    """Appends rows; ``row`` is a preallocated buffer the caller fills, then ``commit``s.
+
+    Written through an unbuffered file: what the file holds is exactly what the writes
+    returned, so that after a failed write its complete rows are known (:attr:`rows_kept`) and
+    read back. The first failure (an ``OSError``, or the file found unlinked at a flush: its
+    directory removed) closes the file and raises :class:`RecordingWriteError`; nothing is
+    written after it.
+    """
 
     def __init__(
         self, path: Path, header: dict[str, Any], columns: Sequence[str], flush_every: int = 100
@@ -61,15 +88,55 @@ class RecordingWriter:
         self._buf = np.zeros((flush_every, len(self.columns)), dtype="<f8")  # the file's layout
         self._n = 0
         self.rows_written = 0
+        self.rows_kept = 0  # complete rows on disk once closed (fewer than written on a failure)
+        self.error: RecordingWriteError | None = None
         head = {
             "format": FORMAT,
             "columns": list(self.columns),
             "units": {c: UNITS.get(c, "") for c in self.columns},
             **header,
         }
-        self._file: IO[bytes] | None = open(path, "wb")  # noqa: SIM115 (closed in close())
-        self._file.write(json.dumps(head).encode("utf-8") + b"\n")
-        self._file.flush()
+        line = json.dumps(head).encode("utf-8") + b"\n"
+        self._head_bytes = len(line)
+        self._file: IO[bytes] | None = None
+        try:
+            self._file = open(path, "wb", buffering=0)  # noqa: SIM115 (closed in close())
+        except OSError as exc:
+            raise RecordingWriteError(path, os_reason(exc)) from None
+        self._write(line)
+
+    def _write(self, data: bytes | memoryview) -> None:
+        f = self._file
+        assert f is not None
+        view = memoryview(data).cast("B")
+        try:
+            while view:  # a write may take part of it (a file size limit, a nearly full disk)
+                n = f.write(view) or 0
+                if n == 0:
+                    raise OSError(errno.EIO, "the file took no more bytes")
+                view = view[n:]
+            removed = os.fstat(f.fileno()).st_nlink == 0
+        except OSError as exc:
+            self._fail(os_reason(exc))
+        if removed:
+            self._fail("the file was removed while the run wrote it (its directory deleted?)")
+
+    def _fail(self, reason: str) -> NoReturn:
+        self.error = RecordingWriteError(self.path, reason)
+        self._n = 0
+        self._close_file()
+        raise self.error
+
+    def _close_file(self) -> None:
+        f, self._file = self._file, None
+        if f is None:
+            return
+        with contextlib.suppress(OSError):
+            st = os.fstat(f.fileno())
+            kept = st.st_size - self._head_bytes if st.st_nlink else 0
+            self.rows_kept = max(kept, 0) // self._buf.itemsize // len(self.columns)
+        with contextlib.suppress(OSError):
+            f.close()
 
     def commit(self) -> None:
         self._buf[self._n] = self.row
@@ -78,18 +145,20 @@ class RecordingWriter:
             self.flush()
 
     def flush(self) -> None:
+        """Write the rows buffered; raises :class:`RecordingWriteError` (see the class)."""
         if self._file is None or self._n == 0:
             return
-        self._file.write(self._buf[: self._n].data)  # the rows as they lie, no copy
-        self._file.flush()
+        self._write(self._buf[: self._n].data)  # the rows as they lie, no copy
         self.rows_written += self._n
         self._n = 0
 
     def close(self) -> None:
-        self.flush()
-        if self._file is not None:
-            self._file.close()
-            self._file = None
+        """Flush and close (idempotent); raises :class:`RecordingWriteError` when the last rows
+        cannot be written (the file is closed either way)."""
+        try:
+            self.flush()
+        finally:
+            self._close_file()
 
 
 @dataclass(frozen=True)

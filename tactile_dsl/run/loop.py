@@ -11,9 +11,12 @@ Guards end the run through :meth:`Commander.fail` with a reason the summary repo
 contact force held above the limit for :data:`OVER_LIMIT_STEPS` cycles (a reflex acts on a
 filtered estimate: an impact's one-cycle spike is reported, not fatal), the tip outside the
 workspace box (task frame), :data:`NONFINITE_ABORT_STEPS` cycles of non-finite controller
-inputs, a backend error, the timeout, and SIGINT, SIGTERM or SIGHUP (a KeyboardInterrupt, see
-:mod:`~tactile_dsl.signals`): the backend is stopped and the recording closed in every case,
-with a second signal held back until they are.
+inputs, a backend error, the timeout, SIGINT, SIGTERM or SIGHUP (a KeyboardInterrupt, see
+:mod:`~tactile_dsl.signals`), and an output that fails (the recording on a full disk or in a
+removed directory, reported in :attr:`LoopStats.fault`): the backend is stopped and the
+recording closed in every case, with a second signal held back until they are. A failed output
+never ends the loop with an exception: the run stops as a guard stops it, and its caller keeps
+the summary and says what failed.
 
 Nothing is allocated per cycle: the state arrays are the backend's (views), the buffers are
 made before the first cycle, scalars are checked in scalar arithmetic, and the garbage
@@ -22,6 +25,7 @@ collector is kept out of the loop.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
 import time
@@ -36,12 +40,14 @@ import numpy as np
 from ..backends.base import Backend, BackendError, BackendState
 from ..compiled import FloatArray
 from ..control.impedance import ControllerInput, ImpedanceController
+from ..errors import TskillError
 from ..geometry import quat_to_matrix
 from ..panda_limits import CONTROL_PERIOD_S as DT
 from ..panda_limits import CONTROL_RATE_HZ as RATE_HZ
 from ..policy.blending import CONTACT_FORCE_N
-from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriter
+from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriteError, RecordingWriter
 from ..signals import SignalShield, signal_name
+from ..writing import os_reason
 from .rows import RowWriter
 from .summary import ContactForce, LimitCounts, LoopTiming, MotionEnvelope
 
@@ -52,6 +58,7 @@ __all__ = [
     "Commander",
     "LoopLimits",
     "LoopStats",
+    "OutputFault",
     "Progress",
     "RunLoop",
     "loop_timing",
@@ -133,6 +140,20 @@ class Progress:
 
 
 @dataclass(frozen=True)
+class OutputFault:
+    """An output that failed while the loop ran: ``message`` names the path and the system's
+    reason; ``at_s`` the sim time the run was stopped at [s] (``stopped_run`` False: the run
+    had ended, the fault came with the recording's last rows); ``recording`` whether it was
+    the recording, which then holds its first ``rows_kept`` rows, each complete."""
+
+    message: str
+    at_s: float
+    stopped_run: bool
+    recording: bool
+    rows_kept: int
+
+
+@dataclass(frozen=True)
 class LoopStats:
     """What the loop measured: the cycles run (each one recorded), wall time [s], the contact
     force, the in-contact mean [N], the limits' counters, the loop's timing and the envelope."""
@@ -144,6 +165,7 @@ class LoopStats:
     limits: LimitCounts
     timing: LoopTiming
     motion: MotionEnvelope
+    fault: OutputFault | None = None
 
     @property
     def sim_time_s(self) -> float:
@@ -263,11 +285,16 @@ class RunLoop:
             perf = time.perf_counter_ns
             wall0 = time.perf_counter()
             steps = 0
-        except BaseException:
+        except BaseException as exc:
             backend.stop()
             if writer is not None:
-                writer.close()
+                with contextlib.suppress(RecordingWriteError):
+                    writer.close()
+            if isinstance(exc, RecordingWriteError):
+                raise TskillError(f"{exc}; the run did not start: the robot did not move") from None
             raise
+        fault: TskillError | None = None
+        stopped_run = True
         gc.collect()
         gc_was = gc.isenabled()
         gc.disable()  # no collector pause inside the 1 kHz loop
@@ -357,19 +384,38 @@ class RunLoop:
             cmd.fail(steps / RATE_HZ, f"interrupted ({signal_name(exc)}): the robot was stopped")
         except BackendError as exc:  # e.g. the robot refused to start torque control
             cmd.fail(steps / RATE_HZ, str(exc))
+        except RecordingWriteError as exc:  # a full disk, its directory removed: a clean stop
+            fault = exc
+            cmd.fail(steps / RATE_HZ, f"{exc}; the run was stopped, the robot stopped")
+        except OSError as exc:  # another output of the cycle (the progress report's terminal)
+            where = f"{exc.filename}: cannot write" if exc.filename else "an output failed"
+            fault = TskillError(f"{where}: {os_reason(exc)}")
+            cmd.fail(steps / RATE_HZ, f"{fault}; the run was stopped, the robot stopped")
         finally:
             shield.hold()  # a second signal waits: the robot is stopped, the recording closed
             if gc_was:
                 gc.enable()
             backend.stop()
             if writer is not None:
-                writer.close()
+                try:
+                    writer.close()
+                except RecordingWriteError as exc:  # its last rows, after the run had ended
+                    fault, stopped_run = exc, False
         if self.shield is None:
             shield.release()
         wall = time.perf_counter() - wall0
         mean = sum_apply / n_apply if n_apply else 0.0
         std = math.sqrt(max(sq_apply / n_apply - mean * mean, 0.0)) if n_apply else 0.0
         c = ctl.counters
+        output_fault = None
+        if fault is not None:
+            output_fault = OutputFault(
+                message=str(fault),
+                at_s=steps / RATE_HZ,
+                stopped_run=stopped_run,
+                recording=isinstance(fault, RecordingWriteError),
+                rows_kept=writer.rows_kept if writer is not None else 0,
+            )
         return LoopStats(
             steps=steps,
             wall_time_s=wall,
@@ -392,6 +438,7 @@ class RunLoop:
                 tau_ext_abs_max_nm=[round(v, 5) for v in tau_ext_max.tolist()],
                 contact_moment_max_nm=round(moment_max, 5),
             ),
+            fault=output_fault,
         )
 
 

@@ -25,7 +25,8 @@ from ..scene_catalog import METRICS, outcome_of
 from ..signals import SignalShield
 from .loop import LoopLimits, LoopStats, Progress, RunLoop
 from .options import RunOptions
-from .summary import PhaseSummary, RunSummary, write_summary
+from .outputs import keep_outputs, save_summary
+from .summary import PhaseSummary, RunSummary
 
 __all__ = ["RunResult", "SkillCommander", "run_on_backend"]
 
@@ -178,14 +179,11 @@ def _run(
         stats = loop.run()
         blender.finish_phase(stats.sim_time_s)
         summary = _summary(path, skill, backend, blender, options, stats)
-        if out is not None:
-            write_summary(out, summary)
+        unsaved = save_summary(out, summary)  # before anything else that can fail
     finally:
         shield.release()  # a second signal: acted on now that the summary is written
-    if out is not None and stats.steps >= 2:  # a run refused at its start has nothing to plot
-        from ..plot import plot_run
-
-        plot_run(out, out / f"plot.{options.plot_format}")
+    # the plot (not of a run refused at its start); any output that failed: RunOutputError
+    keep_outputs(out, summary, stats, unsaved, f"plot.{options.plot_format}")
     return RunResult(summary, out)
 
 

@@ -33,7 +33,8 @@ from ..panda_limits import CONTROL_PERIOD_S as DT
 from ..robot.panda import build_pinocchio
 from ..run.api import simulation_backend
 from ..run.loop import LoopLimits, LoopStats, RunLoop
-from ..run.summary import RecordSummary, write_summary
+from ..run.outputs import keep_outputs, save_summary
+from ..run.summary import RecordSummary
 from ..rundir import RunDirectory
 from ..scene_catalog import outcome_of
 from ..signals import SignalShield
@@ -383,13 +384,11 @@ def _run_session(
             backend, ctl, commander, limits, header=header, out_dir=out_dir, shield=shield
         ).run()
         summary = _summary(op, scene, backend, commander.reason, stats)
-        write_summary(out_dir, summary)
+        unsaved = save_summary(out_dir, summary)  # before anything else that can fail
     finally:
         shield.release()  # a second signal: acted on now that the summary is written
-    from ..plot import plot_run
-
-    if stats.steps >= 2:
-        plot_run(out_dir, out_dir / "plot.png")
+    # the plot; any output that failed (the recording on a full disk): RunOutputError
+    keep_outputs(out_dir, summary, stats, unsaved, "plot.png")
     if commander.reason:
         raise TskillError(
             f"{op.path}: the demonstration stopped: {commander.reason} (recorded up to "
