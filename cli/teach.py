@@ -125,7 +125,10 @@ def teach(
     accepts and `tskill run` executes."""
     from tactile_dsl.teach.report import write_report
     from tactile_dsl.teach.taught_file import teach_to_file
+    from tactile_dsl.writing import check_directory
 
+    if report is not None:
+        check_directory(report)  # before the teaching, not after its fit
     result = teach_to_file(
         recording,
         output,
@@ -137,7 +140,10 @@ def teach(
         force=force,
     )
     if report is not None:
-        write_report(result, report)
+        try:
+            write_report(result, report)
+        except TskillError as exc:
+            raise TskillError(f"{exc} (the skill file {output} was written)") from None
     for f in result.primitives:
         typer.echo(
             f"{f.id:>10} {f.kind:<18} {f.start_s:8.3f}–{f.end_s:8.3f} s  RMSE "

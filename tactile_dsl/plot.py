@@ -3,12 +3,14 @@ the primitives shaded and labelled, contact losses marked."""
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 
 from .errors import TskillError
 from .recording import read_recording
+from .writing import write_whole
 
 __all__ = ["plot_run"]
 
@@ -17,7 +19,8 @@ _SYMBOL = {"establish_contact": "P1", "apply_force": "P2", "break_contact": "P3"
 
 
 def plot_run(run: str | Path, out: Path) -> Path:
-    """Draw the recording of ``run`` into ``out`` (.png or .svg)."""
+    """Draw the recording of ``run`` into ``out`` (.png or .svg), written whole; raises
+    :class:`~tactile_dsl.errors.TskillError` when it cannot be read or written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -92,6 +95,10 @@ def plot_run(run: str | Path, out: Path) -> Path:
         y=0.995,
     )
     fig.tight_layout(rect=(0, 0.03, 1, 0.97))
-    fig.savefig(out, format=fmt, dpi=110)
-    plt.close(fig)
+    image = io.BytesIO()
+    try:
+        fig.savefig(image, format=fmt, dpi=110)
+    finally:
+        plt.close(fig)
+    write_whole(out, image.getvalue(), "plot")  # a full disk leaves no torn image
     return out

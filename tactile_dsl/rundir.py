@@ -50,6 +50,8 @@ class RunDirectory:
     def __enter__(self) -> Path:
         try:
             self.path.mkdir(parents=True, exist_ok=True)
+        except FileExistsError:  # (exist_ok: the path itself is not a directory)
+            raise TskillError(f"{self.shown}: is not a directory; give a run directory") from None
         except OSError as exc:
             raise TskillError(
                 f"{self.shown}: cannot create the run directory: {os_reason(exc)}"

@@ -48,6 +48,8 @@ def check_directory(path: Path, shown: Path | str | None = None, *, create: bool
             path.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=path):
             pass
+    except FileExistsError:  # (made with its parents: the path itself is not a directory)
+        raise TskillError(f"{shown}: is not a directory") from None
     except OSError as exc:
         raise TskillError(f"{shown}: cannot write into this directory: {os_reason(exc)}") from None
 

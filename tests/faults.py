@@ -53,7 +53,9 @@ def fill_disk(
         room = whole_files_room
 
         def fdopen(fd: int, mode: str = "r", *args: Any, **kwargs: Any) -> Any:
-            return FullFile(fd, mode, room) if "w" in mode else real(fd, mode, *args, **kwargs)
+            if "w" not in mode:
+                return real(fd, mode, *args, **kwargs)
+            return io.BufferedWriter(FullFile(fd, mode, room))  # as os.fdopen's "wb" is
 
         monkeypatch.setattr(writing.os, "fdopen", fdopen)
 

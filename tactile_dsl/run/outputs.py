@@ -20,7 +20,6 @@ from pathlib import Path
 
 from ..errors import TskillError
 from ..panda_limits import CONTROL_PERIOD_S as DT
-from ..writing import os_reason
 from .loop import LoopStats, OutputFault
 from .summary import RecordSummary, RunSummary, write_summary
 
@@ -66,13 +65,10 @@ def keep_outputs(
     if out is not None and stats.steps >= 2 and (fault is None or not fault.recording):
         from ..plot import plot_run
 
-        target = out / plot_name
         try:
-            plot_run(out, target)
-        except OSError as exc:
-            plot_error = f"{target}: cannot write the plot: {os_reason(exc)}"
-        except TskillError as exc:  # the recording gone from under it
-            plot_error = f"{target}: cannot draw the plot: {exc}"
+            plot_run(out, out / plot_name)
+        except TskillError as exc:  # cannot be written (or its recording read)
+            plot_error = str(exc)
     if fault is None and unsaved is None and plot_error is None:
         return
     if unsaved is not None:

@@ -8,13 +8,14 @@ episodes' P1–P3 shaded, the taught episode's reproduced trajectories and force
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import TskillError
+from ..writing import check_directory, write_whole
 from .teach import TeachResult
 
 __all__ = ["write_report"]
@@ -61,13 +62,8 @@ def report_dict(result: TeachResult) -> dict[str, Any]:
 
 def write_report(result: TeachResult, out: Path) -> Path:
     """Write ``report.json`` and ``report.png`` into ``out``; returns the directory."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "report.json").write_text(
-            json.dumps(report_dict(result), indent=2) + "\n", encoding="utf-8"
-        )
-    except OSError as exc:
-        raise TskillError(f"{out}: cannot write the report: {exc.strerror or exc}") from None
+    check_directory(out)
+    write_whole(out / "report.json", json.dumps(report_dict(result), indent=2) + "\n", "report")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -108,6 +104,10 @@ def write_report(result: TeachResult, out: Path) -> Path:
         y=0.995,
     )
     fig.tight_layout(rect=(0, 0, 1, 0.97))
-    fig.savefig(out / "report.png", dpi=110)
-    plt.close(fig)
+    image = io.BytesIO()
+    try:
+        fig.savefig(image, format="png", dpi=110)
+    finally:
+        plt.close(fig)
+    write_whole(out / "report.png", image.getvalue(), "report's plot")
     return out

@@ -2,7 +2,9 @@
 
 What was learned must compile as written (with the template's sections, or the defaults); a
 file that does not is not written, so that ``tskill teach`` never leaves a skill that
-``tskill validate`` refuses.
+``tskill validate`` refuses. The output's directory is checked before the teaching (a read-only
+directory fails at once, not after the fit), and the file is written whole or not at all (a full
+disk leaves neither a torn skill nor a half-replaced one with ``--force``).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pathlib import Path
 from ..errors import TskillError
 from ..language.compiler import check_document
 from ..language.source import parse_source_text
+from ..writing import check_directory, write_whole
 from .teach import TeachResult, teach
 
 __all__ = ["skill_name_for", "teach_to_file"]
@@ -38,8 +41,11 @@ def teach_to_file(
 ) -> TeachResult:
     """Teach from ``recording`` (``episode`` counted from 0) and write the skill to ``output``
     (refused if it exists, unless ``force``)."""
+    if output.is_dir():
+        raise TskillError(f"{output}: is a directory; give the skill file to write")
     if output.exists() and not force:
         raise TskillError(f"{output}: exists; give --force to overwrite it")
+    check_directory(output.parent)
     result = teach(
         recording,
         name=name or skill_name_for(output),
@@ -56,9 +62,5 @@ def teach_to_file(
             f"{recording}: what was taught does not fit {source}; nothing was written:\n"
             + "\n".join(p.format() for p in check.errors)
         )
-    try:
-        output.parent.mkdir(parents=True, exist_ok=True)
-        output.write_text(result.text, encoding="utf-8")
-    except OSError as exc:
-        raise TskillError(f"{output}: cannot write: {exc.strerror or exc}") from None
+    write_whole(output, result.text, "skill file")
     return result
