@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -78,3 +79,47 @@ def test_a_run_killed_halfway_leaves_a_recording_that_export_reads(tmp_path: Pat
     assert lines[0] == ",".join([*CSV_COLUMNS, "screw_turns", "screw_out"])
     assert len(lines) == len(rec.data) + 1
     assert lines[1].split(",")[17] == "engage"  # the primitive by name
+
+
+def test_a_write_that_fails_keeps_the_complete_rows_and_ends_the_writer(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A full disk part-way through a block: the rows before it read back whole, the writer
+    raises once, names the file, and writes nothing after (its close does not raise again)."""
+    from tactile_dsl.recording import RecordingWriteError
+
+    from .faults import NO_SPACE, fill_disk
+
+    path = tmp_path / "recording.tsrec"
+    fill_disk(monkeypatch, 600)  # the header, then a few rows of 2 × 8 bytes
+    w = RecordingWriter(path, {"skill": "x"}, ["t", "a"], flush_every=4)
+
+    def write_rows() -> None:
+        for i in range(1000):
+            w.row[:] = (i * 1e-3, i)
+            w.commit()
+
+    with pytest.raises(RecordingWriteError, match=f"cannot write the recording: {NO_SPACE}"):
+        write_rows()
+    assert w.error is not None and w.error.path == path
+    w.close()
+    w.close()
+    kept = read_recording(path).column("a")
+    assert len(kept) == w.rows_kept and 0 < w.rows_kept < 1000 and w.rows_written <= w.rows_kept
+    np.testing.assert_array_equal(kept, np.arange(w.rows_kept))
+
+
+def test_a_recording_removed_while_written_ends_the_writer(tmp_path: Path) -> None:
+    from tactile_dsl.recording import RecordingWriteError
+
+    path = tmp_path / "run" / "recording.tsrec"
+    path.parent.mkdir()
+    w = RecordingWriter(path, {"skill": "x"}, ["t"], flush_every=2)
+    w.commit()
+    w.commit()  # flushed
+    shutil.rmtree(path.parent)
+    w.commit()
+    with pytest.raises(RecordingWriteError, match="the file was removed while the run wrote it"):
+        w.commit()  # the next flush finds it unlinked
+    w.close()
+    assert w.rows_kept == 0

@@ -8,13 +8,16 @@
 - :mod:`.options`: :class:`RunOptions` and :class:`RobotTarget`, and parsing of their values.
 - :mod:`.summary`: :class:`RunSummary` and :class:`RecordSummary`, whose JSON is
   ``summary.json``.
+- :mod:`.outputs`: what a run leaves after its loop (the summary before the plot), and
+  :class:`RunOutputError` when an output failed (the summary kept in it).
 - :mod:`.preflight` and :mod:`.preflight_record`: a skill checked in simulation against the
   Panda's limits, and the record a robot run requires.
 """
 
 from .api import open_backend, prepare, run_skill
-from .loop import Commander, LoopLimits, LoopStats, Progress, RunLoop
+from .loop import Commander, LoopLimits, LoopStats, OutputFault, Progress, RunLoop
 from .options import RobotTarget, RunOptions, parse_disturbance, parse_task_pose, split_overrides
+from .outputs import RunOutputError
 from .skill import RunResult, run_on_backend
 from .summary import RecordSummary, RunSummary
 
@@ -22,11 +25,13 @@ __all__ = [
     "Commander",
     "LoopLimits",
     "LoopStats",
+    "OutputFault",
     "Progress",
     "RecordSummary",
     "RobotTarget",
     "RunLoop",
     "RunOptions",
+    "RunOutputError",
     "RunResult",
     "RunSummary",
     "open_backend",

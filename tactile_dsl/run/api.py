@@ -152,7 +152,9 @@ def run_skill(
 ) -> RunResult:
     """Run a skill file where ``options`` say (the simulated Panda by default); the summary
     says whether it met its criterion. Raises :class:`~tactile_dsl.errors.TskillError` for the
-    user's mistakes (nothing has moved then)."""
+    user's mistakes (nothing has moved then), and its
+    :class:`~tactile_dsl.run.outputs.RunOutputError` when an output failed once the run had
+    started (the robot stopped; the summary kept in it)."""
     options = options or RunOptions()
     if options.robot is not None:
         options = _check_robot_options(path, options)

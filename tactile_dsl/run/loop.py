@@ -387,8 +387,8 @@ class RunLoop:
         except RecordingWriteError as exc:  # a full disk, its directory removed: a clean stop
             fault = exc
             cmd.fail(steps / RATE_HZ, f"{exc}; the run was stopped, the robot stopped")
-        except OSError as exc:  # another output of the cycle (the progress report's terminal)
-            where = f"{exc.filename}: cannot write" if exc.filename else "an output failed"
+        except OSError as exc:  # other I/O of the cycle (the progress report's terminal)
+            where = f"{exc.filename}" if exc.filename else "the run's I/O failed"
             fault = TskillError(f"{where}: {os_reason(exc)}")
             cmd.fail(steps / RATE_HZ, f"{fault}; the run was stopped, the robot stopped")
         finally:

@@ -11,6 +11,7 @@ finished).
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -200,6 +201,9 @@ def test_an_out_path_through_a_file_is_refused_before_the_run(tmp_path: Path) ->
     assert f"{tmp_path / 'file' / 'run'}: cannot create the run directory: Not a directory" in (
         r.output
     )
+    r = _run(tmp_path / "file")
+    _assert_clean(r)
+    assert f"{tmp_path / 'file'}: is not a directory; give a run directory" in r.output
 
 
 def test_a_read_only_out_directory_is_refused_before_the_run(tmp_path: Path) -> None:
@@ -353,3 +357,34 @@ def test_the_out_directory_is_checked_before_the_robot_is_connected(
             backend,  # type: ignore[arg-type]
             RunOptions(out_dir=tmp_path / "file" / "run"),
         )
+
+
+def test_a_recording_that_cannot_be_started_leaves_the_robot_unmoved(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "run"
+    fill_disk(monkeypatch, 100)  # not even the header
+    r = _run(out)
+    _assert_clean(r)
+    assert f"{out / 'recording.tsrec'}: cannot write the recording: {NO_SPACE}" in r.output
+    assert "the run did not start: the robot did not move" in r.output
+    assert not (out / "summary.json").exists()
+
+
+def test_other_io_of_the_loop_that_fails_stops_the_run_cleanly(tmp_path: Path) -> None:
+    """The progress report's terminal gone (EPIPE): a clean stop, the recording and summary
+    kept."""
+    from tactile_dsl.run import RunOptions, RunOutputError, run_skill
+
+    def progress(p: object) -> None:
+        if getattr(p, "t", 0.0) >= 0.3:
+            raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
+
+    out = tmp_path / "run"
+    with pytest.raises(RunOutputError) as caught:
+        run_skill(CUT, RunOptions(out_dir=out), progress)
+    message = str(caught.value)
+    assert re.search(r"the run's I/O failed: Broken pipe; the run was stopped at t = 0\.3", message)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["success"] is False and "Broken pipe" in s["reason"]
+    _assert_rows_read_back(out, round(s["sim_time_s"] * 1000))
