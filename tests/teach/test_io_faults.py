@@ -121,3 +121,12 @@ def test_a_report_that_cannot_be_written_says_the_skill_was(demo: Path, tmp_path
     assert f"{report / 'report.png'}: cannot write the report's plot: Is a directory" in r.output
     assert f"(the skill file {skill} was written)" in r.output
     assert skill.read_text().startswith("#") and (report / "report.json").exists()
+
+
+def test_a_report_written_whole(demo: Path, tmp_path: Path) -> None:
+    skill, report = tmp_path / "x.yaml", tmp_path / "report"
+    r = CliRunner().invoke(app, ["teach", str(demo), "-o", str(skill), "--report", str(report)])
+    assert r.exit_code == 0, r.output
+    assert json.loads((report / "report.json").read_text())["primitives"]
+    assert (report / "report.png").read_bytes().startswith(b"\x89PNG")
+    assert sorted(p.name for p in report.iterdir()) == ["report.json", "report.png"]
