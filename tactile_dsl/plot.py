@@ -3,6 +3,7 @@ the primitives shaded and labelled, contact losses marked."""
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import numpy as np
 from .errors import TskillError
 from .recording import Recording
 from .recording_reader import read_recording
+from .writing import write_whole
 
 __all__ = ["PLOT_COLUMNS", "plot_recording", "plot_run", "read_for_plot"]
 
@@ -35,7 +37,8 @@ def plot_run(run: str | Path, out: Path) -> Path:
 
 
 def plot_recording(rec: Recording, out: Path) -> Path:
-    """Draw ``rec`` (as :func:`read_for_plot` reads it) into ``out`` (.png or .svg)."""
+    """Draw ``rec`` (as :func:`read_for_plot` reads it) into ``out`` (.png or .svg), written
+    whole; raises :class:`~tactile_dsl.errors.TskillError` when it cannot be written."""
     fmt = out.suffix.lstrip(".").lower()
     if fmt not in ("png", "svg"):
         raise TskillError(f"{out}: the plot is written as .png or .svg")
@@ -109,6 +112,10 @@ def plot_recording(rec: Recording, out: Path) -> Path:
         y=0.995,
     )
     fig.tight_layout(rect=(0, 0.03, 1, 0.97))
-    fig.savefig(out, format=fmt, dpi=110)
-    plt.close(fig)
+    image = io.BytesIO()
+    try:
+        fig.savefig(image, format=fmt, dpi=110)
+    finally:
+        plt.close(fig)
+    write_whole(out, image.getvalue(), "plot")  # a full disk leaves no torn image
     return out
