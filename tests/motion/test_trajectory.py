@@ -202,11 +202,31 @@ def test_tables_filled_step_by_step_equal_tables_filled_at_once(which: str) -> N
         np.testing.assert_allclose(motion.goal_position, reference._pos[-1], atol=1e-4 * move)
 
 
+def _array_bytes(obj: object, seen: set[int] | None = None) -> int:
+    """Bytes of the numpy arrays ``obj`` holds, through its attributes, tuples and lists (each
+    buffer counted once)."""
+    seen = set() if seen is None else seen
+    if id(obj) in seen:
+        return 0
+    seen.add(id(obj))
+    if isinstance(obj, np.ndarray):
+        base = obj if obj.base is None else obj.base
+        if obj is not base:
+            return _array_bytes(base, seen)
+        return obj.nbytes
+    if isinstance(obj, tuple | list):
+        return sum(_array_bytes(v, seen) for v in obj)
+    fields = getattr(obj, "__dict__", None)
+    if fields is None and hasattr(obj, "__slots__"):
+        fields = {k: getattr(obj, k) for k in obj.__slots__ if hasattr(obj, k)}
+    if not fields or type(obj).__module__.split(".")[0] != "tactile_dsl":
+        return 0
+    return sum(_array_bytes(v, seen) for v in fields.values())
+
+
 def test_a_primitives_motion_tables_stay_within_the_compilers_bytes_per_second() -> None:
     """The compiler budgets MOTION_TABLE_BYTES_PER_S for each second of a primitive's duration;
     the tables (numpy arrays of the motion and its rollouts) must not take more."""
-    import tracemalloc
-
     from tactile_dsl.compiled import MOTION_TABLE_BYTES_PER_S
     from tactile_dsl.language import compile_skill, load_skill
     from tactile_dsl.motion.trajectory import PrimitiveMotion
@@ -223,9 +243,7 @@ def test_a_primitives_motion_tables_stay_within_the_compilers_bytes_per_second()
     skills.append(compile_skill(taught))  # learned weights: the orientation is integrated
     for skill in skills:
         for p in skill.primitives:
-            tracemalloc.start()
             motion = PrimitiveMotion(p.motion)
-            taken, _ = tracemalloc.get_traced_memory()
-            tracemalloc.stop()
-            assert motion.n_steps > 0
+            taken = _array_bytes(motion)
+            assert taken > 40 * motion.n_steps  # the tables are counted (8 floats a row at least)
             assert taken <= MOTION_TABLE_BYTES_PER_S * p.motion.duration, (skill.name, p.id, taken)

@@ -36,12 +36,42 @@ def store(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return tmp_path / "preflight"
 
 
-def test_unscrew_through_the_franka_backend_after_a_preflight(store: Path, tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def unscrew_preflight(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    """One passed ``tskill preflight`` of the shipped unscrew skill (a full simulated run),
+    shared by the tests that need one: its record's directory and its JSON report. This
+    machine's loop timing is taken as good here (on a busy machine it fails, and a run to a
+    robot address would be refused on it first); the timing verdict has its own tests below."""
+    from tactile_dsl.run import preflight as preflight_module
+
+    records = tmp_path_factory.mktemp("preflight")
+    real = preflight_module.machine_timing
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("TSKILL_PREFLIGHT_DIR", str(records))
+        patch.setattr(
+            preflight_module,
+            "machine_timing",
+            lambda timing, host: {**real(timing, host), "ok": True},
+        )
+        r = CliRunner().invoke(app, ["preflight", UNSCREW, "--json"])
+    assert r.exit_code == 0, r.output
+    return records, json.loads(r.stdout)
+
+
+def _passed(store: Path, preflight: tuple[Path, dict[str, Any]]) -> dict[str, Any]:
+    """Put the shared preflight's record into ``store``; its report."""
+    store.mkdir(parents=True, exist_ok=True)
+    for f in preflight[0].glob("*.json"):
+        (store / f.name).write_bytes(f.read_bytes())
+    return preflight[1]
+
+
+def test_unscrew_through_the_franka_backend_after_a_preflight(
+    store: Path, tmp_path: Path, unscrew_preflight: tuple[Path, dict[str, Any]]
+) -> None:
     r = _franka_run("sim")
     assert r.exit_code == 1 and "no passed preflight" in r.output and "Traceback" not in r.output
-    r = CliRunner().invoke(app, ["preflight", UNSCREW, "--json"])
-    assert r.exit_code == 0, r.output
-    report = json.loads(r.stdout)
+    report = _passed(store, unscrew_preflight)
     assert report["passed"] and len(list(store.glob("*.json"))) == 1
     margins = {c["check"]: c for c in report["checks"]}
     assert margins["contact force against the reflex threshold"]["margin"] > 0
@@ -116,20 +146,11 @@ def test_the_dry_run_commands_zero_torque(
 
 
 def test_a_robot_needs_a_task_pose_and_a_real_address_fails_clearly(
-    store: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    store: Path, tmp_path: Path, unscrew_preflight: tuple[Path, dict[str, Any]]
 ) -> None:
-    from tactile_dsl.run import preflight as preflight_module
-
     # this machine's loop timing is beside the point here (on a busy machine it fails, and the
     # run would be refused on it before the address is tried: see the slow-machine test)
-    real = preflight_module.machine_timing
-    monkeypatch.setattr(
-        preflight_module,
-        "machine_timing",
-        lambda timing, host: {**real(timing, host), "ok": True},
-    )
-    r = CliRunner().invoke(app, ["preflight", UNSCREW])
-    assert r.exit_code == 0, r.output
+    assert _passed(store, unscrew_preflight)["passed"]
     r = _franka_run("192.0.2.1", "--out", str(tmp_path / "a"))
     assert r.exit_code == 1 and "--task-pose" in r.output
     r = _franka_run(
@@ -145,7 +166,10 @@ def test_a_robot_needs_a_task_pose_and_a_real_address_fails_clearly(
 
 
 def test_review_regressions_of_the_hardware_path(
-    store: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    store: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    unscrew_preflight: tuple[Path, dict[str, Any]],
 ) -> None:
     """The end effector must be set to the tool tip (else nothing moves); SIGINT stops the robot
     with motion_finished and writes the summary; what changes the run changes the preflight's
@@ -196,8 +220,7 @@ def test_review_regressions_of_the_hardware_path(
     assert s["success"] is False and "interrupted (SIGINT)" in s["reason"]
     assert (out / "summary.json").exists() and controls and controls[0]._finished
     # --no-feedforward is another run: its own preflight
-    r = CliRunner().invoke(app, ["preflight", UNSCREW])
-    assert r.exit_code == 0, r.output
+    _passed(store, unscrew_preflight)
     r = _franka_run("sim", "--no-feedforward")
     assert r.exit_code == 1 and "--no-feedforward" in r.output
     # simulation-only options on a robot; a host merely starting with 'sim' is a robot

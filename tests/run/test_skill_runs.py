@@ -92,14 +92,22 @@ def test_unscrew_with_too_little_axial_force_does_not_come_out(tmp_path: Path) -
     assert s["outcome"]["screw_turns"] < 2.5
 
 
-def test_contact_loss_is_recovered(tmp_path: Path) -> None:
-    result = _run(tmp_path, "unscrew.yaml", disturb_at=[5.0])  # in the first turn stroke
+@pytest.fixture(scope="module")
+def disturbed_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[RunResult, Path]:
+    """The unscrew skill with the screw taken away twice, at 5.0 s and 7.5 s (both in the first
+    turn stroke's P2), and its run directory."""
+    out = tmp_path_factory.mktemp("disturbed")
+    return _run(out, "unscrew.yaml", disturb_at=[5.0, 7.5]), out
+
+
+def test_contact_loss_is_recovered(disturbed_run: tuple[RunResult, Path]) -> None:
+    result, out = disturbed_run  # what happens around the first loss (the second is 2.5 s on)
     s = result.summary.to_dict()
     assert s["contact_losses"] >= 1 and s["recoveries"] >= 1
     assert s["success"], s["reason"]
     lost_at = s["contact_loss_times_s"][0]
     assert 5.0 < lost_at < 5.3
-    rec = read_recording(tmp_path)
+    rec = read_recording(out)
     t, rho = rec.column("t"), rec.column("rho")
     i = int(lost_at * 1000)
     # the tool moving on along f_d as the workpiece went: ρ_frc (eq. 16) falls
@@ -181,9 +189,10 @@ def test_a_long_contact_loss_is_recovered_on_arriving_at_the_last_contact_pose(
     assert s["success"], s["reason"]
 
 
-def test_several_disturbances_each_take_effect(tmp_path: Path) -> None:
-    s = _run(tmp_path, "unscrew.yaml", disturb_at=[5.0, 7.5]).summary.to_dict()  # both in a P2
+def test_several_disturbances_each_take_effect(disturbed_run: tuple[RunResult, Path]) -> None:
+    s = disturbed_run[0].summary.to_dict()
     assert len(s["contact_loss_times_s"]) >= 2
+    assert 7.5 < s["contact_loss_times_s"][1] < 7.8
     assert s["success"], s["reason"]
 
 
