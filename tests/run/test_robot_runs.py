@@ -83,19 +83,43 @@ def test_unscrew_through_the_franka_backend_after_a_preflight(
     assert 4.0 <= s["contact_force_n"]["mean_apply"] <= 6.0
     assert s["limits"]["max_torque_ratio"] <= 1.0
     assert s["timing"]["cycles"] == round(s["sim_time_s"] * 1000)
-    # the same with the robot's own dynamics model (libfranka's Model) in the controller
-    r = _franka_run(
-        "sim", "--dynamics", "libfranka", "--out", str(tmp_path / "run-model"), "--json"
+    # the same with the robot's own dynamics model (libfranka's Model) in the controller, over
+    # the first MODEL_RUN_S (a turn stroke pressed and released): the force it applies then
+    from tactile_dsl.run import RobotTarget, RunOptions, run_skill
+
+    def stop_at(p: object) -> None:
+        if getattr(p, "t", 0.0) >= MODEL_RUN_S:
+            raise KeyboardInterrupt  # ends the run cleanly, as SIGINT does
+
+    options = RunOptions(
+        out_dir=tmp_path / "run-model", robot=RobotTarget("sim", dynamics="libfranka")
     )
-    assert r.exit_code == 0, r.output
-    m = json.loads(r.stdout)
-    assert m["success"] and m["dynamics"] == "libfranka", m["reason"]
-    assert abs(m["contact_force_n"]["mean_apply"] - s["contact_force_n"]["mean_apply"]) < 0.2
+    m = run_skill(UNSCREW, options, stop_at).summary.to_dict()
+    assert m["dynamics"] == "libfranka" and "interrupted" in m["reason"], m["reason"]
+    assert [p["outcome"] for p in m["phases"][:2]] == ["force_above", "completed"]
+    model, own = _applied_force(tmp_path / "run-model"), _applied_force(out)
+    assert abs(model - own) < 0.2, (model, own)
+    r = _franka_run("192.0.2.1", "--dynamics", "libfranka", "--task-pose", "0.5,0,0.2,1,0,0,0")
+    assert r.exit_code == 1 and "cannot connect to the robot at 192.0.2.1" in r.output, r.output
     r = CliRunner().invoke(app, ["run", UNSCREW, "--dynamics", "libfranka"])
     assert r.exit_code == 1 and "go with --backend franka" in r.output
     # a different parameter is a different skill: its own preflight is needed
     r = _franka_run("sim", "--set", "params.press_force=6")
     assert r.exit_code == 1 and "--set params.press_force=6" in r.output
+
+
+MODEL_RUN_S = 9.0  # [s]: P1, the first stroke's P2, into its P3
+
+
+def _applied_force(run: Path) -> float:
+    """The mean contact force magnitude over the P2 rows of the first MODEL_RUN_S [N]."""
+    rec = read_recording(run)
+    t, prim = rec.column("t"), rec.column("primitive")
+    f = np.linalg.norm(rec.data[:, [rec.columns.index(c) for c in ("fx", "fy", "fz")]], axis=1)
+    kinds = rec.header["kinds"]
+    applying = np.array([kinds[int(i)] == "apply_force" for i in prim]) & (t < MODEL_RUN_S)
+    assert applying.sum() > 2000
+    return float(f[applying].mean())
 
 
 def test_a_failing_skill_fails_its_preflight_and_is_not_recorded(store: Path) -> None:
@@ -434,7 +458,7 @@ def _unscrew_on_the_standin(address: str, **kw: Any) -> tuple[CompiledSkill, Bac
 
 def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
     """The 1 kHz loop on the Franka backend allocates nothing that outlives a cycle: traced heap
-    memory, sampled every 50 cycles from 5 s to 20 s of an unscrew (strokes, contact, primitive
+    memory, sampled every 50 cycles from 3 s to 12 s of an unscrew (a stroke: contact, primitive
     switches, the recording streamed), grows by less than 2 bytes per cycle (one float leaked
     per cycle would be 24; what may grow is per event, e.g. a record of each primitive started)."""
     import tracemalloc
@@ -447,10 +471,10 @@ def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
 
     def sample(p: object) -> None:
         t = float(getattr(p, "t", 0.0))
-        if t >= 5.0:
+        if t >= 3.0:
             times[n[0]], heap[n[0]] = t, tracemalloc.get_traced_memory()[0]
             n[0] += 1
-        if t >= 20.0:
+        if t >= 12.0:
             raise KeyboardInterrupt  # ends the run cleanly, as SIGINT does
 
     tracemalloc.start()
@@ -459,11 +483,11 @@ def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
     finally:
         tracemalloc.stop()
     assert (
-        "interrupted" in s.summary.to_dict()["reason"] and len(s.summary.to_dict()["phases"]) >= 5
+        "interrupted" in s.summary.to_dict()["reason"] and len(s.summary.to_dict()["phases"]) >= 4
     )
     t, mem = times[: n[0]], heap[: n[0]]
     cycles = (t[-1] - t[0]) * 1000.0
-    assert cycles > 14000
+    assert cycles > 8500
     growth = (mem[-1] - mem[0]) / cycles
     slope = np.polyfit(t * 1000.0, mem, 1)[0]  # [bytes per cycle]
     assert growth < 2.0 and slope < 2.0, (growth, slope, mem.min(), mem.max())

@@ -6,6 +6,7 @@ recordings that cannot be taught from."""
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -24,7 +25,7 @@ from tactile_dsl.teach.fit import fit_primitive
 from tactile_dsl.teach.record import record
 from tactile_dsl.teach.segment import segment
 from tactile_dsl.teach.sources import load_demonstration
-from tactile_dsl.teach.teach import teach
+from tactile_dsl.teach.teach import TeachResult, teach
 
 from ..conftest import ROOT
 from .bags import write_bag
@@ -43,10 +44,16 @@ def unscrew_demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@functools.cache
+def _taught(source: Path, scene: str) -> TeachResult:
+    """``teach(source, template=the scene's shipped skill)``, once per demonstration."""
+    return teach(source, template=SKILLS / f"{scene}.yaml")
+
+
 def _p2_mean_force(source: Path, scene: str) -> float:
     """The demonstration's mean contact force over P2 as teaching delimits it (from where the
     template's P1 transition fires, as in the run, to the contact's end) [N]."""
-    fit = teach(source, template=SKILLS / f"{scene}.yaml").primitives[1]
+    fit = _taught(source, scene).primitives[1]
     assert fit.kind == "apply_force"
     return fit.mean_force_n
 
@@ -170,7 +177,7 @@ def test_the_same_round_trip_through_a_ros2_bag(unscrew_demo: Path, tmp_path: Pa
         pose_topic="/panda/tcp_pose",
         wrench_topic="/panda/tcp_wrench",
     )
-    from_rec = teach(unscrew_demo, template=SKILLS / "unscrew.yaml")
+    from_rec = _taught(unscrew_demo, "unscrew")
     # the skill the recording gives, which the round trip above runs to success: the bag's
     # stamps are the recording's to the nanosecond, so its primitives agree to within a sample
     for a, b in zip(from_bag.primitives, from_rec.primitives, strict=True):
@@ -193,7 +200,7 @@ def test_teaching_from_the_exported_csv_gives_the_same_primitives(
     csv = tmp_path / "demo.csv"
     write_csv(read_recording(unscrew_demo), csv)
     a = teach(csv, template=SKILLS / "unscrew.yaml")
-    b = teach(unscrew_demo, template=SKILLS / "unscrew.yaml")
+    b = _taught(unscrew_demo, "unscrew")
     for fa, fb in zip(a.primitives, b.primitives, strict=True):
         np.testing.assert_allclose(fa.weights_position, fb.weights_position, rtol=1e-6, atol=1e-6)
         np.testing.assert_allclose(fa.goal_quaternion, fb.goal_quaternion, atol=1e-9)
