@@ -39,10 +39,7 @@ def export(
     rec = read_recording(run_dir, needs=CSV_COLUMNS, min_rows=1)
     for damage in rec.damage:
         warn(damage.format())
-    try:
-        n = write_csv(rec, csv)
-    except OSError as exc:
-        raise TskillError(f"{csv}: cannot write: {exc.strerror or exc}") from None
+    n = write_csv(rec, csv)  # written whole, or a TskillError naming the file
     typer.echo(f"wrote {n} rows to {csv}", err=True)
 
 

@@ -21,6 +21,7 @@ PLOT_COLUMNS: tuple[str, ...] = (
 )  # fmt: skip
 """The columns the plot draws from (a recording without one of them is refused)."""
 
+MAX_DRAWN_VALUE = 1e9  # [m, N]: beyond any pose or force of a run; matplotlib overflows near 1e308
 _COLOURS = {"establish_contact": "#cfe2f3", "apply_force": "#f4cccc", "break_contact": "#d9ead3"}
 _SYMBOL = {"establish_contact": "P1", "apply_force": "P2", "break_contact": "P3"}
 
@@ -44,6 +45,17 @@ def plot_recording(rec: Recording, out: Path) -> Path:
         raise TskillError(f"{out}: the plot is written as .png or .svg")
     if len(rec.data) < 2:
         raise TskillError(f"{rec.path}: the recording has fewer than two rows")
+    drawn = [rec.columns.index(c) for c in PLOT_COLUMNS if c in rec.columns]
+    with np.errstate(invalid="ignore"):
+        huge = np.abs(rec.data[:, drawn]) > MAX_DRAWN_VALUE
+    if huge.any():
+        row, j = (int(v) for v in np.argwhere(huge)[0])
+        name = rec.columns[drawn[j]]
+        raise TskillError(
+            f"{rec.path}: row {row}: {name} = {rec.data[row, drawn[j]]:g} cannot be drawn (the "
+            f"plot draws values up to {MAX_DRAWN_VALUE:g} in magnitude; export reads the rows as "
+            "they are)"
+        )
     import matplotlib
 
     matplotlib.use("Agg")
@@ -74,12 +86,12 @@ def plot_recording(rec: Recording, out: Path) -> Path:
     starts = np.concatenate(([0], changes))
     ends = np.concatenate((changes, [len(prim)]))
     for a, b in zip(starts, ends, strict=True):
-        kind = kinds[prim[a]] if prim[a] < len(kinds) else ""
+        kind = kinds[prim[a]] if 0 <= prim[a] < len(kinds) else ""
         for ax in axes:
             ax.axvspan(t[a], t[min(b, len(t) - 1)], color=_COLOURS.get(kind, "#eeeeee"), lw=0)
         width = (t[min(b, len(t) - 1)] - t[a]) / (t[-1] - t[0])
         if width > 0.012:  # the name where it fits, the P-number where only that does
-            name = ids[prim[a]] if prim[a] < len(ids) else str(prim[a])
+            name = ids[prim[a]] if 0 <= prim[a] < len(ids) else str(prim[a])
             symbol = _SYMBOL.get(kind, "")
             axes[0].text(
                 0.5 * (t[a] + t[min(b, len(t) - 1)]),
@@ -111,10 +123,12 @@ def plot_recording(rec: Recording, out: Path) -> Path:
         fontsize=10,
         y=0.995,
     )
-    fig.tight_layout(rect=(0, 0.03, 1, 0.97))
     image = io.BytesIO()
     try:
+        fig.tight_layout(rect=(0, 0.03, 1, 0.97))
         fig.savefig(image, format=fmt, dpi=110)
+    except (OverflowError, ValueError) as exc:  # what the check above did not foresee
+        raise TskillError(f"{rec.path}: cannot be drawn: {exc}") from None
     finally:
         plt.close(fig)
     write_whole(out, image.getvalue(), "plot")  # a full disk leaves no torn image

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import io
 import json
 import os
 from collections.abc import Sequence
@@ -24,7 +25,7 @@ import numpy as np
 
 from .compiled import FloatArray
 from .errors import TskillError
-from .writing import os_reason
+from .writing import os_reason, write_whole
 
 __all__ = [
     "BASE_COLUMNS",
@@ -216,7 +217,8 @@ def write_csv(recording: Recording, out: Path) -> int:
     """The CSV of ``tskill export``: :data:`CSV_COLUMNS` plus the task-state columns.
 
     The primitive by its id (as a number where the header names no primitive of that index), μ
-    as 0 or 1 (``nan`` where the reader marked it), other values as ``repr`` of the float."""
+    as 0 or 1 (``nan`` where the reader marked it), other values as ``repr`` of the float;
+    written whole (raises :class:`~tactile_dsl.errors.TskillError` when it cannot be)."""
     extra = [c for c in recording.columns if c.startswith("task.")]
     cols = [*CSV_COLUMNS, *extra]
     idx = [recording.columns.index(c) for c in cols]
@@ -224,17 +226,18 @@ def write_csv(recording: Recording, out: Path) -> int:
     ids = recording.primitive_ids
     prim = recording.columns.index("primitive")
     mu = recording.columns.index("mu")
-    with open(out, "w", encoding="utf-8", newline="") as f:
-        f.write(",".join(names) + "\n")
-        for row in recording.data:
-            cells = []
-            for i in idx:
-                v = float(row[i])
-                if i == prim and v.is_integer() and 0 <= v < len(ids):
-                    cells.append(ids[int(v)])
-                elif i == mu and v.is_integer():
-                    cells.append(str(int(v)))
-                else:
-                    cells.append(repr(v))
-            f.write(",".join(cells) + "\n")
+    f = io.StringIO()
+    f.write(",".join(names) + "\n")
+    for row in recording.data:
+        cells = []
+        for i in idx:
+            v = float(row[i])
+            if i == prim and v.is_integer() and 0 <= v < len(ids):
+                cells.append(ids[int(v)])
+            elif i == mu and v.is_integer():
+                cells.append(str(int(v)))
+            else:
+                cells.append(repr(v))
+        f.write(",".join(cells) + "\n")
+    write_whole(out, f.getvalue(), "CSV")  # a full disk leaves no torn CSV
     return len(recording.data)

@@ -16,7 +16,7 @@ The rule per kind of damage:
 - **A partial last row** (fewer bytes than a row, as from a write cut short): ignored, warned
   with its byte offset.
 - **A row skipped** (it cannot be placed or attributed): t not finite; the primitive index not
-  an integer in 0..n−1 (n the number of the header's primitives, unbounded when it names none;
+  an integer in 0..n−1 (n the number of the header's primitives; 2³¹ when it names none;
   checked when the caller needs the column);
   a lone row whose t is ahead of the next row's while the rows either side of it are in order
   (one t gone wrong); then, t not greater than that of every row kept before it (time going
@@ -52,6 +52,7 @@ __all__ = [
     "resolve_recording_path",
 ]
 
+MAX_PRIMITIVE_INDEX = 2**31 - 1  # the index bound when the header names no primitives
 MAX_HEADER_BYTES = 1 << 20  # a header is a few kB; a line longer than this is no header
 
 
@@ -280,7 +281,9 @@ def _check_rows(
     if "primitive" in needs:
         p = data[:, cols.index("primitive")]
         ids = header.get("primitives")
-        count = len(ids) if isinstance(ids, list) else 0  # 0: no upper bound known
+        # without the header's list, no index beyond the int32 range (a value a float holds but
+        # an index cannot be: 1e19 would wrap round when made an int)
+        count = len(ids) if isinstance(ids, list) else MAX_PRIMITIVE_INDEX + 1
         with np.errstate(invalid="ignore"):
             integral = np.isfinite(p) & (p == np.round(p))
             bad = keep & ~(integral & (p >= 0) & (p < (count or np.inf)))
@@ -290,9 +293,7 @@ def _check_rows(
             shown = str(int(v)) if v.is_integer() else _num(v)
             if not v.is_integer():
                 return f"primitive index {shown} is not an integer"
-            if count:
-                return f"primitive index {shown} outside 0..{count - 1}"
-            return f"primitive index {shown} is negative"
+            return f"primitive index {shown} outside 0..{count - 1}"
 
         report(bad, prim_message, "skipped")
         keep &= ~bad

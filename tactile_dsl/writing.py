@@ -66,6 +66,8 @@ def write_whole(path: Path, data: str | bytes, what: str, shown: Path | str | No
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         with os.fdopen(fd, "wb") as f:
             f.write(raw)
+            f.flush()
+            os.fsync(f.fileno())  # a file system that reports a full disk only at writeback
         os.chmod(tmp, 0o666 & ~_UMASK)  # as open() would have made it (mkstemp: 0o600)
         os.replace(tmp, path)
         tmp = None

@@ -356,3 +356,34 @@ def test_teach_reads_what_is_good_and_names_the_damage(
     if not says:
         assert "warning" not in result.stderr, result.stderr
     assert out.exists() == (code == 0)
+
+
+def test_an_index_beyond_int32_without_the_headers_list_is_skipped_not_wrapped(
+    original: Original, tmp_path: Path
+) -> None:
+    """Without ``primitives`` in the header the index has no list to be checked against; a
+    value a float holds but an index cannot (1e19 wraps round when made an int) is skipped."""
+    header = {k: v for k, v in original.header.items() if k != "primitives"}
+    d = original.data.copy()
+    d[500, original.col("primitive")] = 1e19
+    path = tmp_path / "r.tsrec"
+    path.write_bytes(_line(header) + d.astype("<f8").tobytes())
+    result = CliRunner().invoke(app, ["plot", str(path), "-o", str(tmp_path / "p.png")])
+    assert result.exit_code == 0, result.output
+    assert "row 500: warning: primitive index 1" in result.stderr
+    assert "outside 0..2147483647; row 500 skipped" in result.stderr
+
+
+def test_a_finite_value_too_large_to_draw_is_refused_by_plot_and_teach(
+    original: Original, tmp_path: Path
+) -> None:
+    d = original.data.copy()
+    d[300, original.col("x")] = 1e308
+    path = tmp_path / "r.tsrec"
+    path.write_bytes(_with_rows(original, d))
+    result = CliRunner().invoke(app, ["plot", str(path), "-o", str(tmp_path / "p.png")])
+    assert result.exit_code == 1 and "Traceback" not in result.output, result.output
+    assert "row 300: x = 1e+308 cannot be drawn" in result.output
+    taught = CliRunner().invoke(app, ["teach", str(path), "-o", str(tmp_path / "t.yaml")])
+    assert taught.exit_code == 1 and "Traceback" not in taught.output, taught.output
+    assert not (tmp_path / "t.yaml").exists()

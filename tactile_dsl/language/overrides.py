@@ -90,6 +90,8 @@ def parse_overrides(
 
 def _number_or_vector(value: object) -> float | tuple[float, ...] | None:
     def num(v: object) -> float | None:
+        if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 1024:
+            return None  # beyond any float (math.isfinite would overflow)
         if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v):
             return float(v)
         return None

@@ -194,6 +194,7 @@ def _yaml_error(path: str, exc: yaml.YAMLError) -> SkillFileError:
 
 
 _INT = "tag:yaml.org,2002:int"
+_MAX_INT_DIGITS = 400  # no number of a skill has more (a float ends at 1.8e308)
 _FLOAT = "tag:yaml.org,2002:float"
 _BOOL = "tag:yaml.org,2002:bool"
 # YAML 1.2's core schema: the only plain scalars that are numbers
@@ -231,6 +232,10 @@ class _Constructor(SafeConstructor):
 
     def construct_yaml_int(self, node: Node) -> int:
         text = str(self.construct_scalar(node))  # type: ignore[arg-type]
+        if len(text) > _MAX_INT_DIGITS:  # past Python's own limit on int() of a text
+            raise yaml.constructor.ConstructorError(
+                None, None, f"an integer of {len(text)} digits", node.start_mark
+            )
         if text.startswith("0o"):
             return int(text[2:], 8)
         if text.startswith("0x"):

@@ -67,6 +67,10 @@ class Demonstration:
         return out
 
 
+MAX_POSITION_M = 1e3  # [m]: a pose further from the world's origin is no Panda's
+MAX_WRENCH = 1e5  # [N, Nm]: a thousand times the reflex thresholds
+
+
 def check_demonstration(demo: Demonstration) -> Demonstration:
     """Raise :class:`DemonstrationError` for what teaching cannot use; return ``demo``."""
     src, t = demo.source, demo.t
@@ -88,6 +92,15 @@ def check_demonstration(demo: Demonstration) -> Demonstration:
             raise DemonstrationError(
                 f"{src}: {name} is not finite (NaN or inf) at {at}, {int(bad.sum())} sample(s) in "
                 "all: a recording with holes cannot be taught from"
+            )
+    for name, limit, unit in (("position", MAX_POSITION_M, "m"), ("wrench", MAX_WRENCH, "N, Nm")):
+        far = np.abs(getattr(demo, name)).max(axis=1) > limit
+        if far.any():
+            i = int(np.argmax(far))
+            raise DemonstrationError(
+                f"{src}: {name} beyond {limit:g} {unit} at t = {t[i]:.3f} s, "
+                f"{int(far.sum())} sample(s) in all: no Panda demonstration reaches that (a "
+                "damaged recording, or another unit?)"
             )
     steps = np.diff(t)
     if np.any(steps <= 0):

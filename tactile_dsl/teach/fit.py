@@ -15,6 +15,7 @@ from ..compiled import FloatArray
 from ..errors import TskillError
 from ..force.profile import fit_virtual_stiffness
 from ..geometry import quat_conj, quat_log, quat_mul
+from ..language.schema.bounds import DURATION_S
 from ..motion.basis import DmpConstants
 from ..motion.fit import fit_quaternion_weights, fit_weights
 from ..motion.position_dmp import PositionDmp
@@ -76,15 +77,20 @@ def fit_primitive(
     q = demo.quaternion[a:b]
     f = demo.wrench[a:b, :3]
     lam = float(t[-1] - t[0])
-    if len(t) < 10 or lam <= 0.02:
+    if len(t) < 10 or lam < DURATION_S.low:
         raise TskillError(
             f"{demo.source}: the {kind} segment at t = {t[0]:.3f} s lasts {lam:.3f} s: too short "
-            "to teach a primitive from"
+            f"to teach a primitive from (a primitive lasts at least {DURATION_S.low:g} s)"
         )
     n = n_basis_for(lam)
     k = DmpConstants(n_basis=n)
     w_pos, _, s_pos = fit_weights(t, x, k)
     w_rot, _, s_rot = fit_quaternion_weights(t, q, k)
+    if not (np.all(np.isfinite(w_pos)) and np.all(np.isfinite(w_rot))):
+        raise TskillError(
+            f"{demo.source}: the {kind} segment at t = {t[0]:.3f} s fits to weights that are "
+            "not finite numbers (a pose out of range in the demonstration?); nothing was taught"
+        )
     goal_x = x[-1].copy()
     pos_dmp = PositionDmp(w_pos, lam, k, s_pos)
     rot_dmp = QuaternionDmp(w_rot, lam, k, s_rot)

@@ -174,7 +174,7 @@ def test_a_dmp_whose_integration_at_1_ms_diverges_is_refused() -> None:
 
 
 def test_learned_weights_beyond_their_range_are_refused() -> None:
-    rows = ", ".join("[" + ", ".join(["1.0e+7"] * 4) + "]" for _ in range(3))
+    rows = ", ".join("[" + ", ".join(["1.0e+13"] * 4) + "]" for _ in range(3))
     text = edit(
         SHIPPED_UNSCREW,
         "      duration: 4.0\n",
@@ -183,7 +183,7 @@ def test_learned_weights_beyond_their_range_are_refused() -> None:
     )
     found = problems(text)
     assert any(
-        "weights.position.0.0: must lie in [-1000000, 1000000]" in p and "got 10000000" in p
+        "weights.position.0.0: must lie in [-1e+12, 1e+12]" in p and "got 10000000000000" in p
         for p in found
     ), found
 
@@ -282,9 +282,7 @@ def test_a_yaml_1_1_only_number_is_text_with_a_warning_beside_the_error(
 
 def test_a_huge_integer_is_an_error_not_an_overflow() -> None:
     found = problems(edit(SHIPPED_UNSCREW, "mass: 0.35", "mass: 1" + "0" * 400))
-    assert any(
-        "tool.mass: must be a finite number, got an integer of 401 digits" in p for p in found
-    ), found
+    assert any("tool.mass: bad value: an integer of 401 digits" in p for p in found), found
 
 
 def test_numbers_shown_in_messages_keep_their_digits() -> None:
@@ -299,3 +297,26 @@ def test_numbers_shown_in_messages_keep_their_digits() -> None:
         "3",
         "100000",
     ]
+
+
+def test_an_integer_past_pythons_digit_limit_is_an_error_in_the_file_and_in_set() -> None:
+    digits = "1" * 5000
+    found = problems(edit(SHIPPED_UNSCREW, "mass: 0.35", f"mass: {digits}"))
+    assert any("tool.mass: bad value: an integer of 5000 digits" in p for p in found), found
+    text = SHIPPED_UNSCREW.read_text(encoding="utf-8")
+    for n in (400, 5000):
+        found = problems(text, f"params.press_force={'1' * n}")
+        assert found and all("Traceback" not in p for p in found), found
+
+
+def test_weights_a_fit_produces_are_within_their_range() -> None:
+    # a fit divides by an axis's fixed scale of 1 mm and multiplies by the phase's inverse near
+    # a segment's end: weights of 1e6 and more come out of real demonstrations
+    rows = ", ".join("[" + ", ".join(["2.5e+6"] * 4) + "]" for _ in range(3))
+    text = edit(
+        SHIPPED_UNSCREW,
+        "      duration: 4.0\n",
+        "      duration: 4.0\n"
+        f"      dmp: {{basis_functions: 4, weights: {{position: [{rows}]}}}}\n",
+    )
+    assert not any("weights" in p for p in problems(text))

@@ -64,6 +64,12 @@ __all__ = [
 ]
 
 
+def _endpoint(x: float) -> str:
+    """A bound's end as messages show it: ±2π as 6.28319, not 6.283185307179586."""
+    text = number_text(x)
+    return f"{x:.6g}" if len(text) > 10 and "e" not in text else text
+
+
 @dataclass(frozen=True, slots=True)
 class Bound:
     """The closed range [low, high] (open at an end where ``low_open``/``high_open``) in
@@ -89,7 +95,7 @@ class Bound:
         """E.g. '(0, 600] s'."""
         lo = "(" if self.low_open else "["
         hi = ")" if self.high_open else "]"
-        text = f"{lo}{number_text(self.low)}, {number_text(self.high)}{hi}"
+        text = f"{lo}{_endpoint(self.low)}, {_endpoint(self.high)}{hi}"
         return f"{text} {self.unit}" if self.unit else text
 
     def problem(self, x: float, shown: str) -> str | None:
@@ -251,6 +257,12 @@ ANGULAR_VELOCITY_RAD_S = Bound(
     f"the Panda's end effector: {MAX_ANGULAR_SPEED_RAD_S:g} rad/s",
 )
 ALPHA = Bound(0.0, 1000.0, "", "the DMP's gains, with durations of at least 0.05 s", True)
-DMP_WEIGHT = Bound(-1e6, 1e6, "", "forcing-term weights of a fitted demonstration stay far below")
+DMP_WEIGHT = Bound(
+    -1e12,
+    1e12,
+    "",
+    "a guard of finiteness only: a fit's weights reach 1e6 where an axis's fixed scale of 1 mm "
+    "divides them and the phase near the end of a segment multiplies them",
+)
 DMP_SCALE = Bound(0.0, 10.0, "m or rad", "a motion's extent", True)
 SUCCESS_VALUE = Bound(0.0, 1e6, "", "", True)  # in the metric's unit

@@ -92,7 +92,7 @@ def check_number(value: object, bound: Bound, refs: bool = True) -> float | str:
             raise PydanticCustomError(
                 "finite",
                 "must be a finite number, got an integer of {n} digits",
-                {"n": len(str(value))},
+                {"n": len(str(value)) if int(value).bit_length() < 10_000 else "thousands of"},
             ) from None
         why = bound.problem(x, number_text(value))
         if why is not None:
