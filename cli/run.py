@@ -190,9 +190,14 @@ def _summary_table(s: RunSummary, out_dir: Path) -> Table:
     table.add_row("result", ok)
     table.add_row("outcome", ", ".join(f"{k} = {v:.4g}" for k, v in s.outcome.items()))
     cf = s.contact_force_n
+    over = (
+        f" [yellow]({cf.steps_over_limit} step(s) above the contact-force limit)[/yellow]"
+        if cf.steps_over_limit
+        else ""
+    )
     table.add_row(
         "contact force",
-        f"P2 mean {cf.mean_apply:.2f} ± {cf.std_apply:.2f} N, max {cf.max:.2f} N",
+        f"P2 mean {cf.mean_apply:.2f} ± {cf.std_apply:.2f} N, max {cf.max:.2f} N{over}",
     )
     table.add_row("contact losses / recoveries", f"{s.contact_losses} / {s.recoveries}")
     lim = s.limits

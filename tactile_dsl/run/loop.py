@@ -253,7 +253,7 @@ class RunLoop:
             n_contact, sum_contact = 0, 0.0  # ... while in contact
             max_force = 0.0
             n_max = int(lim.timeout_s / DT)
-            over = 0
+            over, n_over = 0, 0  # steps above the limit: in a row, and in all
             force_limit = lim.max_contact_force
             box = lim.workspace
             lo0, lo1, lo2 = (-math.inf,) * 3 if box is None else (float(v) for v in box[0])
@@ -319,7 +319,11 @@ class RunLoop:
                     sq_apply += force * force
                 np.subtract(x, tp, out=dx)
                 np.dot(dx, rt, out=local)  # Rᵀ (x − p): the tip in the task frame
-                over = over + 1 if force > force_limit else 0
+                if force > force_limit:
+                    over += 1
+                    n_over += 1
+                else:
+                    over = 0
                 if over >= OVER_LIMIT_STEPS:
                     cmd.fail(
                         t,
@@ -419,7 +423,9 @@ class RunLoop:
         return LoopStats(
             steps=steps,
             wall_time_s=wall,
-            contact_force=ContactForce(round(mean, 4), round(std, 4), round(max_force, 4)),
+            contact_force=ContactForce(
+                round(mean, 4), round(std, 4), round(max_force, 4), steps_over_limit=n_over
+            ),
             mean_in_contact_n=round(sum_contact / n_contact, 4) if n_contact else 0.0,
             limits=LimitCounts(
                 torque_clipped_steps=c.torque_clipped_steps,

@@ -46,11 +46,15 @@ class PhaseSummary:
 @dataclass(frozen=True)
 class ContactForce:
     """The contact force's magnitude [N]: mean and spread over the apply-force primitives'
-    steps, and its largest value over the run."""
+    steps, its largest value over the run, and the control steps it spent above the run's
+    contact-force limit (the guard ends a run only when the force stays above it for several
+    steps in a row, so a touch-down's peak is counted here, not stopped). A summary written
+    before the count was kept reads back as 0."""
 
     mean_apply: float
     std_apply: float
     max: float
+    steps_over_limit: int = 0
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,15 @@ def unscrew_run(tmp_path_factory: pytest.TempPathFactory) -> RunResult:
     return _run(tmp_path_factory.mktemp("unscrew"), "unscrew.yaml")
 
 
+def test_the_steps_above_the_contact_force_limit_are_counted(unscrew_run: RunResult) -> None:
+    """The guard ends a run only when the force stays above max_contact_force for several steps
+    in a row; the summary counts every step above it, so a touch-down's peak is not hidden."""
+    cf = unscrew_run.summary.to_dict()["contact_force_n"]
+    limit = 15.0  # skills/unscrew.yaml: limits.max_contact_force
+    assert (cf["max"] > limit) == (cf["steps_over_limit"] > 0), cf
+    assert cf["steps_over_limit"] < 5 * 30  # under OVER_LIMIT_STEPS at each of ≤ 30 primitives
+
+
 def test_unscrew_takes_the_screw_out_over_repeated_strokes(unscrew_run: RunResult) -> None:
     s = unscrew_run.summary.to_dict()
     assert s["success"], s["reason"]

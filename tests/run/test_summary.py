@@ -47,7 +47,12 @@ def test_the_summary_json_has_the_backends_keys_at_the_top_and_reads_back() -> N
     s = _summary()
     d = s.to_dict()
     assert list(d)[:5] == ["skill", "skill_file", "backend", "scene", "settings"]
-    assert d["contact_force_n"] == {"mean_apply": 5.0, "std_apply": 0.16, "max": 18.3}
+    assert d["contact_force_n"] == {
+        "mean_apply": 5.0,
+        "std_apply": 0.16,
+        "max": 18.3,
+        "steps_over_limit": 0,
+    }
     assert d["phases"][0]["outcome"] == "force_above"
     text = json.dumps(d)
     back = RunSummary.from_dict(json.loads(text))
