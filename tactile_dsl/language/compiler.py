@@ -90,13 +90,12 @@ def check_document(doc: SourceDocument, overrides: Iterable[str | Override] = ()
     except SkillFileError as exc:
         return CheckResult(doc.path, None, exc.problems)
     model, problems = validate_model(Skill, doc)
-    if model is None:
-        merged = sorted([*problems, *doc.warnings], key=lambda p: (p.line, p.column))
-        return CheckResult(doc.path, None, tuple(merged))
-    assert isinstance(model, Skill)
     report = Report(doc)
-    for warning in doc.warnings:
-        report.add(warning)
+    for problem in (*doc.warnings, *problems):
+        report.add(problem)
+    if model is None:
+        return CheckResult(doc.path, None, tuple(report.sorted()))
+    assert isinstance(model, Skill)
     policy = _compile(report, model, parsed)
     return CheckResult(doc.path, None if report.failed else policy, tuple(report.sorted()))
 

@@ -91,11 +91,14 @@ def _check_force_direction(
         )
 
 
-def _stiffness_loc(model: Skill, p: CompiledPrimitive) -> Loc:
-    own = model.primitives[p.index].gains
-    if own is not None and own.stiffness is not None and own.stiffness.translation is not None:
-        return ("primitives", p.index, "gains", "stiffness", "translation")
-    return ("gains", "stiffness", "translation")
+def _gains_loc(model: Skill, p: CompiledPrimitive, *field: str) -> Loc:
+    """Where ``gains.FIELD...`` that ``p`` runs with is written: in its own gains, or the
+    skill's (the compiler's layering of gains)."""
+    node: object = model.primitives[p.index].gains
+    for name in field:
+        node = getattr(node, name, None)
+    own: Loc = ("primitives", p.index, "gains")
+    return (*(own if node is not None else ("gains",)), *field)
 
 
 def _check_first_millimetre(
@@ -105,7 +108,7 @@ def _check_first_millimetre(
     force = k * FIRST_MILLIMETRE_M
     if force > limits.max_contact_force:
         report.warn(
-            _stiffness_loc(model, p),
+            _gains_loc(model, p, "stiffness", "translation"),
             f"a translational stiffness of {k:g} N/m asks for {force:.3g} N at "
             f"{FIRST_MILLIMETRE_M * 1e3:g} mm of position error, more than "
             f"limits.max_contact_force ({limits.max_contact_force:g} N): the first millimetre "
@@ -117,14 +120,8 @@ def _check_delta_frc(report: Report, model: Skill, p: CompiledPrimitive) -> None
     d = p.gains.delta_frc
     if p.kind is not PrimitiveKind.APPLY_FORCE or not d < MIN_PLAUSIBLE_DELTA_FRC_M:
         return
-    own = model.primitives[p.index].gains
-    loc: Loc = (
-        ("primitives", p.index, "gains", "delta_frc")
-        if own is not None and own.delta_frc is not None
-        else ("gains", "delta_frc")
-    )
     report.warn(
-        loc,
+        _gains_loc(model, p, "delta_frc"),
         f"δ_frc = {d:g} m: force control would fade out within "
         f"{MIN_PLAUSIBLE_DELTA_FRC_M * 1e3:g} mm of deviation, a switch that the position's "
         "noise flips (eq. 16)",

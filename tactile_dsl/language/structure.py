@@ -144,14 +144,14 @@ def check_total_time(
     """The primitives' motions, each repetition counted, fit in ``limits.timeout``: an error
     without a repeated block (the skill would always time out), a warning with one. Their
     motion tables fit in :data:`~tactile_dsl.compiled.MOTION_TABLE_BUDGET_BYTES`."""
-    tables = 0.0
+    seconds = 0.0
     for p in primitives:
-        tables += MOTION_TABLE_BYTES_PER_S * p.motion.duration
+        seconds += p.motion.duration
+        tables = MOTION_TABLE_BYTES_PER_S * seconds
         if tables > MOTION_TABLE_BUDGET_BYTES:
             report.error(
                 ("primitives", p.index, "motion", "duration"),
-                f"with this primitive the motions add up to "
-                f"{sum(q.motion.duration for q in primitives[: p.index + 1]):.0f} s, whose "
+                f"with this primitive the motions add up to {seconds:.0f} s, whose "
                 f"tables would take {tables / 2**20:.0f} MiB, more than the budget of "
                 f"{MOTION_TABLE_BUDGET_BYTES / 2**20:.0f} MiB "
                 f"({MOTION_TABLE_BUDGET_BYTES / MOTION_TABLE_BYTES_PER_S:.0f} s of motion in all, "

@@ -173,14 +173,20 @@ def test_a_dmp_whose_integration_at_1_ms_diverges_is_refused() -> None:
     assert not any("diverges" in p for p in problems(short))
 
 
-def test_learned_weights_beyond_their_range_are_refused() -> None:
-    rows = ", ".join("[" + ", ".join(["1.0e+13"] * 4) + "]" for _ in range(3))
-    text = edit(
+def _with_position_weights(value: str) -> str:
+    """The shipped unscrew with its first primitive's position weights all ``value`` (4 basis
+    functions)."""
+    rows = ", ".join("[" + ", ".join([value] * 4) + "]" for _ in range(3))
+    return edit(
         SHIPPED_UNSCREW,
         "      duration: 4.0\n",
         "      duration: 4.0\n"
         f"      dmp: {{basis_functions: 4, weights: {{position: [{rows}]}}}}\n",
     )
+
+
+def test_learned_weights_beyond_their_range_are_refused() -> None:
+    text = _with_position_weights("1.0e+13")
     found = problems(text)
     assert any(
         "weights.position.0.0: must lie in [-1e+12, 1e+12]" in p and "got 10000000000000" in p
@@ -312,11 +318,5 @@ def test_an_integer_past_pythons_digit_limit_is_an_error_in_the_file_and_in_set(
 def test_weights_a_fit_produces_are_within_their_range() -> None:
     # a fit divides by an axis's fixed scale of 1 mm and multiplies by the phase's inverse near
     # a segment's end: weights of 1e6 and more come out of real demonstrations
-    rows = ", ".join("[" + ", ".join(["2.5e+6"] * 4) + "]" for _ in range(3))
-    text = edit(
-        SHIPPED_UNSCREW,
-        "      duration: 4.0\n",
-        "      duration: 4.0\n"
-        f"      dmp: {{basis_functions: 4, weights: {{position: [{rows}]}}}}\n",
-    )
+    text = _with_position_weights("2.5e+6")
     assert not any("weights" in p for p in problems(text))

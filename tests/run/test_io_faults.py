@@ -32,6 +32,7 @@ from tactile_dsl.recording_reader import read_recording
 
 from ..conftest import ROOT
 from ..faults import NO_SPACE, fill_disk, rows_kept, summary_in
+from .standin import started_controls
 
 CUT = str(ROOT / "skills" / "cut.yaml")
 UNSCREW = str(ROOT / "skills" / "unscrew.yaml")
@@ -296,15 +297,7 @@ def _franka_backend(address: str, monkeypatch: pytest.MonkeyPatch) -> tuple[obje
     skill = load_skill(UNSCREW)
     scene = build_scene("unscrew", skill.tool)
     franka_standin.serve(address, scene, build_pinocchio(skill.tool))
-    controls: list[object] = []
-    real_start = franka_standin.Robot.start_torque_control
-
-    def start(self: franka_standin.Robot) -> franka_standin.ActiveControlBase:
-        c = real_start(self)
-        controls.append(c)
-        return c
-
-    monkeypatch.setattr(franka_standin.Robot, "start_torque_control", start)
+    controls = started_controls(monkeypatch)
     backend = FrankaBackend(
         address,
         skill.tool,

@@ -19,6 +19,7 @@ from tactile_dsl.errors import TskillError
 from tactile_dsl.recording_reader import read_recording
 
 from ..conftest import ROOT
+from .standin import started_controls
 
 UNSCREW = str(ROOT / "skills" / "unscrew.yaml")
 
@@ -216,15 +217,7 @@ def test_review_regressions_of_the_hardware_path(
         with pytest.raises(BackendError, match=r"end effector is 56\.6 mm and 0\.785 rad"):
             backend.connect()
     # SIGINT in the loop: the run ends as a failure with its summary, the motion finished
-    controls: list[object] = []
-    real_start = franka_standin.Robot.start_torque_control
-
-    def start(self: franka_standin.Robot) -> franka_standin.ActiveControlBase:
-        c = real_start(self)
-        controls.append(c)
-        return c
-
-    monkeypatch.setattr(franka_standin.Robot, "start_torque_control", start)
+    controls = started_controls(monkeypatch)
 
     def interrupt(p: object) -> None:
         if getattr(p, "t", 0.0) > 0.5:
@@ -570,22 +563,6 @@ def termination_stops_runs() -> Any:
         signal.signal(s, handler)
 
 
-def _finished_controls(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
-    """The stand-in's torque-control sessions, recorded as they start."""
-    from tactile_dsl.backends import franka_standin
-
-    controls: list[Any] = []
-    real_start = franka_standin.Robot.start_torque_control
-
-    def start(self: franka_standin.Robot) -> franka_standin.ActiveControlBase:
-        c = real_start(self)
-        controls.append(c)
-        return c
-
-    monkeypatch.setattr(franka_standin.Robot, "start_torque_control", start)
-    return controls
-
-
 @pytest.mark.usefixtures("termination_stops_runs")
 def test_sigterm_takes_the_clean_stop_of_ctrl_c_on_the_franka_path(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -595,7 +572,7 @@ def test_sigterm_takes_the_clean_stop_of_ctrl_c_on_the_franka_path(
 
     from tactile_dsl.run import RunOptions, run_on_backend
 
-    controls = _finished_controls(monkeypatch)
+    controls = started_controls(monkeypatch)
     skill, backend = _unscrew_on_the_standin("sim-term")
     sent: list[float] = []
 
@@ -623,7 +600,7 @@ def test_a_second_ctrl_c_during_the_clean_stop_still_leaves_the_summary(
 
     from tactile_dsl.run import RunOptions, run_on_backend
 
-    controls = _finished_controls(monkeypatch)
+    controls = started_controls(monkeypatch)
     skill, backend = _unscrew_on_the_standin("sim-twice")
     real_stop = type(backend)._stop
 
