@@ -11,8 +11,10 @@ the perception error), so that a run is reproducible from its plant, knobs and s
 The knobs act on what the robot reports, in
 :class:`~tactile_dsl.sim.wrench_estimate.WrenchEstimate` (the external wrench estimate) and in
 the perceived task frame (:func:`perceived_pose`), and on the plant's physics: the torque
-command's delay (the MuJoCo backend's) and the arm's joint friction (MuJoCo's ``frictionloss``
-on the seven arm joints).
+command's delay (the MuJoCo backend's), the arm's joint friction (Gaz et al.'s identified
+model, applied as a joint torque of the velocity) and its masses (:func:`mass_errors`: the
+simulated links and tool differ from the model the controller computes with, which stays the
+skill's).
 """
 
 from __future__ import annotations
@@ -30,10 +32,15 @@ from .geometry import quat_exp, quat_mul
 
 __all__ = [
     "PANDA_COULOMB_FRICTION_NM",
+    "PANDA_FRICTION_PHI1",
+    "PANDA_FRICTION_PHI2",
+    "PANDA_FRICTION_PHI3",
     "PLANTS",
     "PLANT_KNOBS",
+    "MassErrors",
     "Plant",
     "PlantKnob",
+    "mass_errors",
     "perceived_pose",
     "plant_named",
     "random_direction",
@@ -118,11 +125,42 @@ PLANT_KNOBS: tuple[PlantKnob, ...] = (
     PlantKnob(
         "joint_friction_scale",
         "-",
-        "dry (Coulomb) friction in the arm's seven joints, which the controller does not "
-        "know, as a multiple of the Panda's identified friction (PANDA_COULOMB_FRICTION_NM)",
+        "friction in the arm's seven joints, which the controller does not know, as a multiple "
+        "of the Panda's identified friction (a sigmoid of the joint velocity)",
         1.0,
-        "Gaz et al., IEEE RA-L 4(4) 2019: φ1/2 of each joint's identified sigmoid, 0.15-0.64 Nm",
+        "Gaz et al., IEEE RA-L 4(4) 2019: each joint's identified sigmoid, saturating at "
+        "0.15-0.64 Nm (φ1/2) above a few tenths of a rad/s",
         high=5.0,
+    ),
+    PlantKnob(
+        "link_mass_error",
+        "-",
+        "fraction by which each arm link's mass (its inertia with it) differs from the "
+        "controller's model, up or down as the seed draws for each link",
+        0.05,
+        "assumed: the model is Gaz et al. 2019's identification, whose fit leaves errors of a "
+        "few percent; 5 % makes a gravity torque error of the size of the 1.4-2.2 N offsets "
+        "seen at rest (franka_ros issue 404)",
+        high=0.5,
+    ),
+    PlantKnob(
+        "tool_mass_error",
+        "-",
+        "fraction by which the tool's mass differs from the skill's tool.mass, up or down as "
+        "the seed draws",
+        0.1,
+        "assumed: a tool weighed by hand and entered as the robot's load (Franka's load "
+        "parameters are the user's own numbers)",
+        high=0.5,
+    ),
+    PlantKnob(
+        "tool_com_error_m",
+        "m",
+        "distance by which the tool's centre of mass is off the skill's tool.center_of_mass, in "
+        "a direction drawn from the seed",
+        0.01,
+        "assumed: a centre of mass estimated from the tool's drawing, to a centimetre",
+        high=0.1,
     ),
     PlantKnob(
         "perception_position_m",
@@ -145,12 +183,18 @@ PLANT_KNOBS: tuple[PlantKnob, ...] = (
 )
 _KNOBS = {k.name: k for k in PLANT_KNOBS}
 
-# Coulomb friction of the Panda's joints 1-7 [Nm]: φ1/2 of the sigmoid friction model identified
-# by Gaz, Cognetti, Oliva, Robuffo Giordano, De Luca, "Dynamic Identification of the Franka
-# Emika Panda Robot With Retrieval of Feasible Parameters Using Penalty-Based Optimization",
-# IEEE RA-L 4(4), 2019 (its φ1 = 0.54615, 0.87224, 0.64068, 1.2794, 0.83904, 0.30301, 0.56489;
-# the model's small offsets φ3 and its smoothing near zero speed left out)
-PANDA_COULOMB_FRICTION_NM = (0.27308, 0.43612, 0.32034, 0.6397, 0.41952, 0.15151, 0.28245)
+# The friction of the Panda's joints 1-7 as identified by Gaz, Cognetti, Oliva, Robuffo
+# Giordano, De Luca, "Dynamic Identification of the Franka Emika Panda Robot With Retrieval of
+# Feasible Parameters Using Penalty-Based Optimization", IEEE RA-L 4(4), 2019: a sigmoid of the
+# joint velocity q̇ [rad/s],
+#     τ_f(q̇) = φ1 / (1 + exp(−φ2 (q̇ + φ3))) − φ1 / (1 + exp(−φ2 φ3))   [Nm],
+# Coulomb-like (±φ1/2) above a few tenths of a rad/s, smooth (viscous-like, slope φ1 φ2 / 4 at
+# rest) below: the identified model has no stiction.
+PANDA_FRICTION_PHI1 = (0.54615, 0.87224, 0.64068, 1.2794, 0.83904, 0.30301, 0.56489)  # [Nm]
+PANDA_FRICTION_PHI2 = (5.1181, 9.0657, 10.136, 5.5903, 8.3469, 17.133, 10.336)  # [s/rad]
+PANDA_FRICTION_PHI3 = (0.039533, 0.025882, -0.04607, 0.036194, 0.026226, -0.021047, 0.0035526)
+# [rad/s]
+PANDA_COULOMB_FRICTION_NM = tuple(0.5 * p for p in PANDA_FRICTION_PHI1)  # the sigmoid's ±φ1/2
 
 
 @dataclass(frozen=True)
@@ -226,3 +270,27 @@ def perceived_pose(
     turn = quat_exp(0.5 * angle * random_direction(rng))
     q = quat_mul(turn, np.asarray(quaternion, float))
     return np.asarray(position, float) + offset, q / np.linalg.norm(q)
+
+
+@dataclass(frozen=True)
+class MassErrors:
+    """How the simulated arm's masses differ from the controller's model: each link's mass and
+    inertia × ``link_factors`` (7,), the tool's mass × ``tool_factor``, its centre of mass
+    moved by ``tool_com_offset`` (3,) [m] in the flange frame."""
+
+    link_factors: FloatArray
+    tool_factor: float
+    tool_com_offset: FloatArray
+
+
+def mass_errors(plant: Plant, rng: np.random.Generator) -> MassErrors:
+    """The plant's mass errors, their signs and direction drawn from ``rng`` (link factors
+    1 ± ``link_mass_error``, tool 1 ± ``tool_mass_error``, the centre of mass
+    ``tool_com_error_m`` off in a random direction)."""
+    signs = rng.choice(np.array([-1.0, 1.0]), size=7)
+    tool_sign = float(rng.choice(np.array([-1.0, 1.0])))
+    return MassErrors(
+        1.0 + plant["link_mass_error"] * signs,
+        1.0 + plant["tool_mass_error"] * tool_sign,
+        plant["tool_com_error_m"] * random_direction(rng),
+    )

@@ -43,6 +43,8 @@ class MuJoCoBackend(Backend):
         self._ctrl = d.ctrl
         self.dt = float(scene.model.opt.timestep)
         self._estimate = scene.wrench_estimate
+        self._friction = scene.joint_friction  # the arm's, the plant's (None: none)
+        self._qfrc_arm = d.qfrc_applied[:7]
         # the plant's command delay: the torque applied is the one sent n cycles before
         n = round(scene.plant["command_delay_cycles"])
         self._sent = np.zeros((n + 1, 7)) if n > 0 else None
@@ -81,6 +83,8 @@ class MuJoCoBackend(Backend):
             h = h + 1 if h + 1 < len(sent) else 0
             self._sent_head = h
             self._ctrl[:] = sent[h]
+        if self._friction is not None:  # from the velocity the step starts from
+            self._friction.apply(self._qvel, self._qfrc_arm)
         mujoco.mj_step(sc.model, sc.data)
         if sc.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
             raise BackendError("the simulation diverged (MuJoCo reset a bad acceleration)")

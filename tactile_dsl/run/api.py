@@ -22,10 +22,10 @@ from ..backends.base import Backend
 from ..compiled import CompiledSkill
 from ..errors import TskillError
 from ..language.compiler import load_skill
-from ..plant import PANDA_COULOMB_FRICTION_NM, perceived_pose, plant_named
+from ..plant import mass_errors, perceived_pose, plant_named
 from ..scene_catalog import SCENE_NAMES
+from ..sim.plant_physics import JointFriction, set_mass_errors
 from ..sim.scenes import Scene, build_scene
-from ..sim.table import set_arm_friction
 from ..sim.wrench_estimate import WrenchEstimate
 from .loop import Progress
 from .options import RunOptions, split_run_overrides
@@ -54,10 +54,9 @@ def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene
     scene = build_scene(skill.scene, skill.tool, settings, pose)
     plant = plant_named(options.plant or skill.plant or "ideal").with_values(plant_overrides)
     scene.plant = plant
-    # the plant's physics: dry friction in the arm's joints, which the controller does not know
-    set_arm_friction(
-        scene.model, plant["joint_friction_scale"] * np.array(PANDA_COULOMB_FRICTION_NM)
-    )
+    # the plant's physics: friction in the arm's joints, which the controller does not know
+    if plant["joint_friction_scale"] > 0.0:
+        scene.joint_friction = JointFriction(plant["joint_friction_scale"])
     if not plant.ideal:
         # the seed draws every random part of the plant, in this order: the perceived pose
         # (the workpiece stays where it is; only what the policy is told changes), then the
@@ -67,6 +66,9 @@ def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene
             plant, scene.task_position, scene.task_quaternion, rng
         )
         scene.wrench_estimate = WrenchEstimate(plant, rng)
+        # ... then the masses (a generator of its own: the estimate draws its noise from rng
+        # while the run goes on)
+        set_mass_errors(scene.model, mass_errors(plant, np.random.default_rng([options.seed, 1])))
     return skill, scene
 
 

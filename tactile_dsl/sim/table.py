@@ -17,7 +17,6 @@ __all__ = [
     "STIFF_FRICTION_SOLIMP",
     "STIFF_FRICTION_SOLREF",
     "TableScene",
-    "set_arm_friction",
     "stiff_friction",
     "table_scene",
 ]
@@ -35,14 +34,6 @@ def stiff_friction(joint: Any) -> None:
     creeps below its breakaway torque (SIM_NOTES: 0.1 rad/s at half the threshold)."""
     joint.solref_friction = list(STIFF_FRICTION_SOLREF)
     joint.solimp_friction = list(STIFF_FRICTION_SOLIMP)
-
-
-def set_arm_friction(model: mujoco.MjModel, torques: FloatArray) -> None:
-    """Dry friction [Nm] in the arm's seven joints (the model's first seven degrees of
-    freedom), with stiff friction rows as :func:`stiff_friction` gives a joint."""
-    model.dof_frictionloss[:7] = torques
-    model.dof_solref[:7] = STIFF_FRICTION_SOLREF
-    model.dof_solimp[:7] = STIFF_FRICTION_SOLIMP
 
 
 @dataclass

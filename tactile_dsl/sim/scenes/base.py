@@ -36,6 +36,7 @@ from ...robot.panda import (
 )
 from ...scene_catalog import SCENES, resolve_settings
 from ..contact import ContactSensor
+from ..plant_physics import JointFriction
 from ..wrench_estimate import WrenchEstimate
 
 __all__ = [
@@ -82,6 +83,7 @@ class Scene:
     # the robot's imperfections, and the wrench estimate they make (None: the exact wrench)
     plant: Plant = field(default_factory=lambda: PLANTS["ideal"])
     wrench_estimate: WrenchEstimate | None = None
+    joint_friction: JointFriction | None = None  # the arm's (None: frictionless joints)
     _task_z: FloatArray = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self) -> None:

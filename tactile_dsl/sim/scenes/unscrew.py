@@ -123,6 +123,10 @@ def build(tool: ToolModel, s: dict[str, float], pose: TaskPose | None) -> Unscre
         type=mujoco.mjtEq.mjEQ_JOINT, name="thread", name1="screw_turn", name2="screw_rise"
     )
     eq.data[:5] = [0.0, 2.0 * math.pi / pitch, 0.0, 0.0, 0.0]
+    # a hard coupling (the default one, soft, let an off-centre bit's press sink the screw
+    # tens of µm in a few steps and jerk it back, which the bit felt as spikes of tens of N)
+    eq.solref = [0.002, 1.0]
+    eq.solimp = [0.9999, 0.9999, 0.001, 0.5, 2.0]
     # the bit starts turned 1.2 rad clockwise about the screw axis, so that joint 7 (±2.9 rad)
     # has room for a counter-clockwise stroke of 2.6 rad
     start_rot = quat_to_matrix(quat_mul(quat_exp(np.array([0.0, 0.0, -0.6])), Q_TOOL_DOWN))
