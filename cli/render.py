@@ -111,7 +111,11 @@ def policy_tree(policy: CompiledSkill) -> Tree:
     if r is not None:
         root.add(
             f"repeat: {policy.primitives[r.first].id} … {policy.primitives[r.last].id} "
-            f"until success, at most {r.max_count} times"
+            + (
+                f"until success, at most {r.max_count} times"
+                if policy.success is not None
+                else f"{r.max_count} times (no success criterion)"
+            )
         )
     lim = policy.limits
     root.add(
@@ -121,7 +125,11 @@ def policy_tree(policy: CompiledSkill) -> Tree:
         f"timeout {lim.timeout:g} s"
     )
     s = policy.success
-    root.add(f"success: {s.metric} ≥ {s.at_least:g} {s.unit}")
+    root.add(
+        "success: the primitives complete (no criterion)"
+        if s is None
+        else f"success: {s.metric} ≥ {s.at_least:g} {s.unit}"
+    )
     if policy.scene is not None:
         settings = ", ".join(f"{k} = {v:g}" for k, v in policy.scene_settings.items())
         root.add(f"simulation: scene {policy.scene}" + (f" ({settings})" if settings else ""))

@@ -162,7 +162,9 @@ class CheckContext:
         default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0])
     )
     task_rotation: FloatArray = field(default_factory=lambda: np.eye(3))  # (3, 3) task -> world
-    success_at_least: float = 0.0  # the success criterion's threshold [success unit]
+    # the success criterion's threshold [success unit]; +inf when the skill has none (then no
+    # ``success`` condition compiles, and a repeated block runs its max_count times)
+    success_at_least: float = 0.0
 
 
 class Condition(abc.ABC):
@@ -205,7 +207,8 @@ class Condition(abc.ABC):
 class Target:
     """Where a transition leads. 'primitive': run ``index`` next; 'repeat': the end of the
     repeated block (repeat it unless the success criterion holds or the count is used up);
-    'end': the skill is over (success is then judged by the criterion); 'fail': abort."""
+    'end': the skill is over (success is then judged by the criterion, or is the primitives
+    completing when the skill has none); 'fail': abort."""
 
     kind: Literal["primitive", "repeat", "end", "fail"]
     index: int = -1
@@ -274,6 +277,10 @@ class CompiledLimits:
 
 @dataclass(frozen=True, slots=True)
 class SuccessSpec:
+    """A skill's success criterion: ``metric`` at least ``at_least``. A skill without one
+    (``CompiledSkill.success`` None) succeeds when its primitives complete: its last primitive
+    ends without a ``fail``."""
+
     metric: str  # task-state quantity the backend reports
     unit: str
     at_least: float  # [unit]
@@ -295,7 +302,7 @@ class CompiledSkill:
     primitives: tuple[CompiledPrimitive, ...]
     repeat: RepeatBlock | None
     limits: CompiledLimits
-    success: SuccessSpec
+    success: SuccessSpec | None  # None: success = the primitives completing
     scene: str | None  # simulated scene the skill is meant for
     scene_settings: Mapping[str, float]  # its settings (overridable by the runner)
     plant: str | None = None  # the plant its simulation names (None: the runner's default)

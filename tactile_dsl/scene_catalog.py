@@ -63,7 +63,9 @@ class SceneSetting:
 class TaskMetric:
     """A task-state quantity a scene reports, in SI ``unit``. The run's summary reports it under
     ``outcome_key`` as value × ``outcome_scale`` [``outcome_unit``], rounded to 6 decimals;
-    ``success`` says whether a skill's success criterion may be written on it."""
+    ``success`` says whether a skill's success criterion may be written on it.
+    ``true_force``: the metric is the scene's true normal contact force [N] (ground truth
+    beside the measured wrench), tracked against f_d in the run's summary."""
 
     name: str
     unit: str  # SI, as in the recording's task columns and the success criterion
@@ -72,6 +74,7 @@ class TaskMetric:
     outcome_scale: float = 1.0
     success: bool = False
     outcome_unit: str = ""  # the unit of the outcome key's value; "" when it is ``unit``
+    true_force: bool = False
 
     @property
     def reported_unit(self) -> str:
@@ -84,7 +87,8 @@ class SceneEntry:
     """A scene: its settings, its metrics and where its builder lives.
 
     ``metrics`` are in the order the built scene's ``metric_functions`` report them (the order
-    of the recording's task columns); exactly one of them is the success metric. ``builder`` is
+    of the recording's task columns); at most one of them is the success metric (none: a skill
+    on the scene has no oracle criterion, it succeeds by its primitives). ``builder`` is
     the module defining ``build(tool, settings, task_pose) -> Scene``, imported lazily (it loads
     MuJoCo)."""
 
@@ -94,10 +98,14 @@ class SceneEntry:
     builder: str
 
     @property
-    def success_metric(self) -> TaskMetric:
-        """The metric a skill on this scene writes its success criterion on."""
-        (metric,) = (m for m in self.metrics if m.success)
-        return metric
+    def true_force_metric(self) -> TaskMetric | None:
+        """The metric that is the scene's true contact force [N] (None: the scene has none)."""
+        return next((m for m in self.metrics if m.true_force), None)
+
+    @property
+    def success_metric(self) -> TaskMetric | None:
+        """The metric a skill on this scene writes its success criterion on (None: none)."""
+        return next((m for m in self.metrics if m.success), None)
 
 
 _COMMON = (
@@ -258,7 +266,70 @@ _CUT = SceneEntry(
     "tactile_dsl.sim.scenes.cut",
 )
 
-SCENES: Mapping[str, SceneEntry] = MappingProxyType({e.name: e for e in (_UNSCREW, _LEVER, _CUT)})
+_SURFACE = SceneEntry(
+    "surface",
+    (
+        *_COMMON,
+        SceneSetting(
+            "stiffness_n_m",
+            10000.0,
+            "stiffness of the plate along its normal, the spring it rests on [N/m] (the tool "
+            "feels it in series with the contact's own ~4.5e6 N/m: 4 % softer at the top of "
+            "the range)",
+            100.0,
+            2e5,
+            False,
+        ),
+        SceneSetting(
+            "damping_ns_m",
+            60.0,
+            "damping of the plate along its normal [N s/m]",
+            0.0,
+            1e4,
+            False,
+        ),
+        SceneSetting(
+            "friction_coefficient",
+            0.5,
+            "sliding friction coefficient between the tool and the plate [-]",
+            0.0,
+            2.0,
+            False,
+        ),
+        SceneSetting("length_mm", 200.0, "the plate's size along x [mm]", 20.0, 400.0, False),
+        SceneSetting("width_mm", 200.0, "the plate's size along y [mm]", 20.0, 400.0, False),
+    ),
+    (
+        TaskMetric(
+            "contact_force",
+            "N",
+            "true normal contact force between the tool and the plate (MuJoCo's contacts)",
+            "contact_force_n",
+            true_force=True,
+        ),
+        TaskMetric(
+            "contact_path",
+            "m",
+            "path length the tool tip has slid along the plate while touching it",
+            "contact_path_mm",
+            1e3,
+            outcome_unit="mm",
+        ),
+        TaskMetric(
+            "plate_deflection",
+            "m",
+            "how far the plate is pressed in along its normal",
+            "plate_deflection_mm",
+            1e3,
+            outcome_unit="mm",
+        ),
+    ),
+    "tactile_dsl.sim.scenes.surface",
+)
+
+SCENES: Mapping[str, SceneEntry] = MappingProxyType(
+    {e.name: e for e in (_UNSCREW, _LEVER, _CUT, _SURFACE)}
+)
 """Every scene by name, in the order the schema lists them."""
 
 SCENE_NAMES: tuple[str, ...] = tuple(SCENES)
@@ -266,11 +337,13 @@ SCENE_SETTINGS: Mapping[str, tuple[SceneSetting, ...]] = MappingProxyType(
     {name: e.settings for name, e in SCENES.items()}
 )
 SCENE_METRICS: Mapping[str, str] = MappingProxyType(
-    {name: e.success_metric.name for name, e in SCENES.items()}
+    {name: m.name for name, e in SCENES.items() if (m := e.success_metric) is not None}
 )
-"""Scene -> the metric its skills' success criterion is written on."""
+"""Scene -> the metric its skills' success criterion is written on (scenes that have one)."""
 
-SUCCESS_METRICS: tuple[TaskMetric, ...] = tuple(e.success_metric for e in SCENES.values())
+SUCCESS_METRICS: tuple[TaskMetric, ...] = tuple(
+    m for e in SCENES.values() if (m := e.success_metric) is not None
+)
 """The metrics a success criterion may name, in scene order (the schema's enum)."""
 
 METRICS: Mapping[str, TaskMetric] = MappingProxyType(

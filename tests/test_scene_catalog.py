@@ -73,8 +73,10 @@ def test_every_metric_has_a_unit_an_outcome_key_and_one_owner() -> None:
     assert len(keys) == len(set(keys)), "two metrics share an outcome key"
     for entry in SCENES.values():
         assert entry.metrics, entry.name
-        assert sum(m.success for m in entry.metrics) == 1, entry.name
-        assert SCENE_METRICS[entry.name] == entry.success_metric.name
+        assert sum(m.success for m in entry.metrics) <= 1, entry.name
+        assert sum(m.true_force for m in entry.metrics) <= 1, entry.name
+        success = entry.success_metric
+        assert SCENE_METRICS.get(entry.name) == (success.name if success else None)
         for m in entry.metrics:
             assert m.unit and m.outcome_key and m.description, m
             assert math.isfinite(m.outcome_scale) and m.outcome_scale > 0, m

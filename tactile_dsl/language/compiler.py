@@ -133,10 +133,14 @@ def _compile(report: Report, model: Skill, overrides: Sequence[Override]) -> Com
     lay = layout(report, model)
     limits = compile_limits(r, model)
     primitives = tuple(_primitive(r, model, lay, i, limits) for i in range(len(model.primitives)))
-    success = SuccessSpec(
-        model.success.metric,
-        METRIC_UNITS[model.success.metric],
-        r.scalar(model.success.at_least, ("success", "at_least"), SUCCESS_VALUE),
+    success = (
+        None
+        if model.success is None
+        else SuccessSpec(
+            model.success.metric,
+            METRIC_UNITS[model.success.metric],
+            r.scalar(model.success.at_least, ("success", "at_least"), SUCCESS_VALUE),
+        )
     )
     check_total_time(report, primitives, lay.repeat, limits)
     check_plausibility(report, model, primitives, limits)

@@ -79,9 +79,10 @@ def policy_to_mermaid(policy: CompiledSkill) -> str:
     for p in prims:
         lines.append(f'    state "{p.id} ({p.kind.symbol} {p.kind.value})" as {sid[p.index]}')
     uses_fail = any(t.target.kind == "fail" for p in prims for t in p.transitions)
+    crit = policy.success
     if policy.repeat is not None:
         lines.append("    state repeat_decision <<choice>>")
-        uses_fail = True
+        uses_fail = uses_fail or crit is not None  # a criterion unmet after max_count fails
     if uses_fail:
         lines.append('    state "failed" as failed')
     lines.append(f"    [*] --> {sid[0]}")
@@ -102,14 +103,18 @@ def policy_to_mermaid(policy: CompiledSkill) -> str:
     if policy.repeat is not None:
         r = policy.repeat
         after = sid[r.last + 1] if r.last + 1 < len(prims) else "[*]"
-        metric = f"{policy.success.metric} >= {_n(policy.success.at_least)} {policy.success.unit}"
-        lines.append(f"    repeat_decision --> {after}: {metric}")
-        lines.append(
-            f"    repeat_decision --> {sid[r.first]}: not yet, fewer than {r.max_count} blocks"
-        )
-        lines.append(
-            f"    repeat_decision --> failed: {r.max_count} blocks done, criterion not met"
-        )
+        if crit is None:  # no criterion: the block runs max_count times
+            lines.append(f"    repeat_decision --> {after}: {r.max_count} blocks done")
+            lines.append(f"    repeat_decision --> {sid[r.first]}: fewer than {r.max_count} blocks")
+        else:
+            metric = f"{crit.metric} >= {_n(crit.at_least)} {crit.unit}"
+            lines.append(f"    repeat_decision --> {after}: {metric}")
+            lines.append(
+                f"    repeat_decision --> {sid[r.first]}: not yet, fewer than {r.max_count} blocks"
+            )
+            lines.append(
+                f"    repeat_decision --> failed: {r.max_count} blocks done, criterion not met"
+            )
     if uses_fail:
         lines.append("    failed --> [*]")
     return "\n".join(lines) + "\n"

@@ -191,8 +191,16 @@ def check_simulation(report: Report, model: Skill) -> None:
         return
     for name, message in check_settings(sim.scene, sim.settings):
         report.error(("simulation", "settings", name), message, key=True)
-    reported = SCENE_METRICS[sim.scene]
-    if model.success.metric != reported:
+    reported = SCENE_METRICS.get(sim.scene)
+    if model.success is None:
+        return
+    if reported is None:
+        report.error(
+            ("success", "metric"),
+            f"the {sim.scene} scene has no metric a success criterion may be written on: "
+            "leave `success` out (the skill then succeeds when its primitives complete)",
+        )
+    elif model.success.metric != reported:
         report.error(
             ("success", "metric"),
             f"the {sim.scene} scene reports '{reported}', not '{model.success.metric}'",

@@ -18,6 +18,8 @@ fires, μ records the outcome (1: it succeeded, 0: it is repeated) and the next 
   long before the debounced loss is declared.
 - P3 (break contact) runs until arrived (line 13).
 - A repeated block runs again until the success criterion holds, at most ``max_count`` times.
+- A skill without a success criterion succeeds when its primitives complete: its last
+  primitive ends without a ``fail`` (a repeated block then runs its ``max_count`` times).
 
 Every step, before the active primitive is evaluated, the measured tip position x_r (world,
 (3,) [m]) is copied into one buffer that every primitive's policy reads: a virtual-stiffness
@@ -56,13 +58,15 @@ from ..geometry import quat_to_matrix
 from .contact_switch import ContactSwitch
 from .primitive import PrimitivePolicy
 
-__all__ = ["Blender", "PhaseRecord"]
+__all__ = ["NO_CRITERION_REASON", "Blender", "PhaseRecord"]
 
 CONTACT_FORCE_N = 1.0  # a pose counts as "in contact" above this force, for g = x_r | f_ext ≠ 0
 MAX_LOSSES_IN_A_ROW = 5  # contact lost this often without a P2 completing: the skill fails
 FORCE_BLEND_S = 0.1  # the desired force cross-fades from one primitive to the next over this [s]
 LOSS_BLEND_S = 0.02  # ... and after a contact loss, when there is nothing left to press on [s]
 LOSS_GOAL_DEPTH = 0.002  # g after a loss: the last contact pose, this far into the surface [m]
+# the reason a skill without a success criterion reports when it succeeded
+NO_CRITERION_REASON = "all primitives completed (the skill has no success criterion)"
 
 
 @dataclass
@@ -141,7 +145,9 @@ class Blender:
         self._q7_start = 0.0
         self._ctx = CheckContext(
             task_rotation=quat_to_matrix(self.task_quaternion),
-            success_at_least=self.skill.success.at_least,
+            success_at_least=math.inf
+            if self.skill.success is None
+            else self.skill.success.at_least,
         )
 
     # ------------------------------------------------------------------ starting primitives
@@ -287,12 +293,17 @@ class Blender:
             self.reason = self.reason or f"{self.primitive.id}: {tr.name}"
             return
         if target.kind == "end":
-            ok = metric >= self.skill.success.at_least
+            crit = self.skill.success
+            if crit is None:  # no criterion: the primitives completing is the success
+                self.status = "success"
+                self.reason = NO_CRITERION_REASON
+                return
+            ok = metric >= crit.at_least
             self.status = "success" if ok else "failed"
             if not ok:
                 self.reason = (
-                    f"all primitives ran, but {self.skill.success.metric} = {metric:.4g} "
-                    f"{self.skill.success.unit} < {self.skill.success.at_least:g}"
+                    f"all primitives ran, but {crit.metric} = {metric:.4g} "
+                    f"{crit.unit} < {crit.at_least:g}"
                 )
             return
         if tr.contact_loss and tr.resume_at_contact and self._have_contact:
@@ -318,13 +329,16 @@ class Blender:
             if r.last + 1 < len(self.skill.primitives)
             else Target("end")
         )
-        if metric >= self.skill.success.at_least:
+        crit = self.skill.success
+        if crit is not None and metric >= crit.at_least:
             return after
         if self.blocks_done < r.max_count:
             return Target("primitive", r.first)
+        if crit is None:  # no criterion to wait for: the block has run its max_count times
+            return after
         self.reason = (
-            f"the repeated block ran {r.max_count} times and {self.skill.success.metric} reached "
-            f"only {metric:.4g} {self.skill.success.unit}"
+            f"the repeated block ran {r.max_count} times and {crit.metric} reached "
+            f"only {metric:.4g} {crit.unit}"
         )
         return Target("fail")
 

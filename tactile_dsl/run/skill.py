@@ -8,6 +8,7 @@ backend that has been chosen already and returns its :class:`~tactile_dsl.run.su
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -137,8 +138,9 @@ def _run(
         contact_switched_force=options.control == "framework",
     )
     metric_fns = backend.metric_functions()
-    metric = skill.success.metric
-    if metric_fns and metric not in metric_fns:
+    crit = skill.success
+    metric = crit.metric if crit is not None else ""  # "": no criterion, no metric to watch
+    if crit is not None and metric_fns and metric not in metric_fns:
         raise TskillError(
             f"the skill's success metric '{metric}' is not reported by the "
             f"{backend.describe().get('scene', backend.name)} scene (it reports "
@@ -163,7 +165,8 @@ def _run(
             "frame_of_data": "task",
             "dt": DT,
             "control": options.control,
-            "success_metric": metric,
+            # no key without a criterion (a reader checks it as a string)
+            **({"success_metric": metric} if metric else {}),
         }
 
     shield = SignalShield()
@@ -181,8 +184,8 @@ def _run(
         header=header,
         out_dir=out,
         metric_name=metric,
-        target=skill.success.at_least,
-        unit=shown.reported_unit if shown is not None else skill.success.unit,
+        target=crit.at_least if crit is not None else math.nan,
+        unit=shown.reported_unit if shown is not None else crit.unit if crit is not None else "",
         scale=shown.outcome_scale if shown is not None else 1.0,
         feedforward=options.feedforward,
         dry_run=options.dry_run,
@@ -213,13 +216,18 @@ def _summary(
     outcome = outcome_of(backend.metrics())
     success: bool | None = b.status == "success"
     reason = b.reason
-    if not measured and b.reason.startswith(("all primitives ran", "the repeated")):
+    crit = skill.success
+    if (
+        crit is not None
+        and not measured
+        and b.reason.startswith(("all primitives ran", "the repeated"))
+    ):
         # a robot alone cannot measure the task: the skill ran to its end (a repeated block
-        # all its max_count times); the user judges the outcome
+        # all its max_count times); the user judges the outcome. (Without a criterion the
+        # primitives completing is the success, which a robot judges as well.)
         success = None
-        reason = (
-            f"all primitives ran; {skill.success.metric} cannot be measured on this backend"
-            + (" (the repeated block ran its max_count times)" if skill.repeat else "")
+        reason = f"all primitives ran; {crit.metric} cannot be measured on this backend" + (
+            " (the repeated block ran its max_count times)" if skill.repeat else ""
         )
     sim_time = stats.sim_time_s
     wall = stats.wall_time_s

@@ -297,8 +297,7 @@ def test_load_skill_raises_with_every_problem(tmp_path: Path) -> None:
         ("tool",),
         ("task_frame",),
         ("primitives",),
-        ("success",),
-    }
+    }  # not success: optional (a skill without it succeeds by its primitives)
 
 
 def test_readme_example_is_a_valid_skill() -> None:

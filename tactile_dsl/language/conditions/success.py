@@ -1,4 +1,6 @@
-"""``success``: the skill's success criterion holds (e.g. the screw is out)."""
+"""``success``: the skill's success criterion holds (e.g. the screw is out). Only in a skill
+that has one: without a criterion a skill succeeds when its primitives complete, and nothing
+could make this transition fire."""
 
 from __future__ import annotations
 
@@ -20,6 +22,12 @@ class SuccessCondition(CompilableCondition):
 
     @classmethod
     def compile(cls, spec: lang.SuccessReached, loc: Loc, env: ConditionEnv) -> SuccessCondition:
+        if env.model.success is None:
+            env.resolver.error(
+                (*loc, "when"),
+                "the skill has no success criterion (`success`) for this transition to check; "
+                "without one the skill succeeds when its primitives complete",
+            )
         return cls()
 
     def holds(self, ctx: CheckContext, state: Any) -> bool:

@@ -857,7 +857,12 @@ class Skill(StrictModel):
     )
     repeat: Repeat | None = Field(None, description="Repetition of a block of primitives.")
     limits: Limits = Field(default_factory=Limits, description="Safety limits.")
-    success: SuccessCriterion = Field(description="The skill's success criterion.")
+    success: SuccessCriterion | None = Field(
+        None,
+        description="The skill's success criterion. Default: none, the skill succeeds when its "
+        "primitives complete (its last primitive ends without a `fail`; a repeated block runs "
+        "its max_count times).",
+    )
     simulation: Simulation | None = Field(
         None, description="The simulated scene to run the skill in (ignored on hardware)."
     )
