@@ -44,6 +44,12 @@ def _tracking(f: RunFigures) -> str:
     return f"{f.tracking_rms_percent:.1f} % RMS (mean {f.tracking_error_mean_n:+.2f} N)"
 
 
+def _true_tracking(f: RunFigures) -> str:
+    if math.isnan(f.true_tracking_rms_percent):
+        return "–"
+    return f"{f.true_tracking_rms_percent:.1f} % RMS (mean {f.true_tracking_error_mean_n:+.2f} N)"
+
+
 def comparison_table(comp: Comparison) -> Table:
     """The comparison as one table: a row per figure, a column per run."""
     a, b = comp.figures
@@ -65,6 +71,7 @@ def comparison_table(comp: Comparison) -> Table:
         ("P2 contact force spread (std)", lambda f: f"{f.force_std_n:.2f} N"),
         ("P2 coefficient of variation", _cv),
         ("P2 force tracking error", _tracking),
+        ("P2 true force tracking error", _true_tracking),
         ("peak contact force", lambda f: f"{f.force_max_n:.2f} N"),
         ("contact losses", lambda f: str(f.contact_losses)),
         ("recoveries", lambda f: str(f.recoveries)),

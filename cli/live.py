@@ -5,6 +5,7 @@ Both on stderr, so that ``--json`` output stays clean."""
 
 from __future__ import annotations
 
+import math
 import time
 from types import TracebackType
 from typing import TYPE_CHECKING
@@ -28,10 +29,10 @@ LINE_EVERY_S = 5.0  # [s] of wall time between lines when not on a terminal
 
 
 def _describe(p: RunProgress) -> str:
-    return (
-        f"{p.kind} {p.primitive}  μ {p.mu}  {p.force_n:6.2f} N  "
-        f"{p.metric:.3g} / {p.target:g} {p.unit}"
-    )
+    text = f"{p.kind} {p.primitive}  μ {p.mu}  {p.force_n:6.2f} N"
+    if math.isnan(p.target):  # no success criterion: no metric to show against it
+        return text
+    return f"{text}  {p.metric:.3g} / {p.target:g} {p.unit}"
 
 
 class LiveProgress:

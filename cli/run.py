@@ -19,6 +19,7 @@ from .recording import PlotFormat
 
 if TYPE_CHECKING:  # the run package loads MuJoCo: imported when a command runs
     from tactile_dsl.run import RunSummary
+    from tactile_dsl.run.tracking import ForceTracking
 
 __all__ = ["register"]
 
@@ -227,11 +228,11 @@ def run(
         raise typer.Exit(EXIT_WARNED)
 
 
-def _tracking(s: RunSummary) -> str:
-    """P2's steady-state force tracking, or why there is none to show."""
+def _tracking(s: RunSummary, t: ForceTracking | None) -> str:
+    """P2's steady-state force tracking ``t`` (the measured force's or the true one's), or why
+    there is none to show."""
     from tactile_dsl.run.tracking import RHO_TRACKING
 
-    t = s.force_tracking
     if t is None:
         return "no P2 long enough to judge (0.5 s settling, 0.1 s tail)"
     text = (
@@ -268,7 +269,9 @@ def _summary_table(s: RunSummary, out_dir: Path) -> Table:
         "contact force",
         f"P2 mean {cf.mean_apply:.2f} ± {cf.std_apply:.2f} N, max {cf.max:.2f} N{over}",
     )
-    table.add_row("P2 force tracking", _tracking(s))
+    table.add_row("P2 force tracking", _tracking(s, s.force_tracking))
+    if s.true_force_tracking is not None:  # the scene's true contact force, beside it
+        table.add_row("P2 true force tracking", _tracking(s, s.true_force_tracking))
     table.add_row("contact losses / recoveries", f"{s.contact_losses} / {s.recoveries}")
     lim = s.limits
     table.add_row(

@@ -47,6 +47,7 @@ COMPARE_COLUMNS: tuple[str, ...] = (
 _DEFAULTED = {
     "control",
     "force_tracking",
+    "true_force_tracking",
     "warnings",
 }  # summary fields an older summary may lack (read back with a default)
 
@@ -58,7 +59,8 @@ class RunFigures:
     the run's scene reports none), its value and unit as the summary reports them; the contact
     force over P2 [N]: mean, standard deviation and their ratio (NaN for a zero mean), peak
     over the run [N]; P2's steady-state force tracking error (RMS as a percentage of f_d, and
-    its mean [N]; NaN where the run had none); ``sim_time_s`` [s]."""
+    its mean [N]; NaN where the run had none), of the measured force and (``true_``) of the
+    scene's true contact force (NaN where the backend reported none); ``sim_time_s`` [s]."""
 
     run: str
     skill: str
@@ -75,6 +77,8 @@ class RunFigures:
     force_max_n: float
     tracking_rms_percent: float
     tracking_error_mean_n: float
+    true_tracking_rms_percent: float
+    true_tracking_error_mean_n: float
     contact_losses: int
     recoveries: int
     sim_time_s: float
@@ -84,7 +88,12 @@ class RunFigures:
         d["outcome"] = dict(self.outcome)
         d["force_cv"] = None if math.isnan(self.force_cv) else self.force_cv
         d["metric_value"] = None if math.isnan(self.metric_value) else self.metric_value
-        for k in ("tracking_rms_percent", "tracking_error_mean_n"):
+        for k in (
+            "tracking_rms_percent",
+            "tracking_error_mean_n",
+            "true_tracking_rms_percent",
+            "true_tracking_error_mean_n",
+        ):
             d[k] = None if math.isnan(d[k]) else d[k]
         return d
 
@@ -190,7 +199,7 @@ def load_run(run: str | Path) -> LoadedRun:
 def figures_of(run: LoadedRun) -> RunFigures:
     """The table's figures of ``run``, from its summary."""
     s = run.summary
-    cf, ft = s.contact_force_n, s.force_tracking
+    cf, ft, tt = s.contact_force_n, s.force_tracking, s.true_force_tracking
     m = run.metric
     if m is None:
         scene = s.backend.get("scene")
@@ -214,6 +223,8 @@ def figures_of(run: LoadedRun) -> RunFigures:
         force_max_n=cf.max,
         tracking_rms_percent=ft.error_rms_percent if ft is not None else math.nan,
         tracking_error_mean_n=ft.error_mean_n if ft is not None else math.nan,
+        true_tracking_rms_percent=tt.error_rms_percent if tt is not None else math.nan,
+        true_tracking_error_mean_n=tt.error_mean_n if tt is not None else math.nan,
         contact_losses=s.contact_losses,
         recoveries=s.recoveries,
         sim_time_s=s.sim_time_s,

@@ -361,7 +361,7 @@ def outcome_of(metrics: Mapping[str, float]) -> dict[str, float]:
     for name, value in metrics.items():
         m = METRICS.get(name)
         key, scale = (m.outcome_key, m.outcome_scale) if m is not None else (name, 1.0)
-        out[key] = round(value * scale, 6)
+        out[key] = round(value * scale, 6) + 0.0  # + 0.0: no -0.0 in the summary
     return out
 
 

@@ -161,7 +161,8 @@ class OutputFault:
 class LoopStats:
     """What the loop measured: the cycles run (each one recorded), wall time [s], the contact
     force, the in-contact mean [N], the limits' counters, the loop's timing, the envelope and
-    P2's force tracking (None: no apply-force activation long enough)."""
+    P2's force tracking (None: no apply-force activation long enough), of the measured force
+    and of the scene's true one (``true_tracking``; None also where the backend reports none)."""
 
     steps: int
     wall_time_s: float
@@ -172,6 +173,7 @@ class LoopStats:
     motion: MotionEnvelope
     fault: OutputFault | None = None
     tracking: ForceTracking | None = None
+    true_tracking: ForceTracking | None = None
 
     @property
     def sim_time_s(self) -> float:
@@ -194,6 +196,9 @@ class RunLoop:
     it found there); ``out_dir``: where ``recording.tsrec`` goes (None: nothing recorded);
     ``metric_name``: the task-state quantity the commander is given each cycle; ``target`` and
     ``unit``: its criterion and the unit reports show it in (``scale`` from SI to that unit);
+    ``true_force_name``: the backend's metric that is the true normal contact force [N] (the
+    scene's ground truth), tracked against |f_d| beside the measured force ("" or a metric the
+    backend does not report: not tracked);
     ``feedforward``: f_d's feed-forward term; ``dry_run``: every command sent is zero torque;
     ``shield``: held from the loop's end (signals wait while the robot is stopped and the
     recording closed), released by the caller once its summary is written (None: the loop
@@ -213,6 +218,7 @@ class RunLoop:
         target: float = math.nan,
         unit: str = "",
         scale: float = 1.0,
+        true_force_name: str = "",
         feedforward: bool = True,
         dry_run: bool = False,
         progress: Callable[[Progress], None] | None = None,
@@ -221,6 +227,7 @@ class RunLoop:
         self.backend, self.ctl, self.commander, self.limits = backend, ctl, commander, limits
         self.header, self.out_dir = header, out_dir
         self.metric_name, self.target, self.unit, self.scale = metric_name, target, unit, scale
+        self.true_force_name = true_force_name
         self.feedforward, self.dry_run, self.progress = feedforward, dry_run, progress
         self.metric_fns = backend.metric_functions()
         self.shield = shield
@@ -288,6 +295,10 @@ class RunLoop:
             twist = ctl_state.twist
             fd = inp.f_d
             tracking = TrackingAccumulator()
+            # the true force's tracking: the scene's normal contact force against |f_d| (f_d
+            # along the surface's normal, as a press's is)
+            true_fn = self.metric_fns.get(self.true_force_name)
+            true_tracking = TrackingAccumulator() if true_fn is not None else None
             zero = np.zeros(7)
             dry_run = self.dry_run
             progress = self.progress
@@ -357,13 +368,13 @@ class RunLoop:
                     break
                 index = cmd.index
                 fd0, fd1, fd2 = fd[0], fd[1], fd[2]
+                fd_norm = math.sqrt(fd0 * fd0 + fd1 * fd1 + fd2 * fd2)
                 tracking.step(
-                    cmd.activation,
-                    applying,
-                    -ctl_state.force_error,
-                    math.sqrt(fd0 * fd0 + fd1 * fd1 + fd2 * fd2),
-                    ctl_state.rho,
+                    cmd.activation, applying, -ctl_state.force_error, fd_norm, ctl_state.rho
                 )
+                if true_tracking is not None and true_fn is not None:
+                    true_error = float(true_fn()) - fd_norm if applying else 0.0
+                    true_tracking.step(cmd.activation, applying, true_error, fd_norm, ctl_state.rho)
                 if rows is not None:
                     rows.write(t, local, quat, tau, index, cmd.mu, cmd.rho)
                 np.minimum(q_lo, inp.q, out=q_lo)
@@ -465,6 +476,7 @@ class RunLoop:
             ),
             fault=output_fault,
             tracking=tracking.result(),
+            true_tracking=true_tracking.result() if true_tracking is not None else None,
         )
 
 

@@ -148,6 +148,8 @@ def _run(
         )
     lim = skill.limits
     shown = METRICS.get(metric)  # progress shows the metric as the summary reports it
+    # the backend's metric that is the scene's true contact force, if it reports one
+    true_force = next((n for n in metric_fns if (m := METRICS.get(n)) and m.true_force), "")
 
     def header() -> dict[str, Any]:
         return {
@@ -187,6 +189,7 @@ def _run(
         target=crit.at_least if crit is not None else math.nan,
         unit=shown.reported_unit if shown is not None else crit.unit if crit is not None else "",
         scale=shown.outcome_scale if shown is not None else 1.0,
+        true_force_name=true_force,
         feedforward=options.feedforward,
         dry_run=options.dry_run,
         progress=progress,
@@ -281,5 +284,6 @@ def _summary(
         timing=stats.timing,
         motion=stats.motion,
         force_tracking=stats.tracking,
+        true_force_tracking=stats.true_tracking,
         warnings=warnings,
     )

@@ -107,8 +107,13 @@ class RunSummary:
     limit, P2's force tracked worse than
     :data:`~tactile_dsl.run.tracking.WARN_RMS_PERCENT`); a success with warnings is not a
     plain success (``tskill run`` exits 4).
-    ``force_tracking``: P2's steady-state force tracking (None: no P2 long enough). Both read
-    back from a summary written before they were kept as empty and None.
+    ``force_tracking``: P2's steady-state force tracking (None: no P2 long enough), of the
+    measured force (the controller's f_ext); ``true_force_tracking``: the same statistics over
+    the same steps of the scene's true normal contact force (its ``true_force`` metric, e.g.
+    the surface's ``contact_force``), None where the backend reports none (a robot, a scene
+    without one). Under an imperfect plant the two differ by the wrench estimate's bias and
+    noise. All three read back from a summary written before they were kept as empty and
+    None.
     ``control``: the law it ran with, ``framework`` or ``impedance`` (the seed's Fig. 5
     baseline); a summary written before it was recorded reads back as ``framework``."""
 
@@ -136,6 +141,7 @@ class RunSummary:
     timing: LoopTiming
     motion: MotionEnvelope
     force_tracking: ForceTracking | None = None
+    true_force_tracking: ForceTracking | None = None
     warnings: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
@@ -165,6 +171,9 @@ class RunSummary:
                 "motion": MotionEnvelope(**d["motion"]),
                 "force_tracking": ForceTracking(**d["force_tracking"])
                 if d.get("force_tracking")
+                else None,
+                "true_force_tracking": ForceTracking(**d["true_force_tracking"])
+                if d.get("true_force_tracking")
                 else None,
                 "warnings": list(d.get("warnings", [])),
             }

@@ -455,3 +455,41 @@ def test_a_timeout_shorter_than_the_guarded_approach_is_a_warning() -> None:
         "guarded approach is through: λ = 4 s plus up to 10 mm at 5 mm/s is 6 s"
     ]
     assert messages(text) == []
+
+
+# ------------------------------------------------------------------ success is optional
+
+NO_CRITERION = edit(UNSCREW, "success:\n  metric: screw_turns\n  at_least: $turns_to_remove\n", "")
+
+
+def test_a_skill_without_success_validates_and_compiles_with_none() -> None:
+    text = NO_CRITERION.replace("      - {when: success}", "", 1).replace(
+        "  turns_to_remove:", "  unused_turns:", 1
+    )
+    result = check_document(parse_source_text(text, "t.yaml"))
+    assert result.errors == ()
+    assert result.policy is not None and result.policy.success is None
+    press = load_skill(ROOT / "skills" / "press.yaml")
+    assert press.success is None and press.scene == "surface"
+
+
+def test_when_success_without_a_criterion_is_an_error_at_its_when() -> None:
+    (line,) = [
+        n
+        for n, text in enumerate(NO_CRITERION.splitlines(), 1)
+        if text.strip().startswith("- {when: success}")
+    ]
+    assert problems(NO_CRITERION) == [
+        f"t.yaml:{line}:16: primitives.1.transitions.0.when: the skill has no success "
+        "criterion (`success`) for this transition to check; without one the skill succeeds "
+        "when its primitives complete"
+    ]
+
+
+def test_a_criterion_on_a_scene_without_a_success_metric_is_an_error() -> None:
+    text = (ROOT / "skills" / "press.yaml").read_text(encoding="utf-8")
+    bad = text + "success: {metric: screw_turns, at_least: 1.0}\n"
+    assert errors(bad) == [
+        "success.metric: the surface scene has no metric a success criterion may be written "
+        "on: leave `success` out (the skill then succeeds when its primitives complete)"
+    ]

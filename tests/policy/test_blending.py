@@ -21,6 +21,7 @@ from tactile_dsl.policy.blending import (
     FORCE_BLEND_S,
     LOSS_GOAL_DEPTH,
     MAX_LOSSES_IN_A_ROW,
+    NO_CRITERION_REASON,
 )
 
 from .blending_plant import (
@@ -439,3 +440,43 @@ def test_a_duration_started_between_whole_milliseconds_is_met_on_time(
     plant.run(4)
     plant.step(MAKING)  # P2 from t0 = 0.004
     assert plant.until_switch(wrench=PRESSING) == 204
+
+
+# ------------------------------------------------------------------ a skill without a criterion
+
+
+def _without_criterion(tail: str = REPEAT) -> CompiledSkill:
+    text = skill_text(press=PRESS.replace("      - {when: success}\n", ""), tail=tail)
+    return compile_skill(text.replace("success: {metric: screw_turns, at_least: 3.0}\n", ""))
+
+
+def test_without_a_criterion_the_skill_succeeds_when_its_primitives_complete() -> None:
+    skill = _without_criterion(tail="")
+    assert skill.success is None
+    plant = Plant(skill)
+    assert not run_block(plant, metric=math.nan)  # nothing measures a task
+    b = plant.blender
+    assert (b.status, b.reason) == ("success", NO_CRITERION_REASON)
+    assert [(p.id, p.outcome) for p in b.phases] == [
+        ("touch", "force_above"),
+        ("press", "completed"),
+        ("lift", "arrived"),
+    ]
+
+
+def test_without_a_criterion_a_repeated_block_runs_max_count_times() -> None:
+    plant = Plant(_without_criterion())
+    b = plant.blender
+    # a metric past any threshold ends nothing: there is no criterion to meet
+    assert run_block(plant, metric=1e9)
+    assert run_block(plant, metric=1e9)
+    assert (b.status, b.blocks_done) == ("running", 2)
+    assert not run_block(plant, metric=1e9)
+    assert (b.status, b.blocks_done, b.attempts) == ("success", 3, [3, 3, 3])
+
+
+def test_without_a_criterion_a_fail_still_fails() -> None:
+    plant = Plant(_without_criterion(tail=""))
+    assert plant.run(1000) == [True] * 1000  # no contact: touch times out after 1 s
+    assert not plant.step()
+    assert (plant.blender.status, plant.blender.reason) == ("failed", "touch: timeout")

@@ -44,7 +44,7 @@ from .base import (
 )
 
 __all__ = [
-    "CONTACT_PATH_MIN_FORCE_N",
+    "CONTACT_GAP_M",
     "CONTACT_SOLIMP",
     "CONTACT_SOLREF",
     "TIP_RADIUS",
@@ -61,7 +61,7 @@ START_HEIGHT = 0.04  # the tip starts this far above the plate [m]
 CONDIM = 6
 
 
-CONTACT_PATH_MIN_FORCE_N = 0.5  # the tip counts as touching the plate above this force [N]
+CONTACT_GAP_M = 1e-4  # the ball counts as touching the plate this close to it or in it [m]
 
 
 class SurfaceScene(Scene):
@@ -78,7 +78,7 @@ class SurfaceScene(Scene):
         self._force_buf = np.zeros(6)  # mj_contactForce's output, in the contact frame
         self._last = np.zeros(2)  # the tip's last position along the plate (task x, y) [m]
         self._touching = False
-        self._rot = quat_to_matrix(self.task_quaternion).copy()  # (3, 3) task -> world
+        self.task_rotation = quat_to_matrix(self.task_quaternion).copy()  # (3, 3) task -> world
 
     def contact_force(self, d: mujoco.MjData) -> float:
         """The true normal force [N] between the tool and the plate: the normal components of
@@ -96,15 +96,19 @@ class SurfaceScene(Scene):
 
     def extra_physics(self, t: float) -> None:
         # the path slid: the tip's motion along the plate (the task frame's x, y) summed over the
-        # steps it touches the plate (before this step, on the last step's contacts)
+        # steps it touches the plate, before this step and the one before. Touching is read from
+        # the geometry (the ball's bottom within CONTACT_GAP_M of the plate's pressed-in top),
+        # not from the force, which the solver drops to zero for single steps while sliding
         d = self.data
         p = d.site_xpos[self.tip_site]
-        rot = self._rot
-        rx = (p[0] - self.task_position[0], p[1] - self.task_position[1])
-        dz = p[2] - self.task_position[2]
-        x = rot[0, 0] * rx[0] + rot[1, 0] * rx[1] + rot[2, 0] * dz
-        y = rot[0, 1] * rx[0] + rot[1, 1] * rx[1] + rot[2, 1] * dz
-        touching = self.contact_force(d) > CONTACT_PATH_MIN_FORCE_N
+        rot = self.task_rotation
+        r0 = p[0] - self.task_position[0]
+        r1 = p[1] - self.task_position[1]
+        r2 = p[2] - self.task_position[2]
+        x = rot[0, 0] * r0 + rot[1, 0] * r1 + rot[2, 0] * r2
+        y = rot[0, 1] * r0 + rot[1, 1] * r1 + rot[2, 1] * r2
+        z = rot[0, 2] * r0 + rot[1, 2] * r1 + rot[2, 2] * r2
+        touching = z - TIP_RADIUS - float(d.qpos[self.plate_qpos]) < CONTACT_GAP_M
         if touching and self._touching:
             self.path += math.hypot(x - self._last[0], y - self._last[1])
         self._touching = touching
