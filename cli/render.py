@@ -120,9 +120,11 @@ def policy_tree(policy: CompiledSkill) -> Tree:
         f"workspace {_v(lim.workspace_min)} … {_v(lim.workspace_max)} m, "
         f"timeout {lim.timeout:g} s"
     )
-    s = policy.success
-    root.add(f"success: {s.metric} ≥ {s.at_least:g} {s.unit}")
+    root.add(f"success (sensed): {policy.success.describe()}")
     if policy.scene is not None:
         settings = ", ".join(f"{k} = {v:g}" for k, v in policy.scene_settings.items())
         root.add(f"simulation: scene {policy.scene}" + (f" ({settings})" if settings else ""))
+        c = policy.check
+        if c is not None:
+            root.add(f"ground-truth check: {c.metric} ≥ {c.at_least:g} {c.unit}")
     return root

@@ -88,10 +88,20 @@ limits:
   workspace: {min: [-0.02, -0.03, -0.02], max: [0.08, 0.03, 0.2]}
   timeout: 80.0
 
+# Sensed: the blade's depth, its descent along −z from where it first touched the material
+# (its edge then on the surface), counted in contact, at every millimetre of the tip's path
+# from 0 to 42 mm along the line. The straight edge reaches 8 mm to either side of the tip
+# (EDGE_LENGTH_M 16 mm in tactile_dsl/sim/scenes/cut.py), so the tip's 0-42 mm cuts the line's
+# whole 50 mm (line_length_mm) to the depth the tip went to.
 success:
-  metric: cut_depth
+  kind: displacement
+  axis: [0, 0, -1]
   at_least: $depth
+  from: first_contact
+  in_contact: true
+  over: {axis: [1, 0, 0], from: 0.0, to: 0.042, bin: 0.001}
 
 simulation:
   scene: cut
   settings: {material_threshold_n: 5.0, inclination_deg: 0.0}
+  check: {metric: cut_depth, at_least: $depth}   # the least depth along the whole line

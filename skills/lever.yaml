@@ -98,10 +98,19 @@ limits:
   workspace: {min: [-0.05, -0.08, -0.02], max: [0.15, 0.08, 0.3]}
   timeout: 40.0
 
+# Sensed: the height the hook lifted the lid's edge to, the tip's z in the housing frame (origin
+# on the hinge axis), counted while in contact. The hook's nose sits under the lid's underside,
+# about 7 mm below the hinge axis's plane (the gap), at x ≈ 0.059-0.062 m from the hinge; a lid
+# opened by θ has its underside there at z = x tan θ − 0.007 / cos θ: 27 mm in contact means
+# θ ≥ 0.51 rad at x = 0.062 and 0.53 rad at 0.059 (29-30 deg).
 success:
-  metric: lid_angle
-  at_least: 0.52                    # about 30 deg [rad]
+  kind: displacement
+  axis: [0, 0, 1]
+  at_least: 0.027                   # [m]
+  from: origin
+  in_contact: true
 
 simulation:
   scene: lever
   settings: {inclination_deg: 0.0, snap_torque_nm: 0.2}
+  check: {metric: lid_angle, at_least: 0.5}   # about 29 deg [rad]: what 27 mm lifts it to

@@ -38,10 +38,11 @@ params:                           # θ, the parameter server (Alg. 1, eq. 19)
     value: 0.012
     unit: m
     description: Height above the head the bit lifts to between strokes.
-  turns_to_remove:
-    value: 3.0
-    unit: turns
-    description: Turns after which the screw is out of its thread.
+  rise_to_remove:
+    value: 0.00148
+    unit: m
+    description: How far the screw's head rises under the bit before it counts as out (see
+      success below).
 
 gains:
   stiffness: {translation: [1000, 1000, 800], rotation: 40}
@@ -74,7 +75,8 @@ primitives:
       wrench: [0, 0, -$press_force, 0, 0, 0]   # the bit pushes into the screw
       frame: task
     transitions:
-      - {when: success}                 # the screw is out: stop turning
+      # no `success` here: the stroke in which the rise is sensed turns on to its end, which
+      # takes the screw out of the last 0.025 turns of its thread
       - {when: completed}
       - {when: contact_lost, then: engage, force_below: 1.0, min_duration: 0.02}
 
@@ -99,10 +101,22 @@ limits:
   workspace: {min: [-0.05, -0.05, -0.01], max: [0.05, 0.05, 0.3]}
   timeout: 180.0
 
+# Sensed: the screw rises with its thread, pitch × turns (0.5 mm × 3 = 1.5 mm when the thread
+# runs out), and the bit rides on its head: the tip's rise along the task z axis, counted from
+# the first contact and only while in contact (the bit lifted between strokes does not count).
+# The bit presses about 8 µm into the head at 5 N, less at the first contact, so the sensed rise
+# reads low by that, never high: it holds at a true rise of 1.488 mm or more (2.975 turns), and
+# the head, loose, stops at 1.5 mm, where the bit reads 1.492 mm: 1.48 mm leaves 12 µm for the
+# sensing's errors.
 success:
-  metric: screw_turns
-  at_least: $turns_to_remove
+  kind: displacement
+  axis: [0, 0, 1]
+  at_least: $rise_to_remove
+  from: first_contact
+  in_contact: true
 
 simulation:
   scene: unscrew
   settings: {pitch_mm: 0.5, turns_required: 3.0, inclination_deg: 0.0}
+  # the ground truth the sensing is checked against: 1.48 mm / 0.5 mm per turn = 2.96 turns
+  check: {metric: screw_turns, at_least: 2.96}

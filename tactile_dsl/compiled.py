@@ -31,15 +31,17 @@ __all__ = [
     "CompiledSkill",
     "CompiledTransition",
     "Condition",
+    "Criterion",
+    "CriterionState",
     "ControllerGains",
     "DmpParams",
     "ForceProfile",
     "MotionPolicy",
     "PrimitiveKind",
     "RepeatBlock",
-    "SuccessSpec",
     "Target",
     "ToolModel",
+    "TruthCheck",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -142,9 +144,12 @@ class CheckContext:
     """What a condition's run-time check reads at one control step: plain floats and arrays.
 
     The blending owns one context per run and updates it in place every step (``tau``, ``t``,
-    ``x``, ``quat``, ``wrench``, ``force``, ``metric``, ``force_error``) and at each activation
-    (``duration``, ``goal_position``, ``goal_quaternion``); conditions only read it. Arrays are
-    references to the loop's own buffers, valid for the step they are read in. World frame.
+    ``x``, ``quat``, ``wrench``, ``force``, ``force_error``, ``in_contact``, ``success``) and at
+    each activation (``duration``, ``goal_position``, ``goal_quaternion``); conditions and the
+    success criterion only read it. Arrays are references to the loop's own buffers, valid for
+    the step they are read in. World frame; ``task_position`` and ``task_rotation`` are the task
+    frame the policy was given (the perceived one: what a robot knows of the workpiece).
+    Everything here is what the robot measures: no scene's ground truth enters it.
     """
 
     tau: float = 0.0  # time since the active primitive's activation [s]
@@ -154,15 +159,15 @@ class CheckContext:
     quat: FloatArray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))  # (4,)
     wrench: FloatArray = field(default_factory=lambda: np.zeros(6))  # (6,) exerted [N, Nm]
     force: float = 0.0  # |wrench[:3]| [N]
-    metric: float = 0.0  # the task metric [success unit]
     force_error: float = 0.0  # f̃ along the force direction, the controller's (eq. 14) [N]
     in_contact: bool = False  # eq. 9's switch: the measured force says contact
     goal_position: FloatArray = field(default_factory=lambda: np.zeros(3))  # (3,) g [m]
     goal_quaternion: FloatArray = field(  # (4,) g's orientation (w, x, y, z)
         default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0])
     )
+    task_position: FloatArray = field(default_factory=lambda: np.zeros(3))  # (3,) origin [m]
     task_rotation: FloatArray = field(default_factory=lambda: np.eye(3))  # (3, 3) task -> world
-    success_at_least: float = 0.0  # the success criterion's threshold [success unit]
+    success: bool = False  # the skill's sensed success criterion holds (updated before checks)
 
 
 class Condition(abc.ABC):
@@ -199,6 +204,57 @@ class Condition(abc.ABC):
     @abc.abstractmethod
     def describe(self) -> str:
         """One line for ``tskill show`` and the Mermaid diagram, units stated."""
+
+
+class CriterionState:
+    """A success criterion's run-time state: whether it holds (latched: once the skill has
+    achieved it, it stays achieved) and its progress ``value`` [the criterion's unit], the
+    best it reached so far. Subclasses add preallocated fields of their own."""
+
+    __slots__ = ("holds", "value")
+
+    def __init__(self) -> None:
+        self.holds = False
+        self.value = -math.inf
+
+
+class Criterion(abc.ABC):
+    """A skill's success criterion, decided from what the robot measures (the tip pose in the
+    perceived task frame, the estimated wrench, the contact switch of eq. 9), never from a
+    scene's ground truth.
+
+    A subclass is a frozen dataclass of the compiled parameters, keyed by ``kind``. Its state
+    is made once per run by :meth:`new_state`, prepared by :meth:`reset` at the skill's start
+    and advanced by :meth:`update` once per control cycle, before the transitions are checked:
+    :meth:`update` runs at 1 kHz with scalar arithmetic on preallocated state and allocates no
+    array. ``unit`` is the unit of ``state.value`` and of :attr:`target`.
+    """
+
+    __slots__ = ()
+    kind: ClassVar[str]
+    unit: ClassVar[str]
+
+    @abc.abstractmethod
+    def new_state(self) -> CriterionState:
+        """The run-time state, its arrays preallocated."""
+
+    @abc.abstractmethod
+    def reset(self, state: Any, ctx: CheckContext) -> None:
+        """Prepare ``state`` (made by :meth:`new_state`) at the skill's start (``ctx`` holds
+        the start pose and the task frame)."""
+
+    @abc.abstractmethod
+    def update(self, state: Any, ctx: CheckContext) -> bool:
+        """Advance ``state`` by this cycle's measurements; returns ``state.holds``."""
+
+    @property
+    @abc.abstractmethod
+    def target(self) -> float:
+        """The value ``state.value`` must reach [unit] (for progress reports)."""
+
+    @abc.abstractmethod
+    def describe(self) -> str:
+        """One line for ``tskill show`` and the summary, units stated."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -273,8 +329,11 @@ class CompiledLimits:
 
 
 @dataclass(frozen=True, slots=True)
-class SuccessSpec:
-    metric: str  # task-state quantity the backend reports
+class TruthCheck:
+    """The simulation's check of the sensing: the scene's ground-truth metric against a
+    threshold. Reported beside the sensed verdict; never read by the policy."""
+
+    metric: str  # task-state quantity the scene reports
     unit: str
     at_least: float  # [unit]
 
@@ -295,10 +354,11 @@ class CompiledSkill:
     primitives: tuple[CompiledPrimitive, ...]
     repeat: RepeatBlock | None
     limits: CompiledLimits
-    success: SuccessSpec
+    success: Criterion  # sensed: what the policy (transitions, the repeat block) reads
     scene: str | None  # simulated scene the skill is meant for
     scene_settings: Mapping[str, float]  # its settings (overridable by the runner)
     plant: str | None = None  # the plant its simulation names (None: the runner's default)
+    check: TruthCheck | None = None  # the simulation's ground-truth check of the sensing
 
     def primitive(self, primitive_id: str) -> CompiledPrimitive:
         for p in self.primitives:

@@ -27,9 +27,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
-from ..compiled import CompiledLimits, CompiledPrimitive, CompiledSkill, PrimitiveKind, SuccessSpec
+from ..compiled import CompiledLimits, CompiledPrimitive, CompiledSkill, PrimitiveKind, TruthCheck
 from ..errors import Problem, SkillFileError
 from ..scene_catalog import METRIC_UNITS
+from .criteria import compile_criterion
 from .overrides import Override, parse_overrides
 from .plausibility import check_plausibility
 from .primitives import (
@@ -133,11 +134,15 @@ def _compile(report: Report, model: Skill, overrides: Sequence[Override]) -> Com
     lay = layout(report, model)
     limits = compile_limits(r, model)
     primitives = tuple(_primitive(r, model, lay, i, limits) for i in range(len(model.primitives)))
-    success = SuccessSpec(
-        model.success.metric,
-        METRIC_UNITS[model.success.metric],
-        r.scalar(model.success.at_least, ("success", "at_least"), SUCCESS_VALUE),
-    )
+    success = compile_criterion(model.success, ("success",), r)
+    sim = model.simulation
+    check = None
+    if sim is not None and sim.check is not None:
+        check = TruthCheck(
+            sim.check.metric,
+            METRIC_UNITS[sim.check.metric],
+            r.scalar(sim.check.at_least, ("simulation", "check", "at_least"), SUCCESS_VALUE),
+        )
     check_total_time(report, primitives, lay.repeat, limits)
     check_plausibility(report, model, primitives, limits)
     check_simulation(report, model)
@@ -164,6 +169,7 @@ def _compile(report: Report, model: Skill, overrides: Sequence[Override]) -> Com
             {} if model.simulation is None else dict(model.simulation.settings)
         ),
         plant=None if model.simulation is None else model.simulation.plant,
+        check=check,
     )
 
 

@@ -102,8 +102,7 @@ def policy_to_mermaid(policy: CompiledSkill) -> str:
     if policy.repeat is not None:
         r = policy.repeat
         after = sid[r.last + 1] if r.last + 1 < len(prims) else "[*]"
-        metric = f"{policy.success.metric} >= {_n(policy.success.at_least)} {policy.success.unit}"
-        lines.append(f"    repeat_decision --> {after}: {metric}")
+        lines.append(f"    repeat_decision --> {after}: {policy.success.describe()}")
         lines.append(
             f"    repeat_decision --> {sid[r.first]}: not yet, fewer than {r.max_count} blocks"
         )

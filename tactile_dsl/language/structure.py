@@ -184,16 +184,16 @@ def check_total_time(
 
 
 def check_simulation(report: Report, model: Skill) -> None:
-    """The scene's settings exist and are in range, and the scene reports the metric the
-    success criterion is written on."""
+    """The scene's settings exist and are in range, and the scene reports the metric its
+    ground-truth check is written on."""
     sim = model.simulation
     if sim is None:
         return
     for name, message in check_settings(sim.scene, sim.settings):
         report.error(("simulation", "settings", name), message, key=True)
     reported = SCENE_METRICS[sim.scene]
-    if model.success.metric != reported:
+    if sim.check is not None and sim.check.metric != reported:
         report.error(
-            ("success", "metric"),
-            f"the {sim.scene} scene reports '{reported}', not '{model.success.metric}'",
+            ("simulation", "check", "metric"),
+            f"the {sim.scene} scene reports '{reported}', not '{sim.check.metric}'",
         )

@@ -18,6 +18,10 @@ fires, μ records the outcome (1: it succeeded, 0: it is repeated) and the next 
   long before the debounced loss is declared.
 - P3 (break contact) runs until arrived (line 13).
 - A repeated block runs again until the success criterion holds, at most ``max_count`` times.
+  The criterion is the skill's sensed one (:class:`~tactile_dsl.compiled.Criterion`), advanced
+  every step from the measured tip pose, in the task frame the policy was given, the measured
+  wrench and eq. (9)'s contact switch, before the transitions are checked: what a robot can
+  decide on, so the same skill stops its repeats on a Panda as in the simulation.
 
 Every step, before the active primitive is evaluated, the measured tip position x_r (world,
 (3,) [m]) is copied into one buffer that every primitive's policy reads: a virtual-stiffness
@@ -140,13 +144,17 @@ class Blender:
         self._losses_in_a_row = 0
         self._q7_start = 0.0
         self._ctx = CheckContext(
+            task_position=np.array(self.task_position, dtype=float),
             task_rotation=quat_to_matrix(self.task_quaternion),
-            success_at_least=self.skill.success.at_least,
         )
+        self.criterion = self.skill.success.new_state()  # the sensed success criterion's
 
     # ------------------------------------------------------------------ starting primitives
 
     def start(self, t: float, x: FloatArray, quat: FloatArray, q: FloatArray) -> None:
+        ctx = self._ctx
+        ctx.t, ctx.x, ctx.quat = t, x, quat
+        self.skill.success.reset(self.criterion, ctx)
         self._activate(0, t, x, quat, q)
 
     def _activate(
@@ -198,12 +206,12 @@ class Blender:
         rot: FloatArray,
         q: FloatArray,
         wrench: FloatArray,
-        metric: float,
         inp: ControllerInput,
     ) -> bool:
-        """Check the transitions at time ``t`` [s] with the measured tip pose (world), joint
-        angles, contact wrench (world, what the tool exerts) and task metric; then write the
-        active primitive's command into ``inp``. Returns False once the skill has ended."""
+        """Advance the success criterion and check the transitions at time ``t`` [s] with the
+        measured tip pose (world), joint angles and contact wrench (world, what the tool
+        exerts); then write the active primitive's command into ``inp``. Returns False once
+        the skill has ended."""
         self._x_r[:] = x
         force = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
         if force > CONTACT_FORCE_N:
@@ -220,16 +228,16 @@ class Blender:
         ctx.quat = quat
         ctx.wrench = wrench
         ctx.force = force
-        ctx.metric = metric
         ctx.force_error = self.controller.state.force_error
         # eq. 9's switch sees this step's force before the transitions do (an activation they
         # cause resets it to the force now)
         switch = self._switch
         switch.update(force)
         ctx.in_contact = switch.contact
+        ctx.success = self.skill.success.update(self.criterion, ctx)
         for tr, condition, state in self._checks[self.index]:
             if condition.holds(ctx, state):
-                self._take(tr, t, x, quat, q, metric)
+                self._take(tr, t, x, quat, q)
                 if self.status != "running":
                     return False
                 tau = 0.0
@@ -255,7 +263,6 @@ class Blender:
         x: FloatArray,
         quat: FloatArray,
         q: FloatArray,
-        metric: float,
     ) -> None:
         rec = self.phases[-1]
         rec.end_s, rec.outcome, rec.mu = t, tr.name, tr.mu
@@ -281,19 +288,16 @@ class Blender:
         ):  # a recovery: contact established again (the last of staged P1s, into a P2)
             self._recovering = False
             self.recoveries += 1
-        target = self._resolve(tr.target, metric)
+        target = self._resolve(tr.target)
         if target.kind == "fail":
             self.status = "failed"
             self.reason = self.reason or f"{self.primitive.id}: {tr.name}"
             return
         if target.kind == "end":
-            ok = metric >= self.skill.success.at_least
+            ok = self.criterion.holds
             self.status = "success" if ok else "failed"
             if not ok:
-                self.reason = (
-                    f"all primitives ran, but {self.skill.success.metric} = {metric:.4g} "
-                    f"{self.skill.success.unit} < {self.skill.success.at_least:g}"
-                )
+                self.reason = f"all primitives ran, but {self._not_held()}"
             return
         if tr.contact_loss and tr.resume_at_contact and self._have_contact:
             # Alg. 1 line 10: g ← the last pose in contact, position and orientation; the
@@ -307,7 +311,14 @@ class Blender:
         else:
             self._activate(target.index, t, x, quat, q, after_loss=tr.contact_loss)
 
-    def _resolve(self, target: Target, metric: float) -> Target:
+    def _not_held(self) -> str:
+        c = self.skill.success
+        return (
+            f"the success criterion did not hold ({c.describe()}: reached "
+            f"{self.criterion.value:.4g} {c.unit} of {c.target:g})"
+        )
+
+    def _resolve(self, target: Target) -> Target:
         if target.kind != "repeat":
             return target
         r = self.skill.repeat
@@ -318,14 +329,11 @@ class Blender:
             if r.last + 1 < len(self.skill.primitives)
             else Target("end")
         )
-        if metric >= self.skill.success.at_least:
+        if self.criterion.holds:
             return after
         if self.blocks_done < r.max_count:
             return Target("primitive", r.first)
-        self.reason = (
-            f"the repeated block ran {r.max_count} times and {self.skill.success.metric} reached "
-            f"only {metric:.4g} {self.skill.success.unit}"
-        )
+        self.reason = f"the repeated block ran {r.max_count} times and {self._not_held()}"
         return Target("fail")
 
     def fail(self, t: float, reason: str) -> None:

@@ -192,8 +192,10 @@ class RunLoop:
 
     ``header``: the recording's header, built after ``connect`` (a backend may describe what
     it found there); ``out_dir``: where ``recording.tsrec`` goes (None: nothing recorded);
-    ``metric_name``: the task-state quantity the commander is given each cycle; ``target`` and
-    ``unit``: its criterion and the unit reports show it in (``scale`` from SI to that unit);
+    ``metric_name``: the task-state quantity the commander is given each cycle and progress
+    reports show, or ``progress_value`` (a skill's sensed criterion's progress) in its place;
+    ``target`` and ``unit``: its target and the unit reports show it in (``scale`` from SI to
+    that unit);
     ``feedforward``: f_d's feed-forward term; ``dry_run``: every command sent is zero torque;
     ``shield``: held from the loop's end (signals wait while the robot is stopped and the
     recording closed), released by the caller once its summary is written (None: the loop
@@ -210,6 +212,7 @@ class RunLoop:
         header: Callable[[], dict[str, Any]] | None = None,
         out_dir: Path | None = None,
         metric_name: str = "",
+        progress_value: Callable[[], float] | None = None,
         target: float = math.nan,
         unit: str = "",
         scale: float = 1.0,
@@ -221,6 +224,7 @@ class RunLoop:
         self.backend, self.ctl, self.commander, self.limits = backend, ctl, commander, limits
         self.header, self.out_dir = header, out_dir
         self.metric_name, self.target, self.unit, self.scale = metric_name, target, unit, scale
+        self.progress_value = progress_value
         self.feedforward, self.dry_run, self.progress = feedforward, dry_run, progress
         self.metric_fns = backend.metric_functions()
         self.shield = shield
@@ -251,7 +255,7 @@ class RunLoop:
             rot_flat = state.ee_rotation.reshape(-1)  # a view
             rt = quat_to_matrix(backend.task_quaternion)
             tp = backend.task_position
-            metric_fn = self.metric_fns.get(self.metric_name, _no_metric)
+            metric_fn = self.progress_value or self.metric_fns.get(self.metric_name, _no_metric)
             mujoco.mju_mat2Quat(quat, rot_flat)
             cmd.start(0.0, state, quat, inp)
             ctl.reset(backend.hold_torque())  # the rate limit starts from holding the arm

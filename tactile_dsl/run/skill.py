@@ -8,6 +8,7 @@ backend that has been chosen already and returns its :class:`~tactile_dsl.run.su
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,12 +22,12 @@ from ..panda_limits import CONTROL_PERIOD_S as DT
 from ..policy.blending import Blender
 from ..robot.panda import build_pinocchio
 from ..rundir import RunDirectory
-from ..scene_catalog import METRICS, outcome_of
+from ..scene_catalog import outcome_of
 from ..signals import SignalShield
 from .loop import LoopLimits, LoopStats, Progress, RunLoop
 from .options import RunOptions
 from .outputs import keep_outputs, save_summary
-from .summary import PhaseSummary, RunSummary
+from .summary import GroundTruth, PhaseSummary, RunSummary, SensedCriterion
 from .tracking import tracking_warning
 
 __all__ = ["RunResult", "SkillCommander", "run_on_backend"]
@@ -92,8 +93,9 @@ class SkillCommander:
         metric: float,
         inp: ControllerInput,
     ) -> bool:
+        # the scene's metric is not the policy's business: it decides on what it measures
         return self.blender.step(
-            t, state.ee_position, quat, state.ee_rotation, inp.q, state.wrench, metric, inp
+            t, state.ee_position, quat, state.ee_rotation, inp.q, state.wrench, inp
         )
 
     def fail(self, t: float, reason: str) -> None:
@@ -137,15 +139,18 @@ def _run(
         contact_switched_force=options.control == "framework",
     )
     metric_fns = backend.metric_functions()
-    metric = skill.success.metric
-    if metric_fns and metric not in metric_fns:
+    check = skill.check
+    if check is not None and metric_fns and check.metric not in metric_fns:
         raise TskillError(
-            f"the skill's success metric '{metric}' is not reported by the "
+            f"the skill's ground-truth check '{check.metric}' is not reported by the "
             f"{backend.describe().get('scene', backend.name)} scene (it reports "
             f"{', '.join(metric_fns)})"
         )
     lim = skill.limits
-    shown = METRICS.get(metric)  # progress shows the metric as the summary reports it
+    crit = skill.success
+    state = blender.criterion
+    # progress shows the sensed criterion, in mm where it is a length
+    scale, unit = (1e3, "mm") if crit.unit == "m" else (1.0, crit.unit)
 
     def header() -> dict[str, Any]:
         return {
@@ -163,7 +168,8 @@ def _run(
             "frame_of_data": "task",
             "dt": DT,
             "control": options.control,
-            "success_metric": metric,
+            "success_criterion": crit.describe(),
+            "success_metric": check.metric if check is not None else None,
         }
 
     shield = SignalShield()
@@ -180,10 +186,10 @@ def _run(
         ),
         header=header,
         out_dir=out,
-        metric_name=metric,
-        target=skill.success.at_least,
-        unit=shown.reported_unit if shown is not None else skill.success.unit,
-        scale=shown.outcome_scale if shown is not None else 1.0,
+        progress_value=lambda: state.value,
+        target=crit.target,
+        unit=unit,
+        scale=scale,
         feedforward=options.feedforward,
         dry_run=options.dry_run,
         progress=progress,
@@ -209,17 +215,31 @@ def _summary(
     options: RunOptions,
     stats: LoopStats,
 ) -> RunSummary:
-    measured = bool(backend.metric_functions())
-    outcome = outcome_of(backend.metrics())
-    success: bool | None = b.status == "success"
+    metrics = backend.metrics()
+    outcome = outcome_of(metrics)
+    success = b.status == "success"  # the sensed verdict, on every backend
     reason = b.reason
-    if not measured and b.reason.startswith(("all primitives ran", "the repeated")):
-        # a robot alone cannot measure the task: the skill ran to its end (a repeated block
-        # all its max_count times); the user judges the outcome
-        success = None
-        reason = (
-            f"all primitives ran; {skill.success.metric} cannot be measured on this backend"
-            + (" (the repeated block ran its max_count times)" if skill.repeat else "")
+    crit, state = skill.success, b.criterion
+    value = state.value
+    criterion = SensedCriterion(
+        kind=crit.kind,
+        description=crit.describe(),
+        held=state.holds,
+        value=round(value, 9) if math.isfinite(value) else None,
+        target=crit.target,
+        unit=crit.unit,
+    )
+    truth = None
+    check = skill.check
+    if check is not None and check.metric in metrics:  # the scene's, never the policy's
+        meets = metrics[check.metric] >= check.at_least
+        truth = GroundTruth(
+            metric=check.metric,
+            value=round(metrics[check.metric], 9),
+            at_least=check.at_least,
+            unit=check.unit,
+            meets=meets,
+            agrees=meets == state.holds,
         )
     sim_time = stats.sim_time_s
     wall = stats.wall_time_s
@@ -274,4 +294,6 @@ def _summary(
         motion=stats.motion,
         force_tracking=stats.tracking,
         warnings=warnings,
+        criterion=criterion,
+        ground_truth=truth,
     )

@@ -19,6 +19,8 @@ from ..writing import write_whole
 from .tracking import ForceTracking
 
 __all__ = [
+    "GroundTruth",
+    "SensedCriterion",
     "ContactForce",
     "ForceTracking",
     "LimitCounts",
@@ -99,10 +101,40 @@ class MotionEnvelope:
 
 
 @dataclass(frozen=True)
+class SensedCriterion:
+    """The skill's success criterion as the robot sensed it: its ``kind``, its description,
+    whether it ``held`` and its progress ``value`` against its ``target`` [``unit``] (None
+    where it never started, e.g. no contact for a count from the first contact)."""
+
+    kind: str
+    description: str
+    held: bool
+    value: float | None
+    target: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """The simulation's check of the sensing: the scene's ``metric`` at the end of the run
+    [``unit``, SI] against ``at_least``, whether it ``meets`` it, and whether that ``agrees``
+    with the sensed verdict."""
+
+    metric: str
+    value: float
+    at_least: float
+    unit: str
+    meets: bool
+    agrees: bool
+
+
+@dataclass(frozen=True)
 class RunSummary:
     """A skill's run. ``backend``: the backend's description (its ``backend`` name, and its
     ``scene`` and ``settings`` or its robot's address and options), written at the top level of
-    the JSON. ``success`` is None when the backend cannot measure the task (a robot).
+    the JSON. ``success`` is the sensed verdict (``criterion``), on every backend;
+    ``ground_truth`` the scene's check of it where the backend can read the scene (the
+    simulation, the robot's stand-in; None on a robot, or without a check).
     ``warnings``: what the run did that it should not have (the contact force above its
     limit, P2's force tracked worse than
     :data:`~tactile_dsl.run.tracking.WARN_RMS_PERCENT`); a success with warnings is not a
@@ -137,6 +169,8 @@ class RunSummary:
     motion: MotionEnvelope
     force_tracking: ForceTracking | None = None
     warnings: list[str] = field(default_factory=list)
+    criterion: SensedCriterion | None = None
+    ground_truth: GroundTruth | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """``summary.json``'s content, its keys in their documented order."""
@@ -167,6 +201,10 @@ class RunSummary:
                 if d.get("force_tracking")
                 else None,
                 "warnings": list(d.get("warnings", [])),
+                "criterion": SensedCriterion(**d["criterion"]) if d.get("criterion") else None,
+                "ground_truth": GroundTruth(**d["ground_truth"])
+                if d.get("ground_truth")
+                else None,
             }
         )
 

@@ -1,4 +1,5 @@
-"""``success``: the skill's success criterion holds (e.g. the screw is out)."""
+"""``success``: the skill's sensed success criterion holds (e.g. the screw has risen by its
+thread's length under the bit): the blending advances it before the transitions are checked."""
 
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ class SuccessCondition(CompilableCondition):
         return cls()
 
     def holds(self, ctx: CheckContext, state: Any) -> bool:
-        return ctx.metric >= ctx.success_at_least
+        return ctx.success
 
     def describe(self) -> str:
         return "success criterion holds"

@@ -30,6 +30,8 @@ __all__ = [
     "ANGULAR_VELOCITY_RAD_S",
     "APPROACH_DISTANCE_M",
     "AXIS",
+    "BIN_M",
+    "DISPLACEMENT_M",
     "DAMPING_RATIO",
     "DAMPING_ROTATION",
     "DAMPING_TRANSLATION",
@@ -41,9 +43,11 @@ __all__ = [
     "FORCE_KI",
     "FORCE_KP",
     "FORCE_N",
+    "HOLD_S",
     "INERTIA_KG_M2",
     "MASS_KG",
     "MIN_DURATION_S",
+    "MOMENT_NM",
     "NULLSPACE_STIFFNESS",
     "ORIENTATION_TOLERANCE_RAD",
     "POSITION_M",
@@ -58,6 +62,7 @@ __all__ = [
     "SUCCESS_VALUE",
     "TIMEOUT_S",
     "TOOL_OFFSET_M",
+    "TURN_RAD",
     "UNBOUNDED",
     "VELOCITY_M_S",
     "WRENCH_COMPONENT",
@@ -270,3 +275,22 @@ DMP_WEIGHT = Bound(
 )
 DMP_SCALE = Bound(0.0, 10.0, "m or rad", "a motion's extent", True)
 SUCCESS_VALUE = Bound(0.0, 1e6, "", "", True)  # in the metric's unit
+
+# the sensed success criteria (language/criteria)
+DISPLACEMENT_M = Bound(
+    0.0, 2.0, "m", "the Panda's reach is 0.855 m: a longer displacement is a typing mistake", True
+)
+HOLD_S = Bound(0.0, 600.0, "s", "a force held for more than ten minutes is no disassembly step")
+TURN_RAD = Bound(
+    0.0, 1000.0, "rad", "over 150 turns: a screw of ours turns out in a few", low_open=True
+)
+MOMENT_NM = Bound(
+    0.0,
+    CARTESIAN_REFLEX_TORQUE_NM,
+    "Nm",
+    f"the Panda's {CARTESIAN_REFLEX_TORQUE_NM:g} Nm Cartesian torque reflex stops it first",
+    low_open=True,
+)
+BIN_M = Bound(
+    0.0, 0.1, "m", "bins over 10 cm say nothing about a line's every point", low_open=True
+)

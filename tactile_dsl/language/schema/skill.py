@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
+from pydantic_core import PydanticCustomError
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -57,6 +58,11 @@ from .bounds import (
     STIFFNESS_ROTATION,
     STIFFNESS_TRANSLATION,
     SUCCESS_VALUE,
+    BIN_M,
+    DISPLACEMENT_M,
+    HOLD_S,
+    MOMENT_NM,
+    TURN_RAD,
     TIMEOUT_S,
     TOOL_OFFSET_M,
     WRENCH_COMPONENT,
@@ -102,8 +108,14 @@ __all__ = [
     "Skill",
     "Stiffness",
     "StiffnessForce",
+    "Displacement",
+    "ForceHeld",
+    "FreeTurn",
+    "PoseReached",
+    "Span",
     "SuccessCriterion",
     "SuccessReached",
+    "TruthCheck",
     "TaskFrame",
     "Timeout",
     "Tool",
@@ -782,17 +794,155 @@ else:
     SceneName = Literal[SCENE_NAMES]
 
 
-class SuccessCriterion(StrictModel):
-    """When the skill has achieved its purpose, on the task state the backend reports."""
+class TruthCheck(StrictModel):
+    """The simulation's check of the sensed success criterion: the scene's ground truth (a
+    metric the robot cannot measure), reported beside the sensed verdict, never read by the
+    skill."""
 
     metric: Metric = Field(
-        description="Task-state quantity: "
+        description="Task-state quantity of the scene: "
         + _listed([f"'{m.name}' [{m.unit}]" for m in SUCCESS_METRICS])
         + "."
     )
     at_least: Annotated[Scalar, Number(SUCCESS_VALUE)] = Field(
-        description=_d("Success once the metric reaches this value [its unit].", SUCCESS_VALUE)
+        description=_d("The ground truth says success from this value on [its unit].", SUCCESS_VALUE)
     )
+
+
+class ForceHeld(StrictModel):
+    """The measured force, along a task-frame axis or its magnitude, at least ``at_least``
+    (and, with a ``tolerance``, within it of ``at_least``) without a break for ``duration``."""
+
+    kind: Literal["force_held"] = Field(description="Criterion: a force held for a time.")
+    axis: Axis | None = Field(
+        None,
+        description="Task-frame direction along which the force the tool exerts is measured "
+        "[-]; none: the magnitude of the force.",
+    )
+    at_least: Annotated[Scalar, Number(FORCE_N)] = Field(
+        description=_d("The least force [N].", FORCE_N)
+    )
+    tolerance: Annotated[Scalar, Number(FORCE_N)] | None = Field(
+        None,
+        description=_d(
+            "The force must also stay within this of `at_least` [N]; none: any force above.",
+            FORCE_N,
+        ),
+    )
+    duration: Annotated[Scalar, Number(HOLD_S)] = Field(
+        description=_d("Time the force is held without a break [s].", HOLD_S)
+    )
+
+
+class Span(StrictModel):
+    """A span along a task-frame axis that a displacement must be reached over, at every
+    point (a cut's depth along its whole line), resolved in bins."""
+
+    axis: Axis = Field(description="Task-frame direction of the span [-] (normalised).")
+    start: Annotated[Scalar, Number(POSITION_M)] = Field(
+        alias="from",
+        description=_d("Where the span begins, the tip's coordinate along `axis` [m].", POSITION_M),
+    )
+    to: Annotated[Scalar, Number(POSITION_M)] = Field(
+        description=_d("Where it ends [m] (beyond `from`).", POSITION_M)
+    )
+    bin: Annotated[Scalar, Number(BIN_M)] = Field(
+        0.001, description=_d("The span's resolution: its bins' length [m].", BIN_M)
+    )
+
+
+class Displacement(StrictModel):
+    """The tool tip moved at least ``at_least`` along a task-frame axis (signed) from a
+    reference: the screw's rise under the bit, the height a hook lifted a lid to, the depth a
+    blade reached (at every point of a line, with ``over``)."""
+
+    kind: Literal["displacement"] = Field(description="Criterion: a displacement reached.")
+    axis: Axis = Field(
+        description="Task-frame direction the displacement is counted along [-] (normalised; "
+        "signed: [0, 0, -1] counts a descent)."
+    )
+    at_least: Annotated[Scalar, Number(DISPLACEMENT_M)] = Field(
+        description=_d("The least displacement [m].", DISPLACEMENT_M)
+    )
+    reference: Literal["first_contact", "start", "origin"] = Field(
+        "first_contact",
+        alias="from",
+        description="Where it is counted from: 'first_contact' (the tip where the skill first "
+        "made contact, by eq. 9's switch), 'start' (the tip at the skill's start) or 'origin' "
+        "(the task frame's origin: the tip's coordinate itself).",
+    )
+    in_contact: bool = Field(
+        False,
+        description="Count only the tip's positions while in contact (eq. 9's switch): a tool "
+        "lifted off does not count.",
+    )
+    over: Span | None = Field(
+        None,
+        description="Reach it at every point of this span (every bin must see it); none: "
+        "anywhere.",
+    )
+
+
+class PoseReached(StrictModel):
+    """The tool tip reached a task-frame position (and orientation) within tolerances."""
+
+    kind: Literal["pose_reached"] = Field(description="Criterion: a pose reached.")
+    position: Position = Field(description=_d("Task-frame tip position [m].", POSITION_M))
+    position_tolerance: Annotated[Scalar, Number(POSITION_TOLERANCE_M)] = Field(
+        0.002,
+        description=_d("Distance of the tool tip from it [m].", POSITION_TOLERANCE_M),
+    )
+    orientation: Quat | None = Field(
+        None,
+        description="Task-frame tip orientation, unit quaternion [w, x, y, z]; none: any.",
+    )
+    orientation_tolerance: Annotated[Scalar, Number(ORIENTATION_TOLERANCE_RAD)] = Field(
+        0.05,
+        description=_d(
+            "Angle between the tool orientation and it [rad].", ORIENTATION_TOLERANCE_RAD
+        ),
+    )
+
+
+class FreeTurn(StrictModel):
+    """The tool turned at least ``at_least`` about a task-frame axis, in contact, while the
+    measured moment about it stayed below ``moment_below`` (a screw out of its thread turns
+    free): a moment at or above it starts the count again."""
+
+    kind: Literal["free_turn"] = Field(description="Criterion: a free turn.")
+    axis: Axis = Field(
+        description="Task-frame axis [-] (normalised; the turn counted positive about it, "
+        "right-handed)."
+    )
+    at_least: Annotated[Scalar, Number(TURN_RAD)] = Field(
+        description=_d("The least turn [rad].", TURN_RAD)
+    )
+    moment_below: Annotated[Scalar, Number(MOMENT_NM)] = Field(
+        description=_d("The moment about the axis stays below this [Nm].", MOMENT_NM)
+    )
+
+
+def _no_metric_criterion(value: Any) -> Any:
+    """The form before sensed criteria, ``success: {metric:, at_least:}``: refused with how
+    to write it now."""
+    if isinstance(value, dict) and "metric" in value and "kind" not in value:
+        metric = value.get("metric")
+        raise PydanticCustomError(
+            "success_metric",
+            "success is now a criterion the robot senses (kind: force_held, displacement, "
+            "pose_reached or free_turn), e.g. `success: {kind: displacement, axis: [0, 0, 1], "
+            "at_least: 0.0015, in_contact: true}`; the scene's metric is the simulation's "
+            f"check of it: `simulation: {{scene: ..., check: {{metric: {metric}, at_least: "
+            "...}}`",
+        )
+    return value
+
+
+SuccessCriterion = Annotated[
+    ForceHeld | Displacement | PoseReached | FreeTurn,
+    Field(discriminator="kind"),
+    BeforeValidator(_no_metric_criterion),
+]
 
 
 class Repeat(StrictModel):
@@ -823,6 +973,12 @@ class Simulation(StrictModel):
         description="The robot's imperfections the run simulates by default: "
         + _listed([f"'{n}'" for n in PLANTS])
         + " (`--plant` overrides it; default: 'ideal').",
+    )
+    check: TruthCheck | None = Field(
+        None,
+        description="The scene's ground truth that checks the sensed success criterion (the "
+        "summary reports both and whether they agree); none: the scene's metrics are only "
+        "reported.",
     )
 
 
@@ -857,7 +1013,11 @@ class Skill(StrictModel):
     )
     repeat: Repeat | None = Field(None, description="Repetition of a block of primitives.")
     limits: Limits = Field(default_factory=Limits, description="Safety limits.")
-    success: SuccessCriterion = Field(description="The skill's success criterion.")
+    success: SuccessCriterion = Field(
+        description="The skill's success criterion, decided from what the robot measures "
+        "(tip pose in the task frame, wrench, contact): ends a repeated block and the "
+        "`success` transition."
+    )
     simulation: Simulation | None = Field(
         None, description="The simulated scene to run the skill in (ignored on hardware)."
     )
