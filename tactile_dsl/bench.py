@@ -53,7 +53,7 @@ primitives:
     motion: {offset: {rotation: {axis: [0, 0, 1], angle: 0.5}}, duration: 5.0}
     force: {wrench: [0, 0, -5, 0, 0, 0]}
   - {id: lift, kind: break_contact, motion: {offset: {translation: [0, 0, 0.01]}, duration: 1.0}}
-success: {metric: screw_turns, at_least: 1.0}
+success: {kind: force_held, at_least: 5.0, duration: 1.0}
 """
 
 

@@ -73,9 +73,10 @@ limits:
   timeout: 80.0
 
 success:
-  metric: cut_depth
-  at_least: $depth
+  {kind: displacement, axis: [0, 0, 1], at_least: 0.00148,
+   from: first_contact, in_contact: true}
 
 simulation:
   scene: cut
   settings: {material_threshold_n: 5.0, inclination_deg: 0.0}
+  check: {metric: cut_depth, at_least: $depth}

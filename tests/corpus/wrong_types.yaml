@@ -93,9 +93,10 @@ limits:
   timeout: 180.0
 
 success:
-  metric: screw_turns
-  at_least: $turns_to_remove
+  {kind: displacement, axis: [0, 0, 1], at_least: 0.00148,
+   from: first_contact, in_contact: true}
 
 simulation:
   scene: unscrew
   settings: {pitch_mm: 0.5, turns_required: 3.0, inclination_deg: 0.0}
+  check: {metric: screw_turns, at_least: $turns_to_remove}

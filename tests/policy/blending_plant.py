@@ -67,7 +67,7 @@ primitives:
 {tail}limits:
   max_contact_force: 15.0
   timeout: 60.0
-success: {{metric: screw_turns, at_least: 3.0}}
+success: {{kind: displacement, axis: [0, 0, -1], at_least: 0.03, from: origin, in_contact: true}}
 """
 
 
@@ -116,13 +116,17 @@ class Plant:
     def step(
         self,
         wrench: Any = FREE,
-        metric: float = 0.0,
+        depth_cm: float | None = None,
         x: Any = None,
         quat: Any = None,
     ) -> bool:
-        """One control step at the current time with these measurements; then the clock moves."""
+        """One control step at the current time with these measurements; then the clock moves.
+        ``depth_cm``: the tip that far below the task origin (what the test skill's sensed
+        criterion counts, in contact, against its 30 mm), unless ``x`` is given."""
         if x is not None:
             self.x = np.asarray(x, float)
+        elif depth_cm is not None:
+            self.x = np.array([self.x[0], self.x[1], -depth_cm / 100.0])
         if quat is not None:
             self.quat = np.asarray(quat, float)
         running = self.blender.step(
@@ -132,7 +136,6 @@ class Plant:
             quat_to_matrix(self.quat),
             self.q,
             np.asarray(wrench, float),
-            metric,
             self.inp,
         )
         self.k += 1
@@ -178,10 +181,12 @@ def make_contact(plant: Plant) -> None:
     plant.until_switch(wrench=MAKING)
 
 
-def run_block(plant: Plant, metric: float) -> bool:
-    """Touch, press to completion, lift to its goal; the metric read at the block's end."""
+def run_block(plant: Plant, depth_cm: float) -> bool:
+    """Touch and press to completion with the tip ``depth_cm`` below the task origin, lift to
+    its goal (out of contact): the criterion decides at the block's end."""
+    plant.x = np.array([plant.x[0], plant.x[1], -depth_cm / 100.0])
     make_contact(plant)
     plant.until_switch(wrench=PRESSING)
     goal = plant.blender.policies[2].motion.goal_position.copy()
     plant.run(3, x=goal - [0.0, 0.0, 0.0025])  # 2.5 mm short
-    return plant.step(x=goal + [0.0, 0.0015, 0.0], metric=metric)
+    return plant.step(x=goal + [0.0, 0.0015, 0.0])

@@ -27,7 +27,7 @@ primitives:
     kind: break_contact
     motion: {{offset: {{translation: [0, 0, 0.05]}}, duration: 1.0}}
 limits: {{max_contact_force: 15.0, max_tool_speed: 0.2}}
-success: {{metric: screw_turns, at_least: 1.0}}
+success: {{kind: displacement, axis: [0, 0, 1], at_least: 0.0015, in_contact: true}}
 """
 X0 = np.array([0.0, 0.0, 0.1])  # 10.4 cm above the goal, covered in 1 s [m]
 Q0 = np.array([0.0, 1.0, 0.0, 0.0])

@@ -1,5 +1,5 @@
 """The blending state machine of Alg. 1 and eqs. (17)-(20), alone: real primitive policies, a
-fake controller and scripted measurements (poses, wrenches, the task metric), one step per
+fake controller and scripted measurements (poses, wrenches; the sensed criterion reads the depth), one step per
 1 ms; no MuJoCo, no pinocchio.
 
 The skill: P1 ``touch`` (goal 1 cm below the task origin), P2 ``press`` (5 N down, 1 cm along x
@@ -185,10 +185,10 @@ def test_completed_with_a_force_tolerance_waits_for_the_force_error() -> None:
     assert plant.history()[1] == ("press", 1, 0.0, 0.251, "completed", 1)
 
 
-def test_success_ends_p2_when_the_metric_reaches_the_criterion(skill: CompiledSkill) -> None:
+def test_success_ends_p2_when_the_sensed_criterion_holds(skill: CompiledSkill) -> None:
     plant = in_press(skill)
-    assert plant.run(30, wrench=PRESSING, metric=2.999) == [True] * 30
-    assert plant.step(PRESSING, metric=3.0)
+    assert plant.run(30, wrench=PRESSING, depth_cm=2.999) == [True] * 30
+    assert plant.step(PRESSING, depth_cm=3.0)
     assert plant.history()[1] == ("press", 1, 0.0, 0.031, "success", 1)
     assert plant.blender.primitive.id == "lift"
 
@@ -320,13 +320,16 @@ def test_a_completed_p2_resets_the_count_of_losses_in_a_row(skill: CompiledSkill
 
 def test_repeat_block_runs_again_until_max_count_then_fails(skill: CompiledSkill) -> None:
     plant = Plant(skill)
-    assert run_block(plant, metric=0.5)
+    assert run_block(plant, depth_cm=0.5)
     b = plant.blender
     assert (b.index, b.blocks_done, b.attempts, b.status) == (0, 1, [2, 1, 1], "running")
-    assert run_block(plant, metric=1.0)
-    assert not run_block(plant, metric=1.5)
+    assert run_block(plant, depth_cm=1.0)
+    assert not run_block(plant, depth_cm=1.5)
     assert (b.status, b.blocks_done, b.attempts) == ("failed", 3, [3, 3, 3])
-    assert b.reason == "the repeated block ran 3 times and screw_turns reached only 1.5 turns"
+    assert b.reason == (
+        "the repeated block ran 3 times and the success criterion did not hold (moved 30 mm "
+        "along [0, 0, -1] from the origin, in contact: reached 0.015 m of 0.03)"
+    )
     assert [(p.id, p.attempt, p.outcome, p.mu) for p in b.phases] == [
         (pid, n, outcome, 1)
         for n in (1, 2, 3)
@@ -337,10 +340,10 @@ def test_repeat_block_runs_again_until_max_count_then_fails(skill: CompiledSkill
         assert after.start_s == before.end_s == round(after.start_s * 1000) / 1000
 
 
-def test_repeat_block_ends_the_skill_when_the_metric_holds(skill: CompiledSkill) -> None:
+def test_repeat_block_ends_the_skill_when_the_sensed_criterion_holds(skill: CompiledSkill) -> None:
     plant = Plant(skill)
-    assert run_block(plant, metric=1.0)
-    assert not run_block(plant, metric=3.0)
+    assert run_block(plant, depth_cm=1.0)
+    assert not run_block(plant, depth_cm=3.0)
     b = plant.blender
     assert (b.status, b.reason, b.blocks_done, len(b.phases)) == ("success", "", 2, 6)
     assert b.phases[-1].outcome == "arrived" and b.phases[-1].mu == 1
@@ -356,12 +359,12 @@ def test_repeat_block_is_left_for_the_primitive_after_it() -> None:
         "    transitions:\n" + LIFT + "\n" + REPEAT
     )
     plant = Plant(compile_skill(skill_text(tail=after)))
-    assert run_block(plant, metric=3.5)
+    assert run_block(plant, depth_cm=3.5)
     b = plant.blender
     assert (b.primitive.id, b.blocks_done, b.attempts) == ("probe", 1, [1, 1, 1, 1, 0])
     make_contact(plant)
     goal = b.policies[4].motion.goal_position.copy()
-    assert not plant.step(x=goal, metric=3.5)
+    assert not plant.step(x=goal, depth_cm=3.5)
     assert (b.status, plant.history()[-1][0], plant.history()[-1][4]) == (
         "success",
         "away",
@@ -371,10 +374,13 @@ def test_repeat_block_is_left_for_the_primitive_after_it() -> None:
 
 def test_the_end_without_the_criterion_fails_with_its_figures() -> None:
     plant = Plant(compile_skill(skill_text(tail="")))
-    assert not run_block(plant, metric=1.25)
+    assert not run_block(plant, depth_cm=1.25)
     b = plant.blender
     assert (b.status, b.blocks_done) == ("failed", 0)
-    assert b.reason == "all primitives ran, but screw_turns = 1.25 turns < 3"
+    assert b.reason == (
+        "all primitives ran, but the success criterion did not hold (moved 30 mm along "
+        "[0, 0, -1] from the origin, in contact: reached 0.0125 m of 0.03)"
+    )
 
 
 # ------------------------------------------------------------------ failing
