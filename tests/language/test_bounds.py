@@ -107,7 +107,7 @@ def test_a_number_beyond_its_range_is_a_positioned_error_showing_it_as_written(
     [
         ("params.hover_height=1e308", "must lie in [-2, 2] m"),
         ("params.press_force=1e308", "must lie in [-100, 100] N or Nm"),
-        ("params.turns_to_remove=1e308", "success.at_least: must lie in (0, 1000000]"),
+        ("params.rise_to_remove=1e308", "success.at_least: must lie in (0, 2] m"),
     ],
 )
 def test_a_value_reached_through_theta_is_held_to_the_same_range(

@@ -14,6 +14,7 @@ from tactile_dsl.language.compiler import check_document, check_skill, compile_s
 from tactile_dsl.language.conditions.contact_lost import ContactLostCondition
 from tactile_dsl.language.conditions.force_above import ForceAboveCondition
 from tactile_dsl.language.conditions.timeout import TimeoutCondition
+from tactile_dsl.language.criteria.displacement import DisplacementCriterion
 from tactile_dsl.language.source import parse_source_text
 
 from ..conftest import ROOT, SKILLS
@@ -84,7 +85,14 @@ def test_unscrew_resolves_theta_and_matches_the_seed() -> None:
     assert release.transitions[0].target.kind == "repeat"
     assert policy.repeat is not None and policy.repeat.max_count == 12
     assert isinstance(engage.transitions[0].condition, ForceAboveCondition)
-    assert policy.success.metric == "screw_turns" and policy.success.at_least == 3.0
+    c = policy.success
+    assert isinstance(c, DisplacementCriterion) and c.at_least == 0.00148 and c.in_contact
+    np.testing.assert_array_equal(c.axis, [0.0, 0.0, 1.0])
+    assert c.reference == "first_contact" and c.over is None
+    assert policy.check is not None and (policy.check.metric, policy.check.at_least) == (
+        "screw_turns",
+        2.96,
+    )
 
 
 def test_override_changes_theta_everywhere_it_is_used(unscrew_text: str) -> None:
@@ -322,7 +330,7 @@ def test_simulation_section_is_checked_against_its_scene(unscrew_text: str) -> N
     text = unscrew_text.replace(
         "settings: {pitch_mm: 0.5, turns_required: 3.0, inclination_deg: 0.0}",
         "settings: {pitch_m: 0.5, turns_required: 3.0, inclination_deg: 60.0}",
-    ).replace("metric: screw_turns", "metric: lid_angle")
+    ).replace("check: {metric: screw_turns", "check: {metric: lid_angle")
     found = errors(text)
     assert any(
         "simulation.settings.pitch_m: the unscrew scene has no setting 'pitch_m'; "
@@ -332,7 +340,10 @@ def test_simulation_section_is_checked_against_its_scene(unscrew_text: str) -> N
     assert any(
         "simulation.settings.inclination_deg: must lie in [0, 45], got 60" in f for f in found
     ), found
-    assert "success.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'" in found
+    assert (
+        "simulation.check.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'"
+        in found
+    ), found
 
 
 INCONSISTENT_CASES = [

@@ -838,6 +838,9 @@ class Span(StrictModel):
     """A span along a task-frame axis that a displacement must be reached over, at every
     point (a cut's depth along its whole line), resolved in bins."""
 
+    # `from` is a Python keyword: the field has another name, the file (and a dump) says `from`
+    model_config = ConfigDict(**StrictModel.model_config, serialize_by_alias=True)
+
     axis: Axis = Field(description="Task-frame direction of the span [-] (normalised).")
     start: Annotated[Scalar, Number(POSITION_M)] = Field(
         alias="from",
@@ -855,6 +858,9 @@ class Displacement(StrictModel):
     """The tool tip moved at least ``at_least`` along a task-frame axis (signed) from a
     reference: the screw's rise under the bit, the height a hook lifted a lid to, the depth a
     blade reached (at every point of a line, with ``over``)."""
+
+    # `from` is a Python keyword: the field has another name, the file (and a dump) says `from`
+    model_config = ConfigDict(**StrictModel.model_config, serialize_by_alias=True)
 
     kind: Literal["displacement"] = Field(description="Criterion: a displacement reached.")
     axis: Axis = Field(

@@ -101,8 +101,8 @@ def test_timeout(tau: float, fires: bool) -> None:
     assert TimeoutCondition(3.0).describe() == "timeout after 3 s"
 
 
-def test_success_reads_the_criterion_threshold() -> None:
+def test_success_reads_the_sensed_criterion() -> None:
     c = SuccessCondition()
-    assert c.holds(_ctx(metric=3.0, success_at_least=3.0), None)
-    assert not c.holds(_ctx(metric=2.9, success_at_least=3.0), None)
+    assert c.holds(_ctx(success=True), None)
+    assert not c.holds(_ctx(success=False), None)
     assert c.describe() == "success criterion holds"

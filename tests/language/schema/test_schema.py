@@ -132,10 +132,29 @@ def skills(draw: st.DrawFn) -> dict[str, Any]:
         "params": {"goal_speed": draw(positive)},
         "primitives": prims,
         "limits": {"max_tool_speed": 1.5, "max_tool_angular_speed": 2.5},
-        "success": {
-            "metric": draw(st.sampled_from(["screw_turns", "lid_angle", "cut_depth"])),
-            "at_least": "$goal_speed",
-        },
+        "success": draw(
+            st.sampled_from(
+                [
+                    {"kind": "displacement", "axis": [0.0, 0.0, 1.0], "at_least": "$goal_speed"},
+                    {
+                        "kind": "displacement",
+                        "axis": [0.0, 0.0, -1.0],
+                        "at_least": 0.003,
+                        "from": "start",
+                        "in_contact": True,
+                        "over": {"axis": [1.0, 0.0, 0.0], "from": 0.0, "to": 0.05},
+                    },
+                    {"kind": "force_held", "at_least": "$goal_speed", "duration": 0.5},
+                    {"kind": "pose_reached", "position": [0.0, 0.0, 0.01]},
+                    {
+                        "kind": "free_turn",
+                        "axis": [0.0, 0.0, 1.0],
+                        "at_least": 3.0,
+                        "moment_below": 0.02,
+                    },
+                ]
+            )
+        ),
     }
     if draw(st.booleans()):
         data["repeat"] = {"max_count": draw(st.integers(1, 20))}
@@ -187,7 +206,7 @@ VALUE_CASES = [
         UNSCREW,
         "at_least: $turns_to_remove",
         "at_least: -1",
-        "success.at_least: must lie in (0, 1000000], got -1",
+        "simulation.check.at_least: must lie in (0, 1000000], got -1",
     ),
 ]
 
