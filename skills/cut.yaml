@@ -99,6 +99,7 @@ success:
   at_least: $depth
   from: first_contact
   in_contact: true
+  min_force: 3.0                    # [N]: pressed (12.5 N), not a 1 N wrench bias in the air
   over: {axis: [1, 0, 0], from: 0.0, to: 0.042, bin: 0.001}
 
 simulation:

@@ -114,6 +114,7 @@ success:
   at_least: $rise_to_remove
   from: first_contact
   in_contact: true
+  min_force: 3.0                    # [N]: pressed (at 5 N), not a 1 N wrench bias in the air
 
 simulation:
   scene: unscrew

@@ -427,9 +427,13 @@ def test_the_timing_verdict_reads_a_recorded_trace() -> None:
     assert not verdict["ok"] and [c["ok"] for c in verdict["checks"]] == [False, True]
 
 
-def _unscrew_on_the_standin(address: str, **kw: Any) -> tuple[CompiledSkill, Backend]:
-    """The unscrew skill and a Franka backend on a stand-in robot in its scene at ``address``."""
+def _unscrew_on_the_standin(
+    address: str, *, ground_truth: bool = False, **kw: Any
+) -> tuple[CompiledSkill, Backend]:
+    """The unscrew skill and a Franka backend on a stand-in robot in its scene at ``address``
+    (``ground_truth``: the backend given the scene's metrics, for the summary only)."""
     from tactile_dsl.backends import franka_standin
+    from tactile_dsl.backends.base import bind
     from tactile_dsl.backends.franka_backend import FrankaBackend
     from tactile_dsl.language.compiler import load_skill
     from tactile_dsl.robot.panda import build_pinocchio
@@ -438,6 +442,8 @@ def _unscrew_on_the_standin(address: str, **kw: Any) -> tuple[CompiledSkill, Bac
     skill = load_skill(UNSCREW)
     scene = build_scene("unscrew", skill.tool)
     franka_standin.serve(address, scene, build_pinocchio(skill.tool))
+    if ground_truth:
+        kw["metrics"] = {name: bind(fn, scene.data) for name, fn in scene.metric_functions.items()}
     backend = FrankaBackend(
         address,
         skill.tool,
@@ -638,3 +644,22 @@ def test_a_hangup_the_process_was_started_ignoring_stays_ignored() -> None:
     finally:
         for s, handler in saved.items():
             signal.signal(s, handler)
+
+
+def test_the_robot_path_stops_the_repeat_block_on_the_sensed_criterion(tmp_path: Path) -> None:
+    """On the Franka backend (the stand-in serving pylibfranka's code path) the skill decides
+    from what the robot measures: the repeated block stops in the block whose stroke sensed the
+    screw's rise (1.48 mm in contact), well before max_count (12); the scene's ground truth,
+    read only for the summary, agrees (the screw turned out, 3 turns)."""
+    from tactile_dsl.run import RunOptions, run_on_backend
+
+    skill, backend = _unscrew_on_the_standin("sim-sensed", ground_truth=True)
+    s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r")).summary
+    d = s.to_dict()
+    assert d["backend"] == "franka" and d["success"] is True, d["reason"]
+    assert d["criterion"]["held"] and d["criterion"]["value"] >= 0.00148
+    turns = [p for p in d["phases"] if p["id"] == "turn"]
+    assert skill.repeat is not None and len(turns) < skill.repeat.max_count
+    assert d["attempts"]["release"] == len(turns)  # each block ran whole; none after it held
+    gt = d["ground_truth"]
+    assert gt["metric"] == "screw_turns" and gt["meets"] and gt["agrees"], gt

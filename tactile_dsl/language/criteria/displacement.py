@@ -1,7 +1,9 @@
 """``displacement``: the tool tip moved at least d [m] along a task-frame axis (signed) from a
 reference (its position at the skill's first contact, at its start, or the task origin),
 optionally counted only while in contact, and optionally over a whole span along another axis
-(every bin of the span must see it: a cut's depth at every point of its line).
+(every bin of the span must see it: a cut's depth at every point of its line), and optionally
+only while the contact force is at least a bound (``min_force``: under a biased wrench estimate
+eq. 9's switch can report contact in the air).
 
 The displacement at a cycle is s = a·(x − x_ref) (a the axis, x the measured tip, world frame;
 x_ref the reference). ``value`` is the largest s seen (with ``over``: the least, over the
@@ -20,7 +22,7 @@ from ...compiled import CheckContext, CriterionState, FloatArray
 from ..report import Loc
 from ..resolve import Resolver
 from ..schema import skill as lang
-from ..schema.bounds import BIN_M, DISPLACEMENT_M, POSITION_M
+from ..schema.bounds import BIN_M, DISPLACEMENT_M, FORCE_N, POSITION_M
 from .base import CompilableCriterion, TaskAxis, compile_axis
 
 __all__ = ["CRITERION", "DisplacementCriterion", "DisplacementState", "SpanBins"]
@@ -68,6 +70,7 @@ class DisplacementCriterion(CompilableCriterion):
     reference: Literal["first_contact", "start", "origin"]
     in_contact: bool
     over: SpanBins | None
+    min_force: float = 0.0  # [N]: positions count (and the first contact) only at |f| ≥ it
 
     @classmethod
     def compile(
@@ -101,7 +104,12 @@ class DisplacementCriterion(CompilableCriterion):
                     "the span runs along the displacement's own axis: it must run across it",
                 )
             over = SpanBins(span_axis, start, end, n)
-        return cls(axis, at_least, spec.reference, spec.in_contact, over)
+        min_force = (
+            0.0
+            if spec.min_force is None
+            else r.scalar(spec.min_force, (*loc, "min_force"), FORCE_N)
+        )
+        return cls(axis, at_least, spec.reference, spec.in_contact, over, min_force)
 
     @property
     def target(self) -> float:
@@ -126,11 +134,12 @@ class DisplacementCriterion(CompilableCriterion):
     def update(self, state: DisplacementState, ctx: CheckContext) -> bool:
         if state.holds:
             return True
+        pressed = ctx.force >= self.min_force
         if math.isnan(state.ref):
-            if not ctx.in_contact:
+            if not (ctx.in_contact and pressed):
                 return False
             state.ref = state.along.coordinate(ctx.x)
-        if self.in_contact and not ctx.in_contact:
+        if not pressed or (self.in_contact and not ctx.in_contact):
             return False
         s = state.along.coordinate(ctx.x) - state.ref
         over = self.over
@@ -161,6 +170,8 @@ class DisplacementCriterion(CompilableCriterion):
         text = f"moved {self.at_least * 1000:g} mm along {along} from {ref[self.reference]}"
         if self.in_contact:
             text += ", in contact"
+        if self.min_force > 0.0:
+            text += f" at {self.min_force:g} N or more"
         if self.over is not None:
             o = self.over
             text += f", over {o.start:g} to {o.end:g} m ({o.n} bins)"

@@ -882,6 +882,15 @@ class Displacement(StrictModel):
         description="Count only the tip's positions while in contact (eq. 9's switch): a tool "
         "lifted off does not count.",
     )
+    min_force: Annotated[Scalar, Number(FORCE_N)] | None = Field(
+        None,
+        description=_d(
+            "Count only the tip's positions while the measured contact force is at least this "
+            "[N] (the first contact too): a wrench estimate's bias near eq. 9's threshold does "
+            "not make the air count as contact; none: no such bound.",
+            FORCE_N,
+        ),
+    )
     over: Span | None = Field(
         None,
         description="Reach it at every point of this span (every bin must see it); none: "
