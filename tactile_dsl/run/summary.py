@@ -19,16 +19,16 @@ from ..writing import write_whole
 from .tracking import ForceTracking
 
 __all__ = [
-    "GroundTruth",
-    "SensedCriterion",
     "ContactForce",
     "ForceTracking",
+    "GroundTruth",
     "LimitCounts",
     "LoopTiming",
     "MotionEnvelope",
     "PhaseSummary",
     "RecordSummary",
     "RunSummary",
+    "SensedCriterion",
     "write_summary",
 ]
 
@@ -202,9 +202,7 @@ class RunSummary:
                 else None,
                 "warnings": list(d.get("warnings", [])),
                 "criterion": SensedCriterion(**d["criterion"]) if d.get("criterion") else None,
-                "ground_truth": GroundTruth(**d["ground_truth"])
-                if d.get("ground_truth")
-                else None,
+                "ground_truth": GroundTruth(**d["ground_truth"]) if d.get("ground_truth") else None,
             }
         )
 

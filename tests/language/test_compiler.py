@@ -341,8 +341,7 @@ def test_simulation_section_is_checked_against_its_scene(unscrew_text: str) -> N
         "simulation.settings.inclination_deg: must lie in [0, 45], got 60" in f for f in found
     ), found
     assert (
-        "simulation.check.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'"
-        in found
+        "simulation.check.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'" in found
     ), found
 
 

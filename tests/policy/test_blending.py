@@ -1,6 +1,6 @@
 """The blending state machine of Alg. 1 and eqs. (17)-(20), alone: real primitive policies, a
-fake controller and scripted measurements (poses, wrenches; the sensed criterion reads the depth), one step per
-1 ms; no MuJoCo, no pinocchio.
+fake controller and scripted measurements (poses, wrenches; the sensed criterion reads the
+depth), one step per 1 ms; no MuJoCo, no pinocchio.
 
 The skill: P1 ``touch`` (goal 1 cm below the task origin), P2 ``press`` (5 N down, 1 cm along x
 in 0.2 s), P3 ``lift`` (2 cm up), repeated at most three times until 3 turns; every transition

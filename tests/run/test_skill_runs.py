@@ -26,6 +26,13 @@ def _run(tmp: Path, skill: str, *overrides: str, **options: Any) -> RunResult:
     return run_skill(ROOT / "skills" / skill, RunOptions(list(overrides), out_dir=tmp, **options))
 
 
+def _assert_sensed_agrees(s: dict[str, Any]) -> None:
+    """The sensed criterion's verdict is the summary's success, and the scene's ground truth,
+    checked beside it, agrees."""
+    assert s["criterion"]["held"] == s["success"] or not s["criterion"]["held"], s["criterion"]
+    assert s["ground_truth"] is not None and s["ground_truth"]["agrees"], s["ground_truth"]
+
+
 def _assert_limits_respected(s: dict[str, Any]) -> None:
     lim = s["limits"]
     assert lim["max_torque_ratio"] <= 1.0
@@ -88,6 +95,8 @@ def test_unscrew_takes_the_screw_out_over_repeated_strokes(unscrew_run: RunResul
     assert 4.0 <= s["contact_force_n"]["mean_apply"] <= 6.0  # the seed's ≈ 5 N, ±1 N
     assert s["contact_losses"] == 0
     _assert_limits_respected(s)
+    _assert_sensed_agrees(s)
+    assert s["criterion"]["value"] >= 0.00148  # the head's rise sensed under the bit [m]
 
 
 def test_the_thread_runs_out_after_turns_required(tmp_path: Path) -> None:
@@ -98,7 +107,10 @@ def test_the_thread_runs_out_after_turns_required(tmp_path: Path) -> None:
     s = r.summary.to_dict()
     assert s["outcome"]["screw_out"] == 1.0
     assert s["outcome"]["screw_turns"] == 2.0
-    assert not s["success"] and "screw_turns reached only 2" in s["reason"]
+    assert not s["success"] and "the success criterion did not hold" in s["reason"]
+    # sensed: the head stopped rising at 1 mm (2 turns of 0.5 mm), short of 1.48 mm
+    assert 0.00095 < s["criterion"]["value"] < 0.00105, s["criterion"]
+    _assert_sensed_agrees(s)
     assert r.out_dir is not None
     rec = read_recording(r.out_dir)
     out = rec.column("task.screw_out") > 0.5
@@ -128,6 +140,7 @@ def test_unscrew_with_too_little_axial_force_does_not_come_out(tmp_path: Path) -
     s = _run(tmp_path, "unscrew.yaml", "params.press_force=1.5").summary.to_dict()
     assert not s["success"]
     assert s["outcome"]["screw_turns"] < 2.5
+    _assert_sensed_agrees(s)
 
 
 @pytest.fixture(scope="module")
@@ -200,6 +213,7 @@ def test_lever_opens_the_lid_flat_and_inclined(
     s = _run(tmp_path, skill, *overrides).summary.to_dict()
     assert s["success"], s["reason"]
     assert s["outcome"]["lid_angle_deg"] >= 29.8
+    _assert_sensed_agrees(s)
     assert s["contact_losses"] == 0
     _assert_limits_respected(s)
     assert s["contact_force_n"]["max"] < 18.0 - 3.0  # limits.max_contact_force, with a margin
@@ -217,8 +231,10 @@ def test_cut_reaches_its_depth_only_where_the_press_exceeds_the_threshold(tmp_pa
     assert s["success"], s["reason"]
     assert s["outcome"]["cut_depth_mm"] >= 3.0
     _assert_limits_respected(s)
+    _assert_sensed_agrees(s)
     hard = _run(tmp_path / "b", "cut.yaml", "scene.material_threshold_n=13").summary.to_dict()
     assert not hard["success"]
+    _assert_sensed_agrees(hard)
     assert hard["outcome"]["cut_depth_mm"] < 0.5
     assert hard["contact_force_n"]["max"] < 15.0
 

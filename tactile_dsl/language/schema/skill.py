@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic_core import PydanticCustomError
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -26,6 +25,7 @@ from pydantic import (
     Tag,
     WithJsonSchema,
 )
+from pydantic_core import PydanticCustomError
 
 from ...plant import PLANTS
 from ...scene_catalog import SCENE_NAMES, SUCCESS_METRICS
@@ -33,10 +33,12 @@ from .bounds import (
     ALPHA,
     ANGLE_RAD,
     APPROACH_DISTANCE_M,
+    BIN_M,
     DAMPING_RATIO,
     DAMPING_ROTATION,
     DAMPING_TRANSLATION,
     DELTA_FRC_M,
+    DISPLACEMENT_M,
     DMP_SCALE,
     DMP_WEIGHT,
     DURATION_S,
@@ -44,9 +46,11 @@ from .bounds import (
     FORCE_KI,
     FORCE_KP,
     FORCE_N,
+    HOLD_S,
     INERTIA_KG_M2,
     MASS_KG,
     MIN_DURATION_S,
+    MOMENT_NM,
     NULLSPACE_STIFFNESS,
     ORIENTATION_TOLERANCE_RAD,
     POSITION_M,
@@ -58,13 +62,9 @@ from .bounds import (
     STIFFNESS_ROTATION,
     STIFFNESS_TRANSLATION,
     SUCCESS_VALUE,
-    BIN_M,
-    DISPLACEMENT_M,
-    HOLD_S,
-    MOMENT_NM,
-    TURN_RAD,
     TIMEOUT_S,
     TOOL_OFFSET_M,
+    TURN_RAD,
     WRENCH_COMPONENT,
     Bound,
 )
@@ -90,11 +90,14 @@ __all__ = [
     "ContactLost",
     "Damping",
     "DampingRatio",
+    "Displacement",
     "DmpSettings",
     "DmpWeights",
     "EstablishContact",
     "ForceAbove",
+    "ForceHeld",
     "ForcePid",
+    "FreeTurn",
     "Gains",
     "GoalMotion",
     "Limits",
@@ -102,23 +105,20 @@ __all__ = [
     "Param",
     "PoseGoal",
     "PoseOffset",
+    "PoseReached",
     "Primitive",
     "Repeat",
     "Simulation",
     "Skill",
+    "Span",
     "Stiffness",
     "StiffnessForce",
-    "Displacement",
-    "ForceHeld",
-    "FreeTurn",
-    "PoseReached",
-    "Span",
     "SuccessCriterion",
     "SuccessReached",
-    "TruthCheck",
     "TaskFrame",
     "Timeout",
     "Tool",
+    "TruthCheck",
     "Workspace",
     "WrenchForce",
 ]
@@ -805,7 +805,9 @@ class TruthCheck(StrictModel):
         + "."
     )
     at_least: Annotated[Scalar, Number(SUCCESS_VALUE)] = Field(
-        description=_d("The ground truth says success from this value on [its unit].", SUCCESS_VALUE)
+        description=_d(
+            "The ground truth says success from this value on [its unit].", SUCCESS_VALUE
+        )
     )
 
 
@@ -893,8 +895,7 @@ class Displacement(StrictModel):
     )
     over: Span | None = Field(
         None,
-        description="Reach it at every point of this span (every bin must see it); none: "
-        "anywhere.",
+        description="Reach it at every point of this span (every bin must see it); none: anywhere.",
     )
 
 
