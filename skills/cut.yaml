@@ -90,9 +90,9 @@ limits:
 
 # Sensed: the blade's depth, its descent along −z from where it first touched the material
 # (its edge then on the surface), counted in contact, at every millimetre of the tip's path
-# from 0 to 42 mm along the line. The straight edge reaches 8 mm to either side of the tip
-# (EDGE_LENGTH_M 16 mm in tactile_dsl/sim/scenes/cut.py), so the tip's 0-42 mm cuts the line's
-# whole 50 mm (line_length_mm) to the depth the tip went to.
+# from 8 to 42 mm along the line. The straight edge reaches 8 mm to either side of the tip
+# (EDGE_LENGTH_M 16 mm in tactile_dsl/sim/scenes/cut.py), so every point of the line's 50 mm
+# (line_length_mm) is under the edge at the depth of some tip position in 8-42 mm.
 success:
   kind: displacement
   axis: [0, 0, -1]
@@ -100,7 +100,7 @@ success:
   from: first_contact
   in_contact: true
   min_force: 3.0                    # [N]: pressed (12.5 N), not a 1 N wrench bias in the air
-  over: {axis: [1, 0, 0], from: 0.0, to: 0.042, bin: 0.001}
+  over: {axis: [1, 0, 0], from: 0.008, to: 0.042, bin: 0.001}
 
 simulation:
   scene: cut

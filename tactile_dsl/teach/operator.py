@@ -171,7 +171,8 @@ def _compile_setup(doc: SourceDocument) -> tuple[ToolModel, ControllerGains, str
             {"id": f"hold{i}", "kind": k, "motion": {"offset": {}, "duration": 1.0}}
             for i, k in enumerate(("establish_contact", "break_contact"))
         ],
-        "success": {"metric": _metric_of(data["simulation"]["scene"]), "at_least": 1.0},
+        # a placeholder: the synthetic skill is compiled for its tool, gains and scene only
+        "success": {"kind": "force_held", "at_least": 1.0, "duration": 0.0},
         "simulation": data["simulation"],
     }
     if data.get("gains") is not None:
@@ -182,12 +183,6 @@ def _compile_setup(doc: SourceDocument) -> tuple[ToolModel, ControllerGains, str
         raise SkillFileError(result.errors)
     pol = result.policy
     return pol.tool, pol.primitives[0].gains, str(pol.scene), dict(pol.scene_settings)
-
-
-def _metric_of(scene: str) -> str:
-    from ..scene_catalog import SCENE_METRICS
-
-    return SCENE_METRICS[scene]
 
 
 def load_operator(path: str | Path) -> Operator:

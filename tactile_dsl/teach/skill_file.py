@@ -21,6 +21,28 @@ from .template import default_transitions, map_target, referenced_params, templa
 __all__ = ["build_skill", "dump_skill", "motion_section"]
 
 SUCCESS_MARGIN = 0.8  # without a template: success at this share of what was demonstrated
+DEMO_CONTACT_N = 1.0  # the demonstration is in contact above this force [N]
+
+
+def _sensed_from(demo: Demonstration) -> dict[str, Any]:
+    """A displacement criterion from the demonstration (its positions in the task frame): the
+    largest rise or descent along z in contact from the first contact, times SUCCESS_MARGIN."""
+    touching = demo.force > DEMO_CONTACT_N
+    if not touching.any():
+        raise TskillError(
+            f"{demo.source}: the demonstration never touched the workpiece; give a template "
+            "skill (--template FILE) with a success criterion"
+        )
+    z = demo.position[touching, 2] - demo.position[int(np.argmax(touching)), 2]
+    up, down = float(z.max()), float(-z.min())
+    sign, reach = (1.0, up) if up >= down else (-1.0, down)
+    return {
+        "kind": "displacement",
+        "axis": [0.0, 0.0, sign],
+        "at_least": significant(SUCCESS_MARGIN * max(reach, 1e-4), 3),
+        "from": "first_contact",
+        "in_contact": True,
+    }
 
 
 def motion_section(fit: PrimitiveFit) -> dict[str, Any]:
@@ -146,12 +168,17 @@ def build_skill(
                 "template skill (--template FILE) with a success criterion"
             )
         metric, value = outcome
-        # what the demonstration reached, with a margin: a replay is not the demonstration
-        doc["success"] = {"metric": metric, "at_least": significant(SUCCESS_MARGIN * value, 3)}
+        # what the demonstration reached, with a margin (a replay is not the demonstration):
+        # sensed, the tip's largest displacement along the task z in contact since its first
+        # contact; the scene's metric becomes the simulation's check of it
+        doc["success"] = _sensed_from(demo)
+        check = {"metric": metric, "at_least": significant(SUCCESS_MARGIN * value, 3)}
     sim = template.get("simulation") if template is not None else None
     if sim is None and demo.scene is not None:
         settings = demo.meta.get("settings") or {}
         sim = {"scene": demo.scene, "settings": settings}
+        if "success" not in sections:
+            sim["check"] = check
     if sim is not None:
         doc["simulation"] = sim
     if template is not None:

@@ -213,6 +213,6 @@ def test_the_shipped_skills_compile_their_sensed_criteria() -> None:
     for skill in kinds.values():
         assert isinstance(skill.success, DisplacementCriterion) and skill.check is not None
     assert kinds["cut"].success.describe() == (
-        "moved 3 mm along [0, 0, -1] from the first contact, in contact, over 0 to 0.042 m "
-        "(42 bins)"
+        "moved 3 mm along [0, 0, -1] from the first contact, in contact at 3 N or more, over "
+        "0.008 to 0.042 m (34 bins)"
     )
