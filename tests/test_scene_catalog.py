@@ -87,7 +87,7 @@ def test_every_metric_has_a_unit_an_outcome_key_and_one_owner() -> None:
 def test_the_schemas_enums_are_the_catalogues() -> None:
     defs = json_schema()["$defs"]
     assert defs["Simulation"]["properties"]["scene"]["enum"] == list(SCENE_NAMES)
-    metric = defs["SuccessCriterion"]["properties"]["metric"]
+    metric = defs["TruthCheck"]["properties"]["metric"]
     assert metric["enum"] == [m.name for m in SUCCESS_METRICS]
     for m in SUCCESS_METRICS:
         assert f"'{m.name}' [{m.unit}]" in metric["description"]

@@ -107,8 +107,7 @@ def policy_to_mermaid(policy: CompiledSkill) -> str:
             lines.append(f"    repeat_decision --> {after}: {r.max_count} blocks done")
             lines.append(f"    repeat_decision --> {sid[r.first]}: fewer than {r.max_count} blocks")
         else:
-            metric = f"{crit.metric} >= {_n(crit.at_least)} {crit.unit}"
-            lines.append(f"    repeat_decision --> {after}: {metric}")
+            lines.append(f"    repeat_decision --> {after}: {crit.describe()}")
             lines.append(
                 f"    repeat_decision --> {sid[r.first]}: not yet, fewer than {r.max_count} blocks"
             )

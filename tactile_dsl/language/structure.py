@@ -184,24 +184,21 @@ def check_total_time(
 
 
 def check_simulation(report: Report, model: Skill) -> None:
-    """The scene's settings exist and are in range, and the scene reports the metric the
-    success criterion is written on."""
+    """The scene's settings exist and are in range, and the scene reports the metric its
+    ground-truth check is written on."""
     sim = model.simulation
     if sim is None:
         return
     for name, message in check_settings(sim.scene, sim.settings):
         report.error(("simulation", "settings", name), message, key=True)
     reported = SCENE_METRICS.get(sim.scene)
-    if model.success is None:
-        return
-    if reported is None:
+    if sim.check is not None and reported is None:
         report.error(
-            ("success", "metric"),
-            f"the {sim.scene} scene has no metric a success criterion may be written on: "
-            "leave `success` out (the skill then succeeds when its primitives complete)",
+            ("simulation", "check", "metric"),
+            f"the {sim.scene} scene has no ground-truth metric a check may be written on",
         )
-    elif model.success.metric != reported:
+    elif sim.check is not None and sim.check.metric != reported:
         report.error(
-            ("success", "metric"),
-            f"the {sim.scene} scene reports '{reported}', not '{model.success.metric}'",
+            ("simulation", "check", "metric"),
+            f"the {sim.scene} scene reports '{reported}', not '{sim.check.metric}'",
         )

@@ -27,7 +27,7 @@ from ..signals import SignalShield
 from .loop import LoopLimits, LoopStats, Progress, RunLoop
 from .options import RunOptions
 from .outputs import keep_outputs, save_summary
-from .summary import PhaseSummary, RunSummary
+from .summary import GroundTruth, PhaseSummary, RunSummary, SensedCriterion
 from .tracking import tracking_warning
 
 __all__ = ["RunResult", "SkillCommander", "run_on_backend"]
@@ -93,8 +93,9 @@ class SkillCommander:
         metric: float,
         inp: ControllerInput,
     ) -> bool:
+        # the scene's metric is not the policy's business: it decides on what it measures
         return self.blender.step(
-            t, state.ee_position, quat, state.ee_rotation, inp.q, state.wrench, metric, inp
+            t, state.ee_position, quat, state.ee_rotation, inp.q, state.wrench, inp
         )
 
     def fail(self, t: float, reason: str) -> None:
@@ -138,16 +139,19 @@ def _run(
         contact_switched_force=options.control == "framework",
     )
     metric_fns = backend.metric_functions()
-    crit = skill.success
-    metric = crit.metric if crit is not None else ""  # "": no criterion, no metric to watch
-    if crit is not None and metric_fns and metric not in metric_fns:
+    check = skill.check
+    if check is not None and metric_fns and check.metric not in metric_fns:
         raise TskillError(
-            f"the skill's success metric '{metric}' is not reported by the "
+            f"the skill's ground-truth check '{check.metric}' is not reported by the "
             f"{backend.describe().get('scene', backend.name)} scene (it reports "
             f"{', '.join(metric_fns)})"
         )
     lim = skill.limits
-    shown = METRICS.get(metric)  # progress shows the metric as the summary reports it
+    crit, state = skill.success, blender.criterion
+    # progress shows the sensed criterion, in mm where it is a length (none without one)
+    scale, unit = (
+        (1.0, "") if crit is None else (1e3, "mm") if crit.unit == "m" else (1.0, crit.unit)
+    )
     # the backend's metric that is the scene's true contact force, if it reports one
     true_force = next((n for n in metric_fns if (m := METRICS.get(n)) and m.true_force), "")
 
@@ -167,8 +171,8 @@ def _run(
             "frame_of_data": "task",
             "dt": DT,
             "control": options.control,
-            # no key without a criterion (a reader checks it as a string)
-            **({"success_metric": metric} if metric else {}),
+            "success_criterion": crit.describe() if crit is not None else None,
+            "success_metric": check.metric if check is not None else None,
         }
 
     shield = SignalShield()
@@ -185,10 +189,10 @@ def _run(
         ),
         header=header,
         out_dir=out,
-        metric_name=metric,
-        target=crit.at_least if crit is not None else math.nan,
-        unit=shown.reported_unit if shown is not None else crit.unit if crit is not None else "",
-        scale=shown.outcome_scale if shown is not None else 1.0,
+        progress_value=None if state is None else lambda: state.value,
+        target=math.nan if crit is None else crit.target,
+        unit=unit,
+        scale=scale,
         true_force_name=true_force,
         feedforward=options.feedforward,
         dry_run=options.dry_run,
@@ -215,22 +219,33 @@ def _summary(
     options: RunOptions,
     stats: LoopStats,
 ) -> RunSummary:
-    measured = bool(backend.metric_functions())
-    outcome = outcome_of(backend.metrics())
-    success: bool | None = b.status == "success"
+    metrics = backend.metrics()
+    outcome = outcome_of(metrics)
+    success = b.status == "success"  # the sensed verdict, on every backend
     reason = b.reason
-    crit = skill.success
-    if (
-        crit is not None
-        and not measured
-        and b.reason.startswith(("all primitives ran", "the repeated"))
-    ):
-        # a robot alone cannot measure the task: the skill ran to its end (a repeated block
-        # all its max_count times); the user judges the outcome. (Without a criterion the
-        # primitives completing is the success, which a robot judges as well.)
-        success = None
-        reason = f"all primitives ran; {crit.metric} cannot be measured on this backend" + (
-            " (the repeated block ran its max_count times)" if skill.repeat else ""
+    crit, state = skill.success, b.criterion
+    criterion = None  # no criterion: success is the primitives completing
+    if crit is not None and state is not None:
+        value = state.value
+        criterion = SensedCriterion(
+            kind=crit.kind,
+            description=crit.describe(),
+            held=state.holds,
+            value=round(value, 9) if math.isfinite(value) else None,
+            target=crit.target,
+            unit=crit.unit,
+        )
+    truth = None
+    check = skill.check
+    if check is not None and check.metric in metrics:  # the scene's, never the policy's
+        meets = metrics[check.metric] >= check.at_least
+        truth = GroundTruth(
+            metric=check.metric,
+            value=round(metrics[check.metric], 9),
+            at_least=check.at_least,
+            unit=check.unit,
+            meets=meets,
+            agrees=meets == success,
         )
     sim_time = stats.sim_time_s
     wall = stats.wall_time_s
@@ -286,4 +301,6 @@ def _summary(
         force_tracking=stats.tracking,
         true_force_tracking=stats.true_tracking,
         warnings=warnings,
+        criterion=criterion,
+        ground_truth=truth,
     )

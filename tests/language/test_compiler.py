@@ -14,6 +14,7 @@ from tactile_dsl.language.compiler import check_document, check_skill, compile_s
 from tactile_dsl.language.conditions.contact_lost import ContactLostCondition
 from tactile_dsl.language.conditions.force_above import ForceAboveCondition
 from tactile_dsl.language.conditions.timeout import TimeoutCondition
+from tactile_dsl.language.criteria.displacement import DisplacementCriterion
 from tactile_dsl.language.source import parse_source_text
 
 from ..conftest import ROOT, SKILLS
@@ -84,7 +85,14 @@ def test_unscrew_resolves_theta_and_matches_the_seed() -> None:
     assert release.transitions[0].target.kind == "repeat"
     assert policy.repeat is not None and policy.repeat.max_count == 12
     assert isinstance(engage.transitions[0].condition, ForceAboveCondition)
-    assert policy.success.metric == "screw_turns" and policy.success.at_least == 3.0
+    c = policy.success
+    assert isinstance(c, DisplacementCriterion) and c.at_least == 0.00148 and c.in_contact
+    np.testing.assert_array_equal(c.axis, [0.0, 0.0, 1.0])
+    assert c.reference == "first_contact" and c.over is None
+    assert policy.check is not None and (policy.check.metric, policy.check.at_least) == (
+        "screw_turns",
+        2.96,
+    )
 
 
 def test_override_changes_theta_everywhere_it_is_used(unscrew_text: str) -> None:
@@ -321,7 +329,7 @@ def test_simulation_section_is_checked_against_its_scene(unscrew_text: str) -> N
     text = unscrew_text.replace(
         "settings: {pitch_mm: 0.5, turns_required: 3.0, inclination_deg: 0.0}",
         "settings: {pitch_m: 0.5, turns_required: 3.0, inclination_deg: 60.0}",
-    ).replace("metric: screw_turns", "metric: lid_angle")
+    ).replace("check: {metric: screw_turns", "check: {metric: lid_angle")
     found = errors(text)
     assert any(
         "simulation.settings.pitch_m: the unscrew scene has no setting 'pitch_m'; "
@@ -331,7 +339,9 @@ def test_simulation_section_is_checked_against_its_scene(unscrew_text: str) -> N
     assert any(
         "simulation.settings.inclination_deg: must lie in [0, 45], got 60" in f for f in found
     ), found
-    assert "success.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'" in found
+    assert (
+        "simulation.check.metric: the unscrew scene reports 'screw_turns', not 'lid_angle'" in found
+    ), found
 
 
 INCONSISTENT_CASES = [
@@ -459,13 +469,14 @@ def test_a_timeout_shorter_than_the_guarded_approach_is_a_warning() -> None:
 
 # ------------------------------------------------------------------ success is optional
 
-NO_CRITERION = edit(UNSCREW, "success:\n  metric: screw_turns\n  at_least: $turns_to_remove\n", "")
+_LEVER_TEXT = LEVER.read_text(encoding="utf-8")
+NO_CRITERION = edit(
+    LEVER, _LEVER_TEXT[_LEVER_TEXT.index("success:\n") : _LEVER_TEXT.index("\nsimulation:")], ""
+)
 
 
 def test_a_skill_without_success_validates_and_compiles_with_none() -> None:
-    text = NO_CRITERION.replace("      - {when: success}", "", 1).replace(
-        "  turns_to_remove:", "  unused_turns:", 1
-    )
+    text = NO_CRITERION.replace("      - {when: success}\n", "", 1)
     result = check_document(parse_source_text(text, "t.yaml"))
     assert result.errors == ()
     assert result.policy is not None and result.policy.success is None
@@ -479,17 +490,19 @@ def test_when_success_without_a_criterion_is_an_error_at_its_when() -> None:
         for n, text in enumerate(NO_CRITERION.splitlines(), 1)
         if text.strip().startswith("- {when: success}")
     ]
+    prims = load_skill(ROOT / "skills" / "lever.yaml").primitives
+    index = next(i for i, p in enumerate(prims) if p.id == "open")
     assert problems(NO_CRITERION) == [
-        f"t.yaml:{line}:16: primitives.1.transitions.0.when: the skill has no success "
+        f"t.yaml:{line}:16: primitives.{index}.transitions.0.when: the skill has no success "
         "criterion (`success`) for this transition to check; without one the skill succeeds "
         "when its primitives complete"
     ]
 
 
-def test_a_criterion_on_a_scene_without_a_success_metric_is_an_error() -> None:
+def test_a_check_on_a_scene_without_a_ground_truth_metric_is_an_error() -> None:
     text = (ROOT / "skills" / "press.yaml").read_text(encoding="utf-8")
-    bad = text + "success: {metric: screw_turns, at_least: 1.0}\n"
+    bad = text.rstrip("\n") + "\n  check: {metric: screw_turns, at_least: 1.0}\n"
     assert errors(bad) == [
-        "success.metric: the surface scene has no metric a success criterion may be written "
-        "on: leave `success` out (the skill then succeeds when its primitives complete)"
+        "simulation.check.metric: the surface scene has no ground-truth metric a check may be "
+        "written on"
     ]

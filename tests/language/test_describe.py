@@ -26,7 +26,12 @@ def test_a_skill_without_a_criterion_is_described_as_succeeding_by_its_primitive
 
     from ..edits import edit
 
-    text = edit(UNSCREW, "success:\n  metric: screw_turns\n  at_least: $turns_to_remove\n", "")
+    text = edit(
+        UNSCREW,
+        "success:\n  {kind: displacement, axis: [0, 0, 1], at_least: 0.00148,\n"
+        "   from: first_contact, in_contact: true}\n",
+        "",
+    )
     text = text.replace("      - {when: success}", "", 1)
     result = check_document(parse_source_text(text, "t.yaml"))
     assert result.policy is not None and result.policy.success is None

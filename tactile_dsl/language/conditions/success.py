@@ -1,6 +1,5 @@
-"""``success``: the skill's success criterion holds (e.g. the screw is out). Only in a skill
-that has one: without a criterion a skill succeeds when its primitives complete, and nothing
-could make this transition fire."""
+"""``success``: the skill's sensed success criterion holds (e.g. the screw has risen by its
+thread's length under the bit): the blending advances it before the transitions are checked."""
 
 from __future__ import annotations
 
@@ -31,7 +30,7 @@ class SuccessCondition(CompilableCondition):
         return cls()
 
     def holds(self, ctx: CheckContext, state: Any) -> bool:
-        return ctx.metric >= ctx.success_at_least
+        return ctx.success
 
     def describe(self) -> str:
         return "success criterion holds"

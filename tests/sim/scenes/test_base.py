@@ -24,7 +24,8 @@ TOOL = load_skill(ROOT / "skills" / "cut.yaml").tool
 def test_every_catalogue_scene_has_a_builder_that_builds_it(name: str) -> None:
     entry = SCENES[name]
     assert callable(importlib.import_module(entry.builder).build)
-    tool = load_skill(ROOT / "skills" / f"{name}.yaml").tool
+    skill_file = {"surface": "press"}.get(name, name)  # a shipped skill on the scene
+    tool = load_skill(ROOT / "skills" / f"{skill_file}.yaml").tool
     scene = build_scene(name, tool)
     assert isinstance(scene, Scene)
     assert scene.name == name
