@@ -42,11 +42,12 @@ primitives:
     description: Lower the blade onto the start of the line until it touches.
     motion:
       goal:
-        position: [0.0, 0.0, -0.006]
+        position: [0.0, 0.0, -0.010]   # past the surface: contact ends it (guarded approach)
         orientation: [0.0, 1.0, 0.0, 0.0]   # blade pointing down
       duration: 3.0
     transitions:
-      - {when: force_above, threshold: 1.5}
+      # along the press, above the wrench estimate's bias and noise (about 1 N and 0.15 N)
+      - {when: force_above, threshold: 2.5, axis: [0, 0, -1]}
       - {when: timeout, after: 10.0, then: fail}
 
   - id: draw
@@ -78,6 +79,10 @@ primitives:
         position: [0.0, 0.0, 0.02]
         orientation: [0.0, 1.0, 0.0, 0.0]
       duration: 3.0
+    transitions:
+      # within 8 mm: the impedance holds the tip short of its goal by the forces it does not
+      # model (gravity error, joint friction)
+      - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
 
 repeat:
   max_count: 1                      # one pass: a second presses with the same law to the same depth

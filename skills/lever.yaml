@@ -19,11 +19,12 @@ task_frame:
     y along the hinge, z out of the housing.
 
 params:
-  gap_front: [0.092, 0.0, -0.0075]  # 30 mm in front of the gap, at its height [m]
+  face_front: [0.092, 0.0, -0.012]  # 30 mm in front of the housing's face, 8 mm below the lid [m]
   nose_down_in: [0.382683, 0.0, -0.92388, 0.0]  # pointing down and in, 45° from the front
-  gap_entry: [0.062, 0.0, -0.0075]  # the nose under the lid's overhang, clear of it [m]
-  arc_mid: [0.0606, 0.0, 0.0146]    # on the arc about the hinge, lid at about 20 deg [m]
-  arc_end: [0.0520, 0.0, 0.0345]    # lid at about 40 deg [m]
+  face_probe: [0.046, 0.0, -0.012]  # P1 aims 12 mm into the housing: stops on its face [m]
+  under_lid: [0.001, 0.0, 0.015]    # then 1 mm back off the face and up under the lid [m]
+  to_arc_mid: [-0.0014, 0.0, 0.0216]  # from the hook under the lid to the lid at ~20° [m]
+  to_arc_end: [-0.0086, 0.0, 0.0199]  # from there to the lid at ~40° [m]
   lift_force: 6.0                   # force the hook lifts the lid with [N]
 
 gains:
@@ -32,35 +33,54 @@ gains:
   force_pid: {kp: 0.3, ki: 3.0}
   delta_frc: 0.008
 
+# The hook finds the gap by touch, not from the perceived pose alone (perception may be off by
+# millimetres, as much as the gap's clearance): it touches the housing's front face below the
+# lid (x), backs off 1 mm and rises along the face until the lid's underside stops it (z). The
+# pry and the opening are offsets from where the hook met the lid, so they follow the lid as
+# it is, not as it was perceived.
 primitives:
   - id: align
     kind: establish_contact
-    description: Bring the lever's nose in front of the gap, clear of the lid, pointing in (where
-      it starts, and where it goes back to after a contact loss, as the lid may have shut).
+    description: Bring the lever's nose in front of the housing's face below the lid, clear of
+      it, pointing in (where it starts, and where it goes back to after a contact loss).
     motion:
       goal:
-        position: $gap_front
+        position: $face_front
         orientation: $nose_down_in
       duration: 1.0
     transitions:
-      - {when: arrived, position_tolerance: 0.002, orientation_tolerance: 0.05}
+      - {when: arrived, position_tolerance: 0.005, orientation_tolerance: 0.1}
 
-  - id: insert
+  - id: touch_face
     kind: establish_contact
-    description: Slide the lever's nose into the gap under the lid's front edge.
+    description: Move in until the nose touches the housing's front face.
     motion:
       goal:
-        position: $gap_entry
+        position: $face_probe
         orientation: $nose_down_in
       duration: 3.0
+    approach: {speed: 0.005, distance: 0.04}
     transitions:
-      - {when: arrived, position_tolerance: 0.002, orientation_tolerance: 0.05}
+      # above the wrench estimate's bias (about 1 N) and noise, in any direction
+      - {when: force_above, threshold: 2.5, axis: [-1, 0, 0]}
+      - {when: arrived, then: fail}
+
+  - id: hook
+    kind: establish_contact
+    description: Back off the face by 1 mm and rise until the lid's underside stops the nose.
+    motion:
+      offset: {translation: $under_lid, frame: task}
+      duration: 2.0
+    approach: {speed: 0.005, distance: 0.015}
+    transitions:
+      - {when: force_above, threshold: 2.5, axis: [0, 0, 1]}   # below the snap's ~3 N
+      - {when: arrived, then: fail}
 
   - id: pry
     kind: apply_force
     description: Break the snap fit, lifting the edge along the arc about the hinge.
     motion:
-      goal: {position: $arc_mid}
+      offset: {translation: $to_arc_mid, frame: task}
       duration: 3.0
     force:
       wrench: [0, 0, $lift_force, 0, 0, 0]
@@ -75,7 +95,7 @@ primitives:
     kind: apply_force
     description: Carry the lid further open along the arc.
     motion:
-      goal: {position: $arc_end}
+      offset: {translation: $to_arc_end, frame: task}
       duration: 3.0
     force:
       wrench: [0, 0, $lift_force, 0, 0, 0]
@@ -91,6 +111,8 @@ primitives:
     motion:
       offset: {translation: [0.03, 0.0, 0.03], frame: task}
       duration: 2.0
+    transitions:
+      - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.1}
 
 limits:
   max_contact_force: 18.0
@@ -101,12 +123,14 @@ limits:
 # Sensed: the height the hook lifted the lid's edge to, the tip's z in the housing frame (origin
 # on the hinge axis), counted while in contact. The hook's nose sits under the lid's underside,
 # about 7 mm below the hinge axis's plane (the gap), at x ≈ 0.059-0.062 m from the hinge; a lid
-# opened by θ has its underside there at z = x tan θ − 0.007 / cos θ: 27 mm in contact means
-# θ ≥ 0.51 rad at x = 0.062 and 0.53 rad at 0.059 (29-30 deg).
+# opened by θ has its underside there at z = x tan θ − 0.007 / cos θ: 27 mm means θ ≥ 0.51 rad
+# at x = 0.062 and 0.53 rad at 0.059 (29-30 deg). The frame's origin is where perception put it,
+# up to 3 mm off: 30 mm sensed is at least 27 mm true. (The hook is carried to about 34.5 mm
+# above where it met the lid's underside, from where the touch found it, so it gets there.)
 success:
   kind: displacement
   axis: [0, 0, 1]
-  at_least: 0.027                   # [m]
+  at_least: 0.030                   # [m]
   from: origin
   in_contact: true
 

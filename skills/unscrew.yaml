@@ -27,9 +27,10 @@ params:                           # θ, the parameter server (Alg. 1, eq. 19)
     description: The bit at the end of a stroke, 2.4 rad counter-clockwise (seen from above) from
       bit_orientation about the screw axis (w, x, y, z).
   contact_depth:
-    value: -0.004
+    value: -0.010
     unit: m
-    description: P1 aims this far below the head, so it always comes into contact.
+    description: P1 aims this far below the head, so that it comes into contact even where the
+      head is perceived up to a few mm too high (the guarded approach slows the last 10 mm).
   bit_orientation:
     value: [0.0, 0.825336, -0.564642, 0.0]
     description: The bit pointing down the screw axis, turned 1.2 rad clockwise so that joint 7
@@ -39,10 +40,10 @@ params:                           # θ, the parameter server (Alg. 1, eq. 19)
     unit: m
     description: Height above the head the bit lifts to between strokes.
   rise_to_remove:
-    value: 0.00148
+    value: 0.00142
     unit: m
-    description: How far the screw's head rises under the bit before it counts as out (see
-      success below).
+    description: How far the screw's head rises under the bit before the last stroke turns it
+      out (see success below).
 
 gains:
   stiffness: {translation: [1000, 1000, 800], rotation: 40}
@@ -60,7 +61,8 @@ primitives:
         orientation: $bit_orientation
       duration: 4.0
     transitions:
-      - {when: force_above, threshold: 2.0}
+      # along the press, above the wrench estimate's bias (about 1 N) and noise
+      - {when: force_above, threshold: 2.0, axis: [0, 0, -1]}
       - {when: timeout, after: 8.0, then: fail}
 
   - id: turn
@@ -88,6 +90,53 @@ primitives:
         position: [0.0, 0.0, $hover_height]
         orientation: $bit_orientation
       duration: 4.0
+    transitions:
+      # arrived within 8 mm: the impedance (800 N/m along z) holds the tip short of its goal by
+      # what it does not model (the plant's gravity error, joint friction: a few N, mm), and the
+      # next stroke starts from wherever this one ended
+      - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
+
+  # One stroke more once the repeated block has sensed the rise: the sensed rise may run ahead
+  # of the true one by a few hundredths of a mm (the bit wanders across a head whose axis is
+  # perceived a degree or two off), so the block stops short of the thread's end by up to 0.3
+  # turn and this stroke (0.38 turn) turns the rest out.
+  - id: engage_last
+    kind: establish_contact
+    description: The last stroke, once the rise is sensed; the bit onto the head again.
+    motion:
+      goal:
+        position: [0.0, 0.0, $contact_depth]
+        orientation: $bit_orientation
+      duration: 4.0
+    transitions:
+      # along the press, above the wrench estimate's bias (about 1 N) and noise
+      - {when: force_above, threshold: 2.0, axis: [0, 0, -1]}
+      - {when: timeout, after: 8.0, then: fail}
+
+  - id: turn_last
+    kind: apply_force
+    description: Turn the last of the thread out (the screw may already be loose, and turns freely).
+    motion:
+      goal:
+        orientation: $bit_turned
+      duration: 5.0
+    force:
+      wrench: [0, 0, -$press_force, 0, 0, 0]   # the bit pushes into the screw
+      frame: task
+    transitions:
+      - {when: completed}
+      - {when: contact_lost, then: engage_last, force_below: 1.0, min_duration: 0.02}
+
+  - id: release_last
+    kind: break_contact
+    description: Lift the bit off the loose screw.
+    motion:
+      goal:
+        position: [0.0, 0.0, $hover_height]
+        orientation: $bit_orientation
+      duration: 4.0
+    transitions:
+      - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
 
 repeat:
   first: engage
@@ -103,11 +152,11 @@ limits:
 
 # Sensed: the screw rises with its thread, pitch × turns (0.5 mm × 3 = 1.5 mm when the thread
 # runs out), and the bit rides on its head: the tip's rise along the task z axis, counted from
-# the first contact and only while in contact (the bit lifted between strokes does not count).
-# The bit presses about 8 µm into the head at 5 N, less at the first contact, so the sensed rise
-# reads low by that, never high: it holds at a true rise of 1.488 mm or more (2.975 turns), and
-# the head, loose, stops at 1.5 mm, where the bit reads 1.492 mm: 1.48 mm leaves 12 µm for the
-# sensing's errors.
+# the first contact and only while pressed (the bit lifted between strokes does not count).
+# Measured in the perceived task frame, the rise reads within about ±0.06 mm of the true one
+# (the bit wanders a mm or two across the head, whose axis may be perceived 2° off; it presses
+# about 8 µm into the head): 1.42 mm holds at a true rise of 1.36-1.48 mm (2.73-2.96 turns),
+# and the last stroke's 0.36-0.38 turn takes the screw past its 3 turns.
 success:
   kind: displacement
   axis: [0, 0, 1]
@@ -119,5 +168,5 @@ success:
 simulation:
   scene: unscrew
   settings: {pitch_mm: 0.5, turns_required: 3.0, inclination_deg: 0.0}
-  # the ground truth the sensing is checked against: 1.48 mm / 0.5 mm per turn = 2.96 turns
-  check: {metric: screw_turns, at_least: 2.96}
+  # the ground truth the sensing is checked against: the thread has run out (3 turns)
+  check: {metric: screw_turns, at_least: 3.0}
