@@ -307,12 +307,14 @@ def preflight(
     task_pose: TaskPoseOption = None,
     json_: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
-    """Simulate the skill with these parameters, its workpiece at the task pose, and check it
-    succeeds within every limit of the Panda (joint torques and torque rate, external joint
-    torques and contact wrench below the reflex thresholds, joint limits and speeds, Cartesian
-    speeds, the loop's compute time); record a pass, which `tskill run --backend franka`
-    requires. Exit 0 passed, 3 failed."""
+    """Simulate the skill with these parameters, its workpiece at the task pose, under the
+    realistic plant (the robot's imperfections) at seeds 1-5, and check it succeeds at every
+    seed within every limit of the Panda (joint torques and torque rate, external joint torques
+    and contact wrench below the reflex thresholds, joint limits and speeds, Cartesian speeds,
+    the loop's compute time); each check is shown at the seed where its margin is least. Record
+    a pass, which `tskill run --backend franka` requires. Exit 0 passed, 3 failed."""
     from tactile_dsl.run import parse_task_pose
+    from tactile_dsl.run.preflight import PREFLIGHT_PLANT
     from tactile_dsl.run.preflight import preflight as run_preflight
 
     pose = parse_task_pose(task_pose) if task_pose is not None else None
@@ -320,13 +322,18 @@ def preflight(
     if json_:
         typer.echo(json.dumps(report.as_dict(), indent=2))
     else:
-        table = Table(title=f"preflight of {file}: {'passed' if report.passed else 'FAILED'}")
-        for col in ("check", "value", "limit", "margin", ""):
+        verdict = "passed" if report.passed else "FAILED"
+        seeds = ", ".join(f"{r['seed']} {'ok' if r['passed'] else 'FAILED'}" for r in report.runs)
+        table = Table(
+            title=f"preflight of {file}: {verdict} (plant {PREFLIGHT_PLANT}, seeds {seeds})"
+        )
+        for col in ("check", "seed", "value", "limit", "margin", ""):
             table.add_column(col)
         machine = report.machine
         for c in [*report.checks, *machine.get("checks", [])]:
             table.add_row(
                 c["check"],
+                str(c.get("seed", "")),
                 str(c.get("value", "")),
                 str(c.get("limit", "")),
                 f"{c['margin']} {c.get('unit', '')}" if "margin" in c else "",

@@ -24,9 +24,14 @@ task_frame:
     z out of the material.
 
 params:
-  line_end: [0.05, 0.0, -0.0046]    # the blade axis at the line end, at x_zf (edge 5.6 mm in) [m]
+  along_line: [0.05, 0.0, -0.0074]  # from the touch to the line's end, down to x_zf [m]
   press_stiffness: [0.0, 0.0, 5000.0]   # Ω of eq. 8 [N/m]: 5 N per mm
-  zero_force_point: [0.0, 0.0, -0.0046] # x_zf of eq. 8 [m]: the blade axis, its edge 5.6 mm in
+  # x_zf of eq. 8 from where the blade touched (its edge then on the surface, the blade's axis
+  # about 1 mm above it) [m]: the edge about 7.4 mm in. The depth the law holds is measured in
+  # the perceived frame: a frame tilted by 2° (perception's error) turns a 50 mm line 1.75 mm
+  # deeper at one end and shallower at the other, so the law aims 1.8 mm deeper than `depth`
+  # (the groove is 4.8-5 mm deep at the touch, at least 3 mm everywhere along the line)
+  zero_force_point: [0.0, 0.0, -0.0074]
   press_force: 12.5                 # the most the law presses with (max_force) [N]
   depth: 0.003                      # depth to cut [m]
 
@@ -54,9 +59,9 @@ primitives:
     kind: apply_force
     description: Draw the blade along the cut, pressed in by f = Ω(x_zf − x), at most press_force.
     motion:
-      goal:
-        position: $line_end
-        orientation: [0.0, 1.0, 0.0, 0.0]
+      # from where the blade touched the material (the perceived frame may be mm off; the
+      # touch is where the material is)
+      offset: {translation: $along_line, frame: task}
       duration: 20.0                # 4.7 mm/s at most: faster, the drawn blade's force ripples
     gains:
       # z compliant (the force law holds the depth); δ_frc wide, so that ρ_frc stays near 1
@@ -66,6 +71,7 @@ primitives:
     force:
       stiffness: $press_stiffness
       zero_force_position: $zero_force_point
+      zero_force_from: start
       max_force: $press_force
     transitions:
       - {when: success}

@@ -53,7 +53,8 @@ primitives:
         orientation: [0.0, 1.0, 0.0, 0.0]
       duration: 2.0
     transitions:
-      - {when: force_above, threshold: 2.0}
+      # along the press, above the wrench estimate's bias (about 1 N) and noise
+      - {when: force_above, threshold: 2.0, axis: [0, 0, -1]}
       - {when: timeout, after: 10.0, then: fail}
 
   - id: press
@@ -86,6 +87,16 @@ limits:
   max_tool_angular_speed: 1.5
   workspace: {min: [-0.05, -0.05, -0.01], max: [0.05, 0.05, 0.1]}
   timeout: 30.0
+
+# Sensed: the measured force into the plate (the robot's own wrench estimate) held within 10 % of
+# f_d for 2 s without a break. The scene's true contact force is reported beside it
+# (true_force_tracking); the surface scene has no ground-truth success metric to check.
+success:
+  kind: force_held
+  axis: [0, 0, -1]
+  at_least: 9.0                     # [N]: f_d − 10 %
+  tolerance: 2.0                    # [N]: 9-11 N
+  duration: 2.0                     # [s]
 
 simulation:
   scene: surface

@@ -122,8 +122,10 @@ class ForceProfile:
     wrench: FloatArray  # (6,) [N, Nm] in frame; zeros unless mode == 'wrench'
     frame: Literal["task", "tool"]
     stiffness: FloatArray  # (3,) Ω diagonal [N/m]; zeros unless mode == 'stiffness'
-    zero_force_position: FloatArray  # (3,) x_zf, task frame [m]
+    zero_force_position: FloatArray  # (3,) x_zf, task frame axes [m]
     max_force: float = math.inf  # the most |f_d| of eq. 8 [N] (inf: unbounded)
+    # x_zf from the task frame's origin, or from where the primitive started (x0)
+    zero_force_from: Literal["task", "start"] = "task"
 
 
 @dataclass(frozen=True, slots=True)

@@ -78,7 +78,10 @@ def _check_force_direction(
     if f.mode == "wrench" and f.frame == "task":
         force = f.wrench[:3]
     elif f.mode == "stiffness":
-        force = f.stiffness * (f.zero_force_position - (own if own is not None else contact))
+        # x_zf from the task frame's origin, or from the contact (the primitive's start)
+        origin = contact if f.zero_force_from == "start" else np.zeros(3)
+        at = own if own is not None else contact
+        force = f.stiffness * (origin + f.zero_force_position - at)
         magnitude = float(np.linalg.norm(force))
         if magnitude > f.max_force:  # eq. 8 bounded by max_force, its direction kept
             force = force * (f.max_force / magnitude)

@@ -305,7 +305,8 @@ def compile_force(
             f"max_force {max_force:.3g} N must be below "
             f"limits.max_contact_force ({limits.max_contact_force:g} N)",
         )
-    if motion.mode == "goal" and motion.position is not None:
+    if motion.mode == "goal" and motion.position is not None and f.zero_force_from == "task":
+        # (measured from the primitive's start, x_zf is known only once the contact is made)
         at_goal = min(float(np.linalg.norm(omega * (x_zf - motion.position))), max_force)
         if at_goal >= limits.max_contact_force:
             r.error(
@@ -314,7 +315,13 @@ def compile_force(
                 f"limits.max_contact_force ({limits.max_contact_force:g} N)",
             )
     return ForceProfile(
-        "stiffness", zeros6, "task", frozen_array(omega), frozen_array(x_zf), max_force
+        "stiffness",
+        zeros6,
+        "task",
+        frozen_array(omega),
+        frozen_array(x_zf),
+        max_force,
+        f.zero_force_from,
     )
 
 

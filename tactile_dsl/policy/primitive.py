@@ -61,7 +61,7 @@ class PrimitivePolicy:
             goal_position,
             goal_quaternion,
         )
-        self.force.activate(task_position, task_quaternion)
+        self.force.activate(task_position, task_quaternion, x0_position)
         if self.guard is not None:
             self.guard.reset()
 

@@ -1,8 +1,10 @@
 """Running on a real Panda safely: the preflight and its record.
 
 ``preflight``: the skill, with the same parameters, simulated on the MuJoCo Panda, with its
-workpiece where the robot will find it (``task_pose``) or where its scene puts it; it passes when
-the skill succeeds and no limit is exceeded, and reports the margin to each:
+workpiece where the robot will find it (``task_pose``) or where its scene puts it, under the
+``realistic`` plant (:mod:`tactile_dsl.plant`: the robot's imperfections) at each of
+:data:`PREFLIGHT_SEEDS`; it passes when the skill succeeds at every seed and no limit is exceeded
+at any, and reports each check at the seed where its margin is least:
 
 - joint torques as commanded (|τ| ≤ τ_max, none clipped);
 - the torque rate: the controller limits every command to 1000 Nm/s, so what is checked is how
@@ -47,7 +49,10 @@ from .options import RunOptions, split_overrides
 from .preflight_record import preflight_key, record_pass
 from .summary import LoopTiming, RunSummary
 
-__all__ = ["PreflightReport", "machine_timing", "preflight"]
+__all__ = ["PREFLIGHT_PLANT", "PREFLIGHT_SEEDS", "PreflightReport", "machine_timing", "preflight"]
+
+PREFLIGHT_PLANT = "realistic"  # the plant a preflight simulates
+PREFLIGHT_SEEDS = (1, 2, 3, 4, 5)  # ... at these seeds (perception, wrench bias, masses), all
 
 # a joint must stay this far inside its limits [rad]: 0.05, and as far again as a robot's start
 # may differ from the preflight's (the posture the controller holds starts from it)
@@ -71,7 +76,8 @@ class PreflightReport:
     passed: bool
     checks: list[dict[str, Any]] = field(default_factory=list)
     machine: dict[str, Any] = field(default_factory=dict)
-    summary: RunSummary | None = None
+    summary: RunSummary | None = None  # the first seed's run
+    runs: list[dict[str, Any]] = field(default_factory=list)  # per seed: seed, passed, failed
 
     @property
     def machine_ok(self) -> bool:
@@ -81,6 +87,8 @@ class PreflightReport:
         return {
             "key": self.key,
             "passed": self.passed,
+            "plant": PREFLIGHT_PLANT,
+            "seeds": self.runs,
             "checks": self.checks,
             "machine_timing": self.machine,
         }
@@ -127,16 +135,62 @@ def preflight(
     task_pose: tuple[float, ...] | None = None,
 ) -> PreflightReport:
     """Simulate the skill (its workpiece at ``task_pose``, world frame [m, (w, x, y, z)], if
-    given) and check it against the robot's limits; record a pass."""
+    given) under the realistic plant at each seed of :data:`PREFLIGHT_SEEDS` (``out_dir``: one
+    run directory per seed, ``seed-K``), check every run against the robot's limits; record a
+    pass, at the workpiece's true pose (each seed perceives it differently)."""
+    from .api import prepare
+
     key = preflight_key(path, overrides, feedforward)
-    with tempfile.TemporaryDirectory() as tmp:
-        opts = RunOptions(list(overrides), out_dir=out_dir or Path(tmp) / "run")
-        opts.feedforward = feedforward
-        opts.task_pose = task_pose
-        run = run_skill(path, opts)
-    s = run.summary
     params, _ = split_overrides(overrides)
-    skill = load_skill(path, params)  # (the run above compiled it already: no errors here)
+    skill = load_skill(path, params)
+    runs: list[tuple[int, RunSummary, list[dict[str, Any]]]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in PREFLIGHT_SEEDS:
+            base = out_dir or Path(tmp)
+            opts = RunOptions(
+                list(overrides), out_dir=base / f"seed-{seed}", plant=PREFLIGHT_PLANT, seed=seed
+            )
+            opts.feedforward = feedforward
+            opts.task_pose = task_pose
+            s = run_skill(path, opts).summary
+            runs.append((seed, s, _checks(s, skill)))
+    checks = _worst(runs)
+    slowest = max(runs, key=lambda r: r[1].timing.compute_p99_us)[1].timing
+    passed = all(c["ok"] for _, _, cs in runs for c in cs)
+    per_seed = [
+        {
+            "seed": seed,
+            "passed": all(c["ok"] for c in cs),
+            "failed": [c["check"] for c in cs if not c["ok"]],
+        }
+        for seed, _, cs in runs
+    ]
+    report = PreflightReport(
+        key, passed, checks, machine_timing(slowest, socket.gethostname()), runs[0][1], per_seed
+    )
+    if passed:
+        # the workpiece where it is (the scene's, or task_pose), not where a seed perceived it
+        _, scene = prepare(path, RunOptions(list(overrides), task_pose=task_pose))
+        true_pose = [float(v) for v in (*scene.task_position, *scene.task_quaternion)]
+        record_pass(key, path, overrides, report.as_dict(), true_pose, scene_own=task_pose is None)
+    return report
+
+
+def _worst(runs: list[tuple[int, RunSummary, list[dict[str, Any]]]]) -> list[dict[str, Any]]:
+    """Each check at the seed where it failed or its margin is least (the seed added)."""
+    out: list[dict[str, Any]] = []
+    for i in range(len(runs[0][2])):
+        at = [
+            (bool(cs[i]["ok"]), float(cs[i].get("margin", 0.0)), seed, cs[i])
+            for seed, _, cs in runs
+        ]
+        _, _, seed, check = min(at, key=lambda a: (a[0], a[1]))
+        out.append({**check, "seed": seed})
+    return out
+
+
+def _checks(s: RunSummary, skill: Any) -> list[dict[str, Any]]:
+    """The robot's limits checked on one simulated run ``s`` of ``skill``."""
     lim, motion, timing = s.limits, s.motion, s.timing
     upper_torque, _, _, upper_force = collision_thresholds(
         skill.limits.max_contact_force, skill.limits.reflex_force
@@ -203,10 +257,4 @@ def preflight(
                 "Nm",
             )
         )
-    passed = all(c["ok"] for c in checks)
-    report = PreflightReport(key, passed, checks, machine_timing(timing, socket.gethostname()), s)
-    if passed:
-        frame = s.task_frame
-        simulated = [float(v) for v in (*frame["position"], *frame["quaternion"])]
-        record_pass(key, path, overrides, report.as_dict(), simulated, scene_own=task_pose is None)
-    return report
+    return checks

@@ -211,10 +211,11 @@ def test_the_shipped_skills_have_no_warnings() -> None:
 def test_a_press_force_pulling_the_bit_away_is_a_warning_with_the_force() -> None:
     text = SHIPPED_UNSCREW.read_text(encoding="utf-8")
     found = _warnings(text, "params.press_force=-5")
-    assert len(found) == 1, found
+    assert len(found) == 2, found  # the repeated stroke's turn and the last stroke's
     assert (
         "force.wrench: warning: the desired force [0, 0, 5] N points the way 'release'" in found[0]
     )
+    assert "the way 'release_last'" in found[1], found
     assert _warnings(text, "params.press_force=5") == []
 
 
@@ -223,11 +224,10 @@ def test_a_lever_lifting_the_way_it_moves_is_not_warned_but_pushing_down_is() ->
     assert _warnings(text) == []
     # the cut's blade drawn along the line while pressed in: pulling out instead is warned
     cut = CUT.read_text(encoding="utf-8")
-    # (the draw's goal level with the touch's, so that the draw does not move the way it pulls)
-    found = _warnings(
-        cut, "params.zero_force_point=[0, 0, 0.01]", "params.line_end=[0.05, 0, -0.006]"
-    )
-    # Ω (x_zf − x) at the goal: 5000 N/m × 16 mm = 80 N, bounded by max_force to 12.5 N
+    # (x_zf 10 mm above the touch; the draw level with it, so that it does not move the way
+    # it pulls)
+    found = _warnings(cut, "params.zero_force_point=[0, 0, 0.01]", "params.along_line=[0.05, 0, 0]")
+    # Ω (x_zf − x) from the touch: 5000 N/m × 10 mm = 50 N, bounded by max_force to 12.5 N
     assert any("force.stiffness: warning: the desired force [0, 0, 12.5] N" in p for p in found), (
         found
     )

@@ -229,7 +229,7 @@ def test_contact_may_be_established_in_stages_but_not_again_after_force() -> Non
     """P1s in a row (align in front of the gap, then enter it) are one establishing phase; a P1
     after a P2, with no P3 between, is still refused."""
     lever = compile_skill(LEVER.read_text())
-    assert [p.kind.symbol for p in lever.primitives] == ["P1", "P1", "P2", "P2", "P3"]
+    assert [p.kind.symbol for p in lever.primitives] == ["P1", "P1", "P1", "P2", "P2", "P3"]
     text = (
         UNSCREW.read_text()
         .replace(
@@ -246,7 +246,7 @@ def test_the_re_entry_after_a_contact_loss_is_in_the_language() -> None:
     """contact_lost's resume: 'last_contact' (Alg. 1 line 10, the default) or 'goal' (the P1's
     own goal, as the lever's nose must re-enter under a lid that may have shut)."""
     lever = compile_skill(LEVER.read_text())
-    for p in lever.primitives[2:4]:
+    for p in lever.primitives[3:5]:  # pry, open
         (lost,) = [t for t in p.transitions if t.contact_loss]
         assert lever.primitives[lost.target.index].id == "align"
         assert not lost.resume_at_contact
@@ -255,7 +255,7 @@ def test_the_re_entry_after_a_contact_loss_is_in_the_language() -> None:
     assert lost.resume_at_contact  # written without resume: the default
     bad = LEVER.read_text().replace("resume: goal", "resume: home", 1)
     assert errors(bad) == [
-        "primitives.2.transitions.1.resume: 'home' is not valid here; (valid: goal, last_contact)"
+        "primitives.3.transitions.1.resume: 'home' is not valid here; (valid: goal, last_contact)"
     ]
 
 
@@ -268,11 +268,16 @@ def test_stiffness_force_model_is_checked_at_the_goal() -> None:
             "      stiffness: [0, 0, 2000]\n      zero_force_position: [0, 0, 0.05]\n",
             1,
         )
+        .replace(  # the pry to a goal in the task frame (the shipped one is an offset)
+            "      offset: {translation: $to_arc_mid, frame: task}",
+            "      goal: {position: [0.0606, 0.0, 0.0146]}",
+            1,
+        )
     )
-    # at arc_mid z = 0.0146: 2000 * (0.05 - 0.0146) = 70.8 N
+    # at the goal z = 0.0146: 2000 * (0.05 - 0.0146) = 70.8 N
     found = errors(text)
     assert found == [
-        "primitives.2.force.stiffness: at the goal the model asks for 70.8 N (eq. 8), not below "
+        "primitives.3.force.stiffness: at the goal the model asks for 70.8 N (eq. 8), not below "
         "limits.max_contact_force (18 N)"
     ]
 
@@ -284,13 +289,20 @@ def test_a_stiffness_force_bound_is_checked_against_the_contact_force_limit() ->
     assert errors(text, "params.press_force=15") == [
         "primitives.1.force.max_force: max_force 15 N must be below limits.max_contact_force (15 N)"
     ]
-    # without the bound, Ω (x_zf − x) at a goal 20 mm above x_zf asks for 100 N
-    unbounded = text.replace("      max_force: $press_force\n", "", 1)
-    assert errors(unbounded, "params.line_end=[0.05, 0, 0.0154]") == [
+    # the draw to a goal 20 mm above x_zf, x_zf from the task frame's origin (the shipped draw
+    # is an offset from the touch, x_zf from there: known only once the blade has touched)
+    to_goal = text.replace("      zero_force_from: start\n", "", 1).replace(
+        "      offset: {translation: $along_line, frame: task}",
+        "      goal: {position: [0.05, 0.0, 0.0126]}",
+        1,
+    )
+    # without the bound, Ω (x_zf − x) at that goal asks for 100 N
+    unbounded = to_goal.replace("      max_force: $press_force\n", "", 1)
+    assert errors(unbounded) == [
         "primitives.1.force.stiffness: at the goal the model asks for 100 N (eq. 8), not below "
         "limits.max_contact_force (15 N)"
     ]
-    assert errors(text, "params.line_end=[0.05, 0, 0.0154]") == []
+    assert errors(to_goal) == []
 
 
 def test_load_skill_raises_with_every_problem(tmp_path: Path) -> None:
@@ -480,8 +492,9 @@ def test_a_skill_without_success_validates_and_compiles_with_none() -> None:
     result = check_document(parse_source_text(text, "t.yaml"))
     assert result.errors == ()
     assert result.policy is not None and result.policy.success is None
-    press = load_skill(ROOT / "skills" / "press.yaml")
-    assert press.success is None and press.scene == "surface"
+    press = load_skill(ROOT / "skills" / "press.yaml")  # a sensed criterion, no ground truth
+    assert press.success is not None and press.success.kind == "force_held"
+    assert press.check is None and press.scene == "surface"
 
 
 def test_when_success_without_a_criterion_is_an_error_at_its_when() -> None:

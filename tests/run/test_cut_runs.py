@@ -3,12 +3,13 @@ thresholds, with the press force tracked; pressing in one place cutting only the
 does not chatter. (Recovery from a contact loss in the draw: tests/run/test_recovery.py.)
 
 The draw presses with eq. 8 at the measured blade position, f = Ω (x_zf − x) bounded by
-max_force (skills/cut.yaml: Ω = 5000 N/m, x_zf with the edge 5.6 mm in, 12.5 N), so the blade
-settles where the law falls to what the material holds: an edge depth of 5.6 mm − |f| / Ω.
+max_force (skills/cut.yaml: Ω = 5000 N/m, x_zf 7.4 mm below where the blade touched, 12.5 N),
+so the blade settles where the law falls to what the material holds: an edge depth of
+(7.4 mm + r − z_touch) − |f| / Ω, z_touch the blade axis's height at the touch.
 
 Tolerances: least depth ≥ the skill's 3 mm on the whole 50 mm line; the contact force under
 limits.max_contact_force (15 N) by 1.5 N; P2's force within 5 % RMS of f_d with ρ_frc ≥ 0.98
-(nothing faded); the steady edge depth within 0.1 mm of the law's 5.6 mm − |f_z| / Ω; the drag
+(nothing faded); the steady edge depth within 0.1 mm of the law's; the drag
 (the along-cut force on the blade) changing sign at most twice in the steady middle of the draw.
 """
 
@@ -29,7 +30,7 @@ from ..conftest import ROOT
 
 CUT = ROOT / "skills" / "cut.yaml"
 OMEGA_N_M = 5000.0  # skills/cut.yaml: press_stiffness z [N/m]
-ZERO_FORCE_EDGE_DEPTH_M = 0.0056  # ... x_zf: the blade axis 4.6 mm in, its edge 1 mm lower [m]
+ZERO_FORCE_BELOW_TOUCH_M = 0.0074  # ... x_zf: the blade axis this far below its touch [m]
 
 
 def _steady(s: dict[str, Any], t: np.ndarray) -> np.ndarray:
@@ -56,11 +57,14 @@ def test_the_whole_line_is_cut_to_depth_in_one_pass_from_3_to_10_n(
     assert s["warnings"] == []
     rec = read_recording(tmp_path)
     steady = _steady(s, rec.column("t"))
-    edge_depth = BLADE_RADIUS_M - rec.column("z")[steady]  # the tip frame is r above the edge
+    z = rec.column("z")
+    z_touch = float(z[np.argmax(rec.column("primitive") > 0.5)])  # the draw's start
+    zero_force_edge_depth = ZERO_FORCE_BELOW_TOUCH_M + BLADE_RADIUS_M - z_touch
+    edge_depth = BLADE_RADIUS_M - z[steady]  # the tip frame is r above the edge
     press = -rec.column("fz")[steady]
-    law = ZERO_FORCE_EDGE_DEPTH_M - press / OMEGA_N_M
+    law = zero_force_edge_depth - press / OMEGA_N_M
     assert np.median(np.abs(edge_depth - law)) < 1e-4
-    assert 3e-3 <= np.median(edge_depth) <= ZERO_FORCE_EDGE_DEPTH_M
+    assert 3e-3 <= np.median(edge_depth) <= zero_force_edge_depth
 
 
 def test_material_that_holds_more_than_the_press_is_not_cut(tmp_path: Path) -> None:

@@ -1,6 +1,7 @@
-"""skills/press.yaml on the surface scene: the true contact force (the scene's) tracks f_d
-within 5 % RMS under the ideal plant and 10 % under the realistic one, reported beside the
-measured force; no limit of the Panda is exceeded."""
+"""skills/press.yaml on the surface scene: success by its sensed criterion (the measured force
+held), the true contact force (the scene's) tracking f_d within 5 % RMS under the ideal plant
+and 10 % under the realistic one, reported beside the measured force; no limit of the Panda is
+exceeded."""
 
 from __future__ import annotations
 
@@ -35,7 +36,9 @@ def test_ideal_the_true_force_tracks_within_5_percent_and_equals_the_measured() 
     # the ideal plant's wrench is MuJoCo's exact contact wrench: the two agree
     assert true.error_mean_n == pytest.approx(measured.error_mean_n, abs=0.01)
     assert true.error_rms_n == pytest.approx(measured.error_rms_n, abs=0.01)
-    assert s.reason == "all primitives completed (the skill has no success criterion)"
+    # success is sensed: the measured force into the plate held within 9-11 N for 2 s
+    assert s.criterion is not None and s.criterion.held and s.criterion.kind == "force_held"
+    assert s.ground_truth is None  # the surface scene has no success metric to check it with
 
 
 @pytest.mark.parametrize("seed", [1, 2])

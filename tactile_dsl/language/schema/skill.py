@@ -376,10 +376,16 @@ class StiffnessForce(StrictModel):
     )
     zero_force_position: Position = Field(
         description=_d(
-            "x_zf, the zero-force point in the task frame [m]: the desired force grows as the "
-            "tool (its measured position) is held away from it.",
+            "x_zf, the zero-force point in the task frame's axes [m]: the desired force grows "
+            "as the tool (its measured position) is held away from it.",
             POSITION_M,
         )
+    )
+    zero_force_from: Literal["task", "start"] = Field(
+        "task",
+        description="Where x_zf is measured from: 'task', the task frame's origin; 'start', "
+        "where this primitive began (x0, which Alg. 1 sets to the pose the establish-contact "
+        "reached: the law then presses from the contact as touched, not as perceived).",
     )
     max_force: Annotated[Scalar, Number(FORCE_N)] | None = Field(
         None,
