@@ -24,10 +24,10 @@ task_frame:
     z out of the material.
 
 params:
-  along_line: [0.05, 0.0, -0.0074]  # from the touch to the line's end, down to x_zf [m]
+  line_end: [0.05, 0.0, -0.0064]    # the blade axis at the line's end, near x_zf [m]
   press_stiffness: [0.0, 0.0, 5000.0]   # Ω of eq. 8 [N/m]: 5 N per mm
-  # x_zf of eq. 8 from where the blade touched (its edge then on the surface, the blade's axis
-  # about 1 mm above it) [m]: the edge about 7.4 mm in. The depth the law holds is measured in
+  # x_zf of eq. 8 from where the blade first touched (its edge then on the surface, the blade's
+  # axis about 1 mm above it) [m]: the edge about 7.4 mm in. The depth the law holds is measured in
   # the perceived frame: a frame tilted by 2° (perception's error) turns a 50 mm line 1.75 mm
   # deeper at one end and shallower at the other, so the law aims 1.8 mm deeper than `depth`
   # (the groove is 4.8-5 mm deep at the touch, at least 3 mm everywhere along the line)
@@ -47,21 +47,25 @@ primitives:
     description: Lower the blade onto the start of the line until it touches.
     motion:
       goal:
-        position: [0.0, 0.0, -0.010]   # past the surface: contact ends it (guarded approach)
+        position: [0.0, 0.0, -0.010]   # past the surface: contact ends it
         orientation: [0.0, 1.0, 0.0, 0.0]   # blade pointing down
       duration: 3.0
+    # slowed over the last 18 mm, from 8 mm above the perceived surface: the material may be up
+    # to 3 mm higher than perceived
+    approach: {speed: 0.005, distance: 0.018}
     transitions:
-      # along the press, above the wrench estimate's bias and noise (about 1 N and 0.15 N)
-      - {when: force_above, threshold: 2.5, axis: [0, 0, -1]}
+      # above the wrench estimate's bias (about 1 N) and noise; the magnitude, so that the
+      # repeated touch after a contact loss also counts the groove's wall ahead of the blade
+      - {when: force_above, threshold: 2.0}
       - {when: timeout, after: 10.0, then: fail}
 
   - id: draw
     kind: apply_force
     description: Draw the blade along the cut, pressed in by f = Ω(x_zf − x), at most press_force.
     motion:
-      # from where the blade touched the material (the perceived frame may be mm off; the
-      # touch is where the material is)
-      offset: {translation: $along_line, frame: task}
+      goal:
+        position: $line_end
+        orientation: [0.0, 1.0, 0.0, 0.0]
       duration: 20.0                # 4.7 mm/s at most: faster, the drawn blade's force ripples
     gains:
       # z compliant (the force law holds the depth); δ_frc wide, so that ρ_frc stays near 1
@@ -71,7 +75,7 @@ primitives:
     force:
       stiffness: $press_stiffness
       zero_force_position: $zero_force_point
-      zero_force_from: start
+      zero_force_from: first_contact   # the surface as touched, not as perceived
       max_force: $press_force
     transitions:
       - {when: success}

@@ -24,7 +24,9 @@ params:
   face_front: [0.092, 0.0, -0.012]  # 30 mm in front of the housing's face, 8 mm below the lid [m]
   nose_down_in: [0.382683, 0.0, -0.92388, 0.0]  # pointing down and in, 45° from the front
   face_probe: [0.046, 0.0, -0.012]  # P1 aims 12 mm into the housing: stops on its face [m]
-  under_lid: [0.001, 0.0, 0.015]    # then 1 mm back off the face and up under the lid [m]
+  # then 1 mm back off the face and up under the lid: far enough to find it open by up to 35°
+  # (after a contact loss the lid may have stayed open) [m]
+  under_lid: [0.001, 0.0, 0.045]
   to_arc_mid: [-0.0014, 0.0, 0.0216]  # from the hook under the lid to the lid at ~20° [m]
   to_arc_end: [-0.0086, 0.0, 0.0199]  # from there to the lid at ~40° [m]
   lift_force: 6.0                   # force the hook lifts the lid with [N]
@@ -73,10 +75,13 @@ primitives:
     motion:
       offset: {translation: $under_lid, frame: task}
       duration: 2.0
-    approach: {speed: 0.005, distance: 0.015}
+    approach: {speed: 0.005, distance: 0.045}   # the whole rise slowed: the lid may be anywhere
     transitions:
       - {when: force_above, threshold: 2.5, axis: [0, 0, 1]}   # below the snap's ~3 N
-      - {when: arrived, then: fail}
+      # risen all the way without meeting the snap: a lid already open (after a contact loss)
+      # rides on the hook with its weight alone; pry it on from there
+      - {when: arrived, position_tolerance: 0.005, orientation_tolerance: 0.1}
+      - {when: timeout, after: 14.0, then: fail}
 
   - id: pry
     kind: apply_force
@@ -88,6 +93,7 @@ primitives:
       wrench: [0, 0, $lift_force, 0, 0, 0]
       frame: task
     transitions:
+      - {when: success}                 # the lid already open (a retry after a loss)
       - {when: completed}
       # the light lid, once the snap gives, is carried with a fraction of a newton; where the
       # hinge's friction holds it still the hook can part from it for tens of ms: not a loss

@@ -124,8 +124,8 @@ class ForceProfile:
     stiffness: FloatArray  # (3,) Ω diagonal [N/m]; zeros unless mode == 'stiffness'
     zero_force_position: FloatArray  # (3,) x_zf, task frame axes [m]
     max_force: float = math.inf  # the most |f_d| of eq. 8 [N] (inf: unbounded)
-    # x_zf from the task frame's origin, or from where the primitive started (x0)
-    zero_force_from: Literal["task", "start"] = "task"
+    # x_zf from the task frame's origin, or from the skill's first contact (x0 of its first P2)
+    zero_force_from: Literal["task", "first_contact"] = "task"
 
 
 @dataclass(frozen=True, slots=True)

@@ -64,14 +64,16 @@ class PrimitiveForce:
         self,
         task_position: FloatArray,
         task_quaternion: FloatArray,
-        start_position: FloatArray | None = None,
+        first_contact: FloatArray | None = None,
     ) -> None:
         """Fix the task frame's pose (world) for this activation, and x_zf's origin: the task
-        frame's, or ``start_position`` (3,) [m], world, where the primitive began (x0), for a
-        profile whose x_zf is measured from there."""
+        frame's, or ``first_contact`` (3,) [m], world, where the skill first made contact, for
+        a profile whose x_zf is measured from there."""
         self._task_rot[:] = quat_to_matrix(np.asarray(task_quaternion, float))
-        from_start = self.profile.zero_force_from == "start" and start_position is not None
-        self._task_pos[:] = start_position if from_start else task_position
+        from_contact = self.profile.zero_force_from == "first_contact"
+        self._task_pos[:] = (
+            first_contact if from_contact and first_contact is not None else task_position
+        )
         w = self.profile.wrench
         if self.profile.mode == "wrench" and self.profile.frame == "task":
             self._wrench_world[:3] = self._task_rot @ w[:3]
@@ -96,7 +98,7 @@ class PrimitiveForce:
                 np.dot(tool_rot, w[3:], out=out[3:])
             return
         # eq. (8) in task coordinates: Ω ∘ (x_zf − R_tᵀ (x − p_t)), then back to the world
-        # (p_t: the task frame's origin, or x0 for a law measured from the primitive's start)
+        # (p_t: the task frame's origin, or the skill's first contact for a law measured there)
         np.subtract(x, self._task_pos, out=self._tmp)
         np.dot(self._tmp, self._task_rot, out=self._local)  # R_tᵀ (x − p_t)
         np.subtract(self._xzf, self._local, out=self._tmp)

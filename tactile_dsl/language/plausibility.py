@@ -79,7 +79,7 @@ def _check_force_direction(
         force = f.wrench[:3]
     elif f.mode == "stiffness":
         # x_zf from the task frame's origin, or from the contact (the primitive's start)
-        origin = contact if f.zero_force_from == "start" else np.zeros(3)
+        origin = contact if f.zero_force_from == "first_contact" else np.zeros(3)
         at = own if own is not None else contact
         force = f.stiffness * (origin + f.zero_force_position - at)
         magnitude = float(np.linalg.norm(force))

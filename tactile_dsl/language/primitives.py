@@ -306,7 +306,7 @@ def compile_force(
             f"limits.max_contact_force ({limits.max_contact_force:g} N)",
         )
     if motion.mode == "goal" and motion.position is not None and f.zero_force_from == "task":
-        # (measured from the primitive's start, x_zf is known only once the contact is made)
+        # (measured from the first contact, x_zf is known only once the contact is made)
         at_goal = min(float(np.linalg.norm(omega * (x_zf - motion.position))), max_force)
         if at_goal >= limits.max_contact_force:
             r.error(

@@ -144,6 +144,8 @@ class Blender:
         self._last_contact_q = np.array([1.0, 0.0, 0.0, 0.0])
         self._last_contact_n = np.zeros(3)  # direction of the last contact force
         self._have_contact = False
+        self._first_contact = np.zeros(3)  # world [m], set when the first P2 starts
+        self._made_contact = False
         self._recovering = False
         self._losses_in_a_row = 0
         self._q7_start = 0.0
@@ -181,7 +183,13 @@ class Blender:
         self._t0 = t
         self.attempts[i] += 1
         pol = self.policies[i]
-        pol.activate(x, quat, self.task_position, self.task_quaternion, goal, goal_q)
+        if p.kind is PrimitiveKind.APPLY_FORCE and not self._made_contact:
+            # the skill's first contact: x0 of its first P2 (Alg. 1 line 8)
+            self._first_contact[:] = x
+            self._made_contact = True
+        pol.activate(
+            x, quat, self.task_position, self.task_quaternion, goal, goal_q, self._first_contact
+        )
         ctx = self._ctx
         ctx.duration = p.motion.duration
         ctx.goal_position = pol.motion.goal_position

@@ -51,8 +51,11 @@ class PrimitivePolicy:
         task_quaternion: FloatArray,
         goal_position: FloatArray | None = None,
         goal_quaternion: FloatArray | None = None,
+        first_contact: FloatArray | None = None,
     ) -> None:
-        """Start the primitive from x0 (world); the goal overrides set g (Alg. 1 line 10)."""
+        """Start the primitive from x0 (world); the goal overrides set g (Alg. 1 line 10);
+        ``first_contact`` (world [m]): where the skill first made contact (x_zf's origin for a
+        law measured from there)."""
         self.motion.activate(
             x0_position,
             x0_quaternion,
@@ -61,7 +64,7 @@ class PrimitivePolicy:
             goal_position,
             goal_quaternion,
         )
-        self.force.activate(task_position, task_quaternion, x0_position)
+        self.force.activate(task_position, task_quaternion, first_contact)
         if self.guard is not None:
             self.guard.reset()
 

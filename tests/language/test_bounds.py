@@ -224,9 +224,11 @@ def test_a_lever_lifting_the_way_it_moves_is_not_warned_but_pushing_down_is() ->
     assert _warnings(text) == []
     # the cut's blade drawn along the line while pressed in: pulling out instead is warned
     cut = CUT.read_text(encoding="utf-8")
-    # (x_zf 10 mm above the touch; the draw level with it, so that it does not move the way
-    # it pulls)
-    found = _warnings(cut, "params.zero_force_point=[0, 0, 0.01]", "params.along_line=[0.05, 0, 0]")
+    # (x_zf 10 mm above the first touch; the draw level with the touch's goal, so that it does
+    # not move the way it pulls)
+    found = _warnings(
+        cut, "params.zero_force_point=[0, 0, 0.01]", "params.line_end=[0.05, 0, -0.01]"
+    )
     # Ω (x_zf − x) from the touch: 5000 N/m × 10 mm = 50 N, bounded by max_force to 12.5 N
     assert any("force.stiffness: warning: the desired force [0, 0, 12.5] N" in p for p in found), (
         found

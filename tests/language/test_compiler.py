@@ -289,13 +289,11 @@ def test_a_stiffness_force_bound_is_checked_against_the_contact_force_limit() ->
     assert errors(text, "params.press_force=15") == [
         "primitives.1.force.max_force: max_force 15 N must be below limits.max_contact_force (15 N)"
     ]
-    # the draw to a goal 20 mm above x_zf, x_zf from the task frame's origin (the shipped draw
-    # is an offset from the touch, x_zf from there: known only once the blade has touched)
-    to_goal = text.replace("      zero_force_from: start\n", "", 1).replace(
-        "      offset: {translation: $along_line, frame: task}",
-        "      goal: {position: [0.05, 0.0, 0.0126]}",
-        1,
-    )
+    # the draw to a goal 20 mm above x_zf, x_zf from the task frame's origin (the shipped x_zf
+    # is measured from the first touch: known only once the blade has touched)
+    to_goal = text.replace(
+        "      zero_force_from: first_contact   # the surface as touched, not as perceived\n", "", 1
+    ).replace("  line_end: [0.05, 0.0, -0.0064]", "  line_end: [0.05, 0.0, 0.0126]", 1)
     # without the bound, Ω (x_zf − x) at that goal asks for 100 N
     unbounded = to_goal.replace("      max_force: $press_force\n", "", 1)
     assert errors(unbounded) == [

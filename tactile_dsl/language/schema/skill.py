@@ -381,11 +381,12 @@ class StiffnessForce(StrictModel):
             POSITION_M,
         )
     )
-    zero_force_from: Literal["task", "start"] = Field(
+    zero_force_from: Literal["task", "first_contact"] = Field(
         "task",
-        description="Where x_zf is measured from: 'task', the task frame's origin; 'start', "
-        "where this primitive began (x0, which Alg. 1 sets to the pose the establish-contact "
-        "reached: the law then presses from the contact as touched, not as perceived).",
+        description="Where x_zf is measured from: 'task', the task frame's origin; "
+        "'first_contact', where the skill's first establish-contact left the tool (x0 of the "
+        "first apply-force, Alg. 1 line 8): the law presses from the surface as touched, not "
+        "as perceived, and after a contact loss from the same place.",
     )
     max_force: Annotated[Scalar, Number(FORCE_N)] | None = Field(
         None,
