@@ -4,7 +4,8 @@
 workpiece where the robot will find it (``task_pose``) or where its scene puts it, under the
 ``realistic`` plant (:mod:`tactile_dsl.plant`: the robot's imperfections) at each of
 :data:`PREFLIGHT_SEEDS`; it passes when the skill succeeds at every seed and no limit is exceeded
-at any, and reports each check at the seed where its margin is least:
+at any, and reports each check at the seed where its margin is least (a failed seed ends the
+preflight: the ones after it are not run):
 
 - joint torques as commanded (|τ| ≤ τ_max, none clipped);
 - the torque rate: the controller limits every command to 1000 Nm/s, so what is checked is how
@@ -136,8 +137,9 @@ def preflight(
 ) -> PreflightReport:
     """Simulate the skill (its workpiece at ``task_pose``, world frame [m, (w, x, y, z)], if
     given) under the realistic plant at each seed of :data:`PREFLIGHT_SEEDS` (``out_dir``: one
-    run directory per seed, ``seed-K``), check every run against the robot's limits; record a
-    pass, at the workpiece's true pose (each seed perceives it differently)."""
+    run directory per seed, ``seed-K``), check every run against the robot's limits (stopping at
+    the first seed that fails); record a pass, at the workpiece's true pose (each seed perceives
+    it differently)."""
     from .api import prepare
 
     key = preflight_key(path, overrides, feedforward)
@@ -154,6 +156,8 @@ def preflight(
             opts.task_pose = task_pose
             s = run_skill(path, opts).summary
             runs.append((seed, s, _checks(s, skill)))
+            if not all(c["ok"] for c in runs[-1][2]):
+                break  # failed: the seeds after it are not run (the skill must change first)
     checks = _worst(runs)
     slowest = max(runs, key=lambda r: r[1].timing.compute_p99_us)[1].timing
     passed = all(c["ok"] for _, _, cs in runs for c in cs)

@@ -76,6 +76,13 @@ def test_unscrew_through_the_franka_backend_after_a_preflight(
     assert report["passed"] and len(list(store.glob("*.json"))) == 1
     margins = {c["check"]: c for c in report["checks"]}
     assert margins["contact force against the reflex threshold"]["margin"] > 0
+    # simulated under the realistic plant at seeds 1-5, each passed; every check is shown at
+    # the seed where its margin is least
+    assert report["plant"] == "realistic"
+    assert [(r["seed"], r["passed"], r["failed"]) for r in report["seeds"]] == [
+        (k, True, []) for k in (1, 2, 3, 4, 5)
+    ]
+    assert all(c["seed"] in (1, 2, 3, 4, 5) for c in report["checks"])
     out = tmp_path / "run"
     r = _franka_run("sim", "--out", str(out), "--json")
     assert r.exit_code == 0, r.output
@@ -124,9 +131,12 @@ def _applied_force(run: Path) -> float:
 
 
 def test_a_failing_skill_fails_its_preflight_and_is_not_recorded(store: Path) -> None:
-    r = CliRunner().invoke(app, ["preflight", UNSCREW, "--set", "params.press_force=1.5"])
+    r = CliRunner().invoke(app, ["preflight", UNSCREW, "--set", "params.press_force=1.5", "--json"])
     assert r.exit_code == 3
-    assert "EXCEEDED" in r.output
+    report = json.loads(r.stdout)
+    # at 1.5 N the bit slips: the first seed fails, and the preflight stops there
+    assert [(s["seed"], s["passed"]) for s in report["seeds"]] == [(1, False)]
+    assert "skill succeeded" in report["seeds"][0]["failed"]
     assert not list(store.glob("*.json")) if store.exists() else True
 
 
