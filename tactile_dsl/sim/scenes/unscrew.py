@@ -1,8 +1,8 @@
 """The ``unscrew`` scene: a screw whose rotation (hinge) is coupled to its rise (slide) by the
-thread pitch through a joint equality (hinge = 2π/pitch · slide: written this way round the
-coupling is stiff), held by breakaway friction on the hinge. The bit drives it only through
-torsional friction at its flat tip, so without axial force it slips (cam-out). After
-``turns_required`` turns the thread runs out and the screw comes loose.
+thread pitch (a fixed tendon slide − pitch/2π · hinge, held at zero by a hard equality), held by
+breakaway friction on the hinge. The bit drives it only through torsional friction at its flat
+tip, so without axial force it slips (cam-out). After ``turns_required`` turns the thread runs out
+and the screw comes loose.
 
 Metrics (:data:`tactile_dsl.scene_catalog.SCENES`): ``screw_turns`` [turns], ``screw_out`` [-].
 """
@@ -119,10 +119,17 @@ def build(tool: ToolModel, s: dict[str, float], pose: TaskPose | None) -> Unscre
     tip = spec.geom("tool_tip_geom")
     tip.solref = [0.004, 1.0]
     tip.solimp = [0.99, 0.999, 0.0005, 0.5, 2.0]
-    eq = spec.add_equality(
-        type=mujoco.mjtEq.mjEQ_JOINT, name="thread", name1="screw_turn", name2="screw_rise"
-    )
-    eq.data[:5] = [0.0, 2.0 * math.pi / pitch, 0.0, 0.0, 0.0]
+    # the thread: a fixed tendon rise − pitch/2π · turn [m] held at zero by an equality. MuJoCo
+    # softens a constraint by R = (1 − d)/d times its estimate of the row's inverse inertia, for a
+    # tendon J M⁻¹ Jᵀ (exact), for a joint equality the two joints' own sum, blind to the pitch
+    # coefficient: as a joint equality the thread was either far stiffer than solimp says (turn =
+    # 2π/pitch · rise: the solver stopped short on some steps and the screw sank under the
+    # pressed bit in one step, a spike) or far softer (rise = pitch/2π · turn; numbers in
+    # docs/notes/unscrew-thread.md)
+    thread = spec.add_tendon(name="thread")
+    thread.wrap_joint("screw_rise", 1.0)
+    thread.wrap_joint("screw_turn", -pitch / (2.0 * math.pi))
+    eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_TENDON, name="thread", name1="thread")
     # a hard coupling (the default one, soft, let an off-centre bit's press sink the screw
     # tens of µm in a few steps and jerk it back, which the bit felt as spikes of tens of N)
     eq.solref = [0.002, 1.0]
