@@ -60,6 +60,10 @@ primitives:
         position: [0.0, 0.0, $contact_depth]
         orientation: $bit_orientation
       duration: 4.0
+    # slowed from 18 mm before the goal, 8 mm above the perceived head: the head may be up to
+    # 3 mm higher than perceived, and the tip runs a few mm ahead of its command on the way down
+    # (the controller's model of the arm and tool is a few per cent off)
+    approach: {speed: 0.005, distance: 0.018}
     transitions:
       # along the press, above the wrench estimate's bias (about 1 N) and noise
       - {when: force_above, threshold: 2.0, axis: [0, 0, -1]}
@@ -108,6 +112,10 @@ primitives:
         position: [0.0, 0.0, $contact_depth]
         orientation: $bit_orientation
       duration: 4.0
+    # slowed from 18 mm before the goal, 8 mm above the perceived head: the head may be up to
+    # 3 mm higher than perceived, and the tip runs a few mm ahead of its command on the way down
+    # (the controller's model of the arm and tool is a few per cent off)
+    approach: {speed: 0.005, distance: 0.018}
     transitions:
       # along the press, above the wrench estimate's bias (about 1 N) and noise
       - {when: force_above, threshold: 2.0, axis: [0, 0, -1]}
