@@ -40,10 +40,10 @@ params:                           # θ, the parameter server (Alg. 1, eq. 19)
     unit: m
     description: Height above the head the bit lifts to between strokes.
   rise_to_remove:
-    value: 0.00142
+    value: 0.00135
     unit: m
-    description: How far the screw's head rises under the bit before the last stroke turns it
-      out (see success below).
+    description: How far the screw's head rises under the bit before the last two strokes turn
+      it out (see success below).
 
 gains:
   stiffness: {translation: [1000, 1000, 800], rotation: 40}
@@ -100,13 +100,55 @@ primitives:
       # next stroke starts from wherever this one ended
       - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
 
-  # One stroke more once the repeated block has sensed the rise: the sensed rise may run ahead
-  # of the true one by a few hundredths of a mm (the bit wanders across a head whose axis is
-  # perceived a degree or two off), so the block stops short of the thread's end by up to 0.3
-  # turn and this stroke (0.38 turn) turns the rest out.
+  # Two strokes more once the repeated block has sensed the rise: the sensed rise may run ahead
+  # of the true one or behind it by up to about 0.1 mm (the bit wanders across a head whose axis
+  # is perceived a degree or two off), so the block stops up to 0.6 turn short of the thread's
+  # end, and each stroke turns the screw about 0.29 turn (of its 0.38: the bit slips).
+  - id: engage_more
+    kind: establish_contact
+    description: The first of the last two strokes, once the rise is sensed; the bit onto the
+      head again.
+    motion:
+      goal:
+        position: [0.0, 0.0, $contact_depth]
+        orientation: $bit_orientation
+      duration: 4.0
+    # slowed from 18 mm before the goal, as engage
+    approach: {speed: 0.005, distance: 0.018}
+    transitions:
+      # along the press, above the wrench estimate's bias (about 1 N) and noise
+      - {when: force_above, threshold: 2.0, axis: [0, 0, -1]}
+      - {when: timeout, after: 8.0, then: fail}
+
+  - id: turn_more
+    kind: apply_force
+    description: Turn on towards the thread's end (the screw may already be loose, and turns
+      freely).
+    motion:
+      goal:
+        orientation: $bit_turned
+      duration: 5.0
+    force:
+      wrench: [0, 0, -$press_force, 0, 0, 0]   # the bit pushes into the screw
+      frame: task
+    transitions:
+      - {when: completed}
+      - {when: contact_lost, then: engage_more, force_below: 1.0, min_duration: 0.02}
+
+  - id: release_more
+    kind: break_contact
+    description: Lift the bit off the head and turn it back for the last stroke.
+    motion:
+      goal:
+        position: [0.0, 0.0, $hover_height]
+        orientation: $bit_orientation
+      duration: 4.0
+    transitions:
+      - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
+
   - id: engage_last
     kind: establish_contact
-    description: The last stroke, once the rise is sensed; the bit onto the head again.
+    description: The last stroke; the bit onto the head again.
     motion:
       goal:
         position: [0.0, 0.0, $contact_depth]
@@ -156,15 +198,16 @@ limits:
   max_tool_speed: 0.1
   max_tool_angular_speed: 1.5
   workspace: {min: [-0.05, -0.05, -0.01], max: [0.05, 0.05, 0.3]}
-  timeout: 180.0
+  timeout: 200.0                 # [s]: 12 strokes and the last two, with their guarded approaches
 
 # Sensed: the screw rises with its thread, pitch × turns (0.5 mm × 3 = 1.5 mm when the thread
 # runs out), and the bit rides on its head: the tip's rise along the task z axis, counted from
 # the first contact and only while pressed (the bit lifted between strokes does not count).
-# Measured in the perceived task frame, the rise reads within about ±0.06 mm of the true one
+# Measured in the perceived task frame, the rise reads within about ±0.1 mm of the true one
 # (the bit wanders a mm or two across the head, whose axis may be perceived 2° off; it presses
-# about 8 µm into the head): 1.42 mm holds at a true rise of 1.36-1.48 mm (2.73-2.96 turns),
-# and the last stroke's 0.36-0.38 turn takes the screw past its 3 turns.
+# under a µm into the head): 1.35 mm is sensed while the true rise is 1.25-1.45 mm (2.5-2.9
+# turns), and the last two strokes' 0.58 turn take the screw past its 3 turns; 1.35 mm is also
+# 0.15 mm short of the thread's end, so a rise read 0.1 mm low is still sensed.
 success:
   kind: displacement
   axis: [0, 0, 1]

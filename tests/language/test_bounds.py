@@ -74,8 +74,8 @@ def test_every_bounded_field_states_its_range_in_its_description() -> None:
 
 # the values a tester found passing validate and crashing run (or validate itself)
 OUT_OF_RANGE = [
-    ("timeout: 180.0", "timeout: 1.0e+7", "limits.timeout: must lie in (0, 3600] s", "10000000"),
-    ("timeout: 180.0", "timeout: 1.0e+308", "limits.timeout: must lie in (0, 3600] s", "1e+308"),
+    ("timeout: 200.0", "timeout: 1.0e+7", "limits.timeout: must lie in (0, 3600] s", "10000000"),
+    ("timeout: 200.0", "timeout: 1.0e+308", "limits.timeout: must lie in (0, 3600] s", "1e+308"),
     ("duration: 5.0", "duration: 30000", "motion.duration: must lie in [0.05, 600] s", "30000"),
     ("duration: 5.0", "duration: 1.0e+308", "motion.duration: must lie in [0.05, 600] s", "1e+308"),
     ("tip: [0.0, 0.0, 0.16]", "tip: [0.0, 0.0, 3.4e+38]", "tool.tip: element 2", "3.4e+38"),
@@ -150,7 +150,7 @@ def test_motions_beyond_the_table_budget_are_refused_at_the_primitive_that_cross
     text = SHIPPED_UNSCREW.read_text(encoding="utf-8")
     for old in ("duration: 4.0", "duration: 5.0", "duration: 4.0"):
         text = text.replace(old, f"duration: {per_primitive:g}", 1)
-    text = text.replace("timeout: 180.0", "timeout: 3600")
+    text = text.replace("timeout: 200.0", "timeout: 3600")
     text = text.replace("after: 8.0", "after: 1600")
     found = problems(text)
     budget = [p for p in found if "MiB, more than the budget of 1024 MiB" in p]
@@ -280,7 +280,7 @@ def test_an_integer_in_another_base_is_read_as_yaml_1_2_and_warned(
 def test_a_yaml_1_1_only_number_is_text_with_a_warning_beside_the_error(
     written: str, plain: str | None
 ) -> None:
-    text = edit(SHIPPED_UNSCREW, "timeout: 180.0", f"timeout: {written}")
+    text = edit(SHIPPED_UNSCREW, "timeout: 200.0", f"timeout: {written}")
     result = check_document(parse_source_text(text, "t.yaml"))
     errors = [p.format() for p in result.errors]
     warnings = [p.format() for p in result.warnings]

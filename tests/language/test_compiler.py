@@ -86,7 +86,7 @@ def test_unscrew_resolves_theta_and_matches_the_seed() -> None:
     assert policy.repeat is not None and policy.repeat.max_count == 12
     assert isinstance(engage.transitions[0].condition, ForceAboveCondition)
     c = policy.success
-    assert isinstance(c, DisplacementCriterion) and c.at_least == 0.00148 and c.in_contact
+    assert isinstance(c, DisplacementCriterion) and c.at_least == 0.00135 and c.in_contact
     np.testing.assert_array_equal(c.axis, [0.0, 0.0, 1.0])
     assert c.reference == "first_contact" and c.over is None
     assert policy.check is not None and (policy.check.metric, policy.check.at_least) == (
@@ -458,11 +458,11 @@ def test_a_primitive_without_transitions_gets_its_kinds_end_then_the_defaults() 
 def test_a_timeout_shorter_than_the_guarded_approach_is_a_warning() -> None:
     text = (ROOT / "skills" / "unscrew.yaml").read_text()
     short = text.replace(
-        "{when: timeout, after: 8.0, then: fail}", "{when: timeout, after: 5.0, then: fail}"
+        "{when: timeout, after: 8.0, then: fail}", "{when: timeout, after: 5.0, then: fail}", 1
     )
     assert messages(short) == [
         "primitives.0.transitions.1.after: the timeout after 5 s may end 'engage' before its "
-        "guarded approach is through: λ = 4 s plus up to 10 mm at 5 mm/s is 6 s"
+        "guarded approach is through: λ = 4 s plus up to 18 mm at 5 mm/s is 7.6 s"
     ]
     assert messages(text) == []
 

@@ -16,10 +16,11 @@ from tactile_dsl.run import RunOptions, run_skill
 
 from ..conftest import ROOT
 
-# (skill file, overrides): the unscrew asks for half a turn, reached in its second stroke, so
-# that the disturbed first stroke is followed by one more; the cut's first P2 is its one draw
+# (skill file, overrides): the unscrew asks for a 0.25 mm rise (half a turn), sensed in its
+# second stroke, so that the disturbed first stroke is followed by more; the cut's first P2 is
+# its one draw
 CASES = {
-    "unscrew": ("unscrew.yaml", ("params.turns_to_remove=0.5",)),
+    "unscrew": ("unscrew.yaml", ("params.rise_to_remove=0.00025",)),
     "lever": ("lever.yaml", ()),
     "lever_inclined": ("lever_inclined.yaml", ()),
     "cut": ("cut.yaml", ()),

@@ -96,7 +96,7 @@ def test_unscrew_takes_the_screw_out_over_repeated_strokes(unscrew_run: RunResul
     assert s["contact_losses"] == 0
     _assert_limits_respected(s)
     _assert_sensed_agrees(s)
-    assert s["criterion"]["value"] >= 0.00148  # the head's rise sensed under the bit [m]
+    assert s["criterion"]["value"] >= 0.00135  # the head's rise sensed [m]: rise_to_remove
 
 
 def test_the_thread_runs_out_after_turns_required(tmp_path: Path) -> None:
@@ -108,7 +108,7 @@ def test_the_thread_runs_out_after_turns_required(tmp_path: Path) -> None:
     assert s["outcome"]["screw_out"] == 1.0
     assert s["outcome"]["screw_turns"] == 2.0
     assert not s["success"] and "the success criterion did not hold" in s["reason"]
-    # sensed: the head stopped rising at 1 mm (2 turns of 0.5 mm), short of 1.48 mm
+    # sensed: the head stopped rising at 1 mm (2 turns of 0.5 mm), short of 1.35 mm
     assert 0.00095 < s["criterion"]["value"] < 0.00105, s["criterion"]
     _assert_sensed_agrees(s)
     assert r.out_dir is not None
