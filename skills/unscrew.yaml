@@ -101,9 +101,9 @@ primitives:
       - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
 
   # Two strokes more once the repeated block has sensed the rise: the sensed rise may run ahead
-  # of the true one or behind it by up to about 0.1 mm (the bit wanders across a head whose axis
-  # is perceived a degree or two off), so the block stops up to 0.6 turn short of the thread's
-  # end, and each stroke turns the screw about 0.29 turn (of its 0.38: the bit slips).
+  # of the true one by up to about 0.1 mm or lag it (the bit wanders across a head whose axis
+  # is perceived a degree or two off), so the block stops up to half a turn short of the
+  # thread's end, and each stroke turns the screw about 0.29 turn (of its 0.38: the bit slips).
   - id: engage_more
     kind: establish_contact
     description: The first of the last two strokes, once the rise is sensed; the bit onto the
@@ -205,9 +205,9 @@ limits:
 # the first contact and only while pressed (the bit lifted between strokes does not count).
 # Measured in the perceived task frame, the rise reads within about ±0.1 mm of the true one
 # (the bit wanders a mm or two across the head, whose axis may be perceived 2° off; it presses
-# under a µm into the head): 1.35 mm is sensed while the true rise is 1.25-1.45 mm (2.5-2.9
+# about 8 µm into the head): 1.35 mm is sensed while the true rise is 1.25-1.5 mm (2.5-3
 # turns), and the last two strokes' 0.58 turn take the screw past its 3 turns; 1.35 mm is also
-# 0.15 mm short of the thread's end, so a rise read 0.1 mm low is still sensed.
+# 0.15 mm short of the thread's end, so a rise read up to 0.15 mm low is still sensed.
 success:
   kind: displacement
   axis: [0, 0, 1]
