@@ -91,7 +91,7 @@ def test_unscrew_resolves_theta_and_matches_the_seed() -> None:
     assert c.reference == "first_contact" and c.over is None
     assert policy.check is not None and (policy.check.metric, policy.check.at_least) == (
         "screw_turns",
-        2.96,
+        3.0,
     )
 
 
@@ -255,7 +255,7 @@ def test_the_re_entry_after_a_contact_loss_is_in_the_language() -> None:
     assert lost.resume_at_contact  # written without resume: the default
     bad = LEVER.read_text().replace("resume: goal", "resume: home", 1)
     assert errors(bad) == [
-        "primitives.3.transitions.1.resume: 'home' is not valid here; (valid: goal, last_contact)"
+        "primitives.3.transitions.2.resume: 'home' is not valid here; (valid: goal, last_contact)"
     ]
 
 
@@ -486,7 +486,10 @@ NO_CRITERION = edit(
 
 
 def test_a_skill_without_success_validates_and_compiles_with_none() -> None:
-    text = NO_CRITERION.replace("      - {when: success}\n", "", 1)
+    text = NO_CRITERION.replace("      - {when: success}\n", "").replace(
+        "      - {when: success}                 # the lid already open (a retry after a loss)\n",
+        "",
+    )
     result = check_document(parse_source_text(text, "t.yaml"))
     assert result.errors == ()
     assert result.policy is not None and result.policy.success is None
@@ -496,17 +499,18 @@ def test_a_skill_without_success_validates_and_compiles_with_none() -> None:
 
 
 def test_when_success_without_a_criterion_is_an_error_at_its_when() -> None:
-    (line,) = [
+    lines = [
         n
         for n, text in enumerate(NO_CRITERION.splitlines(), 1)
         if text.strip().startswith("- {when: success}")
     ]
     prims = load_skill(ROOT / "skills" / "lever.yaml").primitives
-    index = next(i for i, p in enumerate(prims) if p.id == "open")
+    index = [i for i, p in enumerate(prims) if p.id in ("pry", "open")]
     assert problems(NO_CRITERION) == [
-        f"t.yaml:{line}:16: primitives.{index}.transitions.0.when: the skill has no success "
+        f"t.yaml:{line}:16: primitives.{i}.transitions.0.when: the skill has no success "
         "criterion (`success`) for this transition to check; without one the skill succeeds "
         "when its primitives complete"
+        for line, i in zip(lines, index, strict=True)
     ]
 
 
