@@ -30,7 +30,7 @@ params:                           # θ, the parameter server (Alg. 1, eq. 19)
     value: -0.010
     unit: m
     description: P1 aims this far below the head, so that it comes into contact even where the
-      head is perceived up to a few mm too high (the guarded approach slows the last 10 mm).
+      head is perceived up to a few mm too high (the guarded approach slows the last 18 mm).
   bit_orientation:
     value: [0.0, 0.825336, -0.564642, 0.0]
     description: The bit pointing down the screw axis, turned 1.2 rad clockwise so that joint 7

@@ -95,16 +95,17 @@ def test_show_json_is_the_compiled_policy(in_repo: Path) -> None:
     result = runner.invoke(app, ["show", "skills/unscrew.yaml", "--format", "json"])
     assert result.exit_code == 0
     data = json.loads(result.stdout)
-    assert [p["id"] for p in data["primitives"]] == ["engage", "turn", "release"]
-    assert [p["symbol"] for p in data["primitives"]] == ["P1", "P2", "P3"]
+    # the repeated stroke and the two strokes after it
+    assert [p["id"] for p in data["primitives"]] == [
+        f"{step}{suffix}"
+        for suffix in ("", "_more", "_last")
+        for step in ("engage", "turn", "release")
+    ]
+    assert [p["symbol"] for p in data["primitives"]] == ["P1", "P2", "P3"] * 3
     turn = data["primitives"][1]
     assert turn["force"]["wrench"] == [0, 0, -5.0, 0, 0, 0]
-    assert {t["when"] for t in turn["transitions"]} == {
-        "success",
-        "completed",
-        "contact_lost",
-        "timeout",
-    }
+    # no `success` in the turn: the stroke that senses the rise turns on to its end
+    assert {t["when"] for t in turn["transitions"]} == {"completed", "contact_lost", "timeout"}
     lost = next(t for t in turn["transitions"] if t["when"] == "contact_lost")
     assert lost["target"] == {"kind": "primitive", "index": 0, "id": "engage"}
     assert data["repeat"] == {"first": 0, "last": 2, "max_count": 12}
@@ -120,7 +121,7 @@ def test_show_mermaid_is_the_blending_state_machine(in_repo: Path) -> None:
     assert (
         "    p1 --> p0: contact lost (below 1 N for 20 ms) / μ=0, g = last pose in contact" in lines
     )
-    assert "    p2 --> repeat_decision: arrived within 2 mm, 0.05 rad" in lines
+    assert "    p2 --> repeat_decision: arrived within 8 mm, 0.05 rad" in lines
     assert "    repeat_decision --> p0: not yet, fewer than 12 blocks" in lines
 
 

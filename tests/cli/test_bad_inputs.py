@@ -34,8 +34,8 @@ def _clean(output: str) -> None:
 
 
 VALUES = [
-    ("timeout: 180.0", "timeout: 1.0e+7", "skill.yaml:100:12: limits.timeout: must lie in"),
-    ("timeout: 180.0", "timeout: 1.0e+308", "limits.timeout: must lie in (0, 3600] s"),
+    ("timeout: 200.0", "timeout: 1.0e+7", "skill.yaml:201:12: limits.timeout: must lie in"),
+    ("timeout: 200.0", "timeout: 1.0e+308", "limits.timeout: must lie in (0, 3600] s"),
     ("duration: 5.0", "duration: 30000", "primitives.1.motion.duration: must lie in"),
     ("duration: 5.0", "duration: 1.0e+308", "got 1e+308"),
     ("tip: [0.0, 0.0, 0.16]", "tip: [0.0, 0.0, 3.4e+38]", "tool.tip: element 2: must lie in"),

@@ -1,7 +1,7 @@
 """``tskill run --baseline impedance`` and ``tskill compare`` through typer's CliRunner.
 
 Two runs of the shipped unscrew skill, shared by the module (cut to its first stroke with
-``--set params.turns_to_remove=0.3``: the claims here, the same θ, the control recorded, f_d
+``--set params.rise_to_remove=0.00015``: the claims here, the same θ, the control recorded, f_d
 carried, the comparison's figures, hold for any length of run): the framework and the
 baseline. The physical claim asserted of the baseline is the one its law makes: the contact force
 over P2 is f_d = 5 N within 1 N (the seed's ≈ 5 N), with no force controller acting (ρ
@@ -25,7 +25,7 @@ from ..conftest import ROOT
 
 runner = CliRunner()
 UNSCREW = str(ROOT / "skills" / "unscrew.yaml")
-SHORT = ["--set", "params.turns_to_remove=0.3"]
+SHORT = ["--set", "params.rise_to_remove=0.00015"]
 
 
 @pytest.fixture(scope="module")

@@ -15,24 +15,20 @@ CUT = str(ROOT / "skills" / "cut.yaml")
 
 
 def test_a_success_above_the_contact_force_limit_is_not_a_plain_success(tmp_path: Path) -> None:
-    """The unscrew skill without its guarded approach touches down at the DMP's own 9 mm/s and
-    peaks above max_contact_force for a step (the guard stops a run only at 5 in a row): the
-    screw still turns, but the run says so and exits 4."""
+    """The unscrew skill without its guarded approach touches down at the DMP's own speed and
+    peaks above max_contact_force for a few steps (the guard stops a run only when 5 ms in a row
+    stay above): the screw still turns, but the run says so and exits 4."""
     text = (ROOT / "skills" / "unscrew.yaml").read_text()
-    text = text.replace(
-        "    kind: establish_contact\n", "    kind: establish_contact\n    approach: null\n"
-    )
+    text = text.replace("    approach: {speed: 0.005, distance: 0.018}\n", "    approach: null\n")
     skill = tmp_path / "unscrew.yaml"
     skill.write_text(text)
     args = ["run", str(skill), "--out", str(tmp_path / "run"), "--json"]
-    result = runner.invoke(app, [*args, "--set", "params.turns_to_remove=0.3"])
+    result = runner.invoke(app, [*args, "--set", "params.rise_to_remove=0.00015"])
     assert result.exit_code == EXIT_WARNED, result.output
     summary = json.loads(result.stdout)
     assert summary["success"] is True and summary["contact_force_n"]["max"] > 15.0
     assert len(summary["warnings"]) == 1
-    assert (
-        "exceeded limits.max_contact_force (15 N) for 1 control step(s)" in summary["warnings"][0]
-    )
+    assert "exceeded limits.max_contact_force (15 N) for " in summary["warnings"][0]
     assert "warning: the contact force exceeded" in result.stderr
 
 

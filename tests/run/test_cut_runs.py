@@ -85,10 +85,10 @@ def test_material_that_holds_more_than_the_press_is_not_cut(tmp_path: Path) -> N
 def test_pressing_in_one_place_cuts_only_there(tmp_path: Path) -> None:
     """The shipped cut with its draw's goal at the line's start: the blade presses there only."""
     text = CUT.read_text(encoding="utf-8")
-    old = "line_end: [0.05, 0.0, -0.0046]"
+    old = "line_end: [0.05, 0.0, -0.0064]"
     assert old in text
     path = tmp_path / "press.yaml"
-    path.write_text(text.replace(old, "line_end: [0.0, 0.0, -0.0046]", 1), encoding="utf-8")
+    path.write_text(text.replace(old, "line_end: [0.0, 0.0, -0.0064]", 1), encoding="utf-8")
     options = RunOptions(out_dir=tmp_path / "run")
     skill, scene = prepare(path, options)
     assert isinstance(scene, CutScene)
