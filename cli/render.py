@@ -113,6 +113,7 @@ def policy_tree(policy: CompiledSkill) -> Tree:
             f"repeat: {policy.primitives[r.first].id} … {policy.primitives[r.last].id} "
             + (
                 f"until success, at most {r.max_count} times"
+                + (f", then {r.after_success} times more" if r.after_success else "")
                 if policy.success is not None
                 else f"{r.max_count} times (no success criterion)"
             )

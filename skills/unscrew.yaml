@@ -100,98 +100,17 @@ primitives:
       # next stroke starts from wherever this one ended
       - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
 
-  # Two strokes more once the repeated block has sensed the rise: the sensed rise may run ahead
-  # of the true one by up to about 0.1 mm or lag it (the bit wanders across a head whose axis
-  # is perceived a degree or two off), so the block stops up to half a turn short of the
-  # thread's end, and each stroke turns the screw about 0.29 turn (of its 0.38: the bit slips).
-  - id: engage_more
-    kind: establish_contact
-    description: The first of the last two strokes, once the rise is sensed; the bit onto the
-      head again.
-    motion:
-      goal:
-        position: [0.0, 0.0, $contact_depth]
-        orientation: $bit_orientation
-      duration: 4.0
-    # slowed from 18 mm before the goal, as engage
-    approach: {speed: 0.005, distance: 0.018}
-    transitions:
-      # along the press, above the wrench estimate's bias (about 1 N) and noise
-      - {when: force_above, threshold: 2.0, axis: [0, 0, -1]}
-      - {when: timeout, after: 8.0, then: fail}
 
-  - id: turn_more
-    kind: apply_force
-    description: Turn on towards the thread's end (the screw may already be loose, and turns
-      freely).
-    motion:
-      goal:
-        orientation: $bit_turned
-      duration: 5.0
-    force:
-      wrench: [0, 0, -$press_force, 0, 0, 0]   # the bit pushes into the screw
-      frame: task
-    transitions:
-      - {when: completed}
-      - {when: contact_lost, then: engage_more, force_below: 1.0, min_duration: 0.02}
-
-  - id: release_more
-    kind: break_contact
-    description: Lift the bit off the head and turn it back for the last stroke.
-    motion:
-      goal:
-        position: [0.0, 0.0, $hover_height]
-        orientation: $bit_orientation
-      duration: 4.0
-    transitions:
-      - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
-
-  - id: engage_last
-    kind: establish_contact
-    description: The last stroke; the bit onto the head again.
-    motion:
-      goal:
-        position: [0.0, 0.0, $contact_depth]
-        orientation: $bit_orientation
-      duration: 4.0
-    # slowed from 18 mm before the goal, 8 mm above the perceived head: the head may be up to
-    # 3 mm higher than perceived, and the tip runs a few mm ahead of its command on the way down
-    # (the controller's model of the arm and tool is a few per cent off)
-    approach: {speed: 0.005, distance: 0.018}
-    transitions:
-      # along the press, above the wrench estimate's bias (about 1 N) and noise
-      - {when: force_above, threshold: 2.0, axis: [0, 0, -1]}
-      - {when: timeout, after: 8.0, then: fail}
-
-  - id: turn_last
-    kind: apply_force
-    description: Turn the last of the thread out (the screw may already be loose, and turns freely).
-    motion:
-      goal:
-        orientation: $bit_turned
-      duration: 5.0
-    force:
-      wrench: [0, 0, -$press_force, 0, 0, 0]   # the bit pushes into the screw
-      frame: task
-    transitions:
-      - {when: completed}
-      - {when: contact_lost, then: engage_last, force_below: 1.0, min_duration: 0.02}
-
-  - id: release_last
-    kind: break_contact
-    description: Lift the bit off the loose screw.
-    motion:
-      goal:
-        position: [0.0, 0.0, $hover_height]
-        orientation: $bit_orientation
-      duration: 4.0
-    transitions:
-      - {when: arrived, position_tolerance: 0.008, orientation_tolerance: 0.05}
-
+# The block repeats until the rise is sensed, then twice more: the sensed rise may run ahead of
+# the true one by up to about 0.1 mm or lag it (the bit wanders across a head whose axis is
+# perceived a degree or two off), so the block stops up to half a turn short of the thread's
+# end, and each stroke turns the screw about 0.29 turn (of its 0.38: the bit slips); a loose
+# screw turns freely under the strokes after.
 repeat:
   first: engage
   last: release
   max_count: 12
+  after_success: 2
 
 limits:
   max_contact_force: 15.0

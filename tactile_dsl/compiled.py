@@ -318,6 +318,7 @@ class RepeatBlock:
     first: int  # index of the block's first primitive
     last: int  # index of its last primitive
     max_count: int  # most executions of the block
+    after_success: int = 0  # executions once the success criterion holds (beyond max_count)
 
 
 @dataclass(frozen=True, slots=True)

@@ -107,7 +107,8 @@ def policy_to_mermaid(policy: CompiledSkill) -> str:
             lines.append(f"    repeat_decision --> {after}: {r.max_count} blocks done")
             lines.append(f"    repeat_decision --> {sid[r.first]}: fewer than {r.max_count} blocks")
         else:
-            lines.append(f"    repeat_decision --> {after}: {crit.describe()}")
+            more = f", then {r.after_success} blocks more" if r.after_success else ""
+            lines.append(f"    repeat_decision --> {after}: {crit.describe()}{more}")
             lines.append(
                 f"    repeat_decision --> {sid[r.first]}: not yet, fewer than {r.max_count} blocks"
             )

@@ -75,7 +75,7 @@ def _repeat(report: Report, model: Skill, ids: dict[str, int]) -> RepeatBlock | 
             f"the block's last primitive '{r.last}' comes before its first '{r.first}'",
         )
         return None
-    return RepeatBlock(first, last, r.max_count)
+    return RepeatBlock(first, last, r.max_count, r.after_success)
 
 
 def _primitive_ref(
@@ -164,7 +164,11 @@ def check_total_time(
             break
     total = 0.0
     for p in primitives:
-        count = repeat.max_count if repeat and repeat.first <= p.index <= repeat.last else 1
+        count = (
+            repeat.max_count + repeat.after_success
+            if repeat and repeat.first <= p.index <= repeat.last
+            else 1
+        )
         total += count * p.motion.duration
     if not total > limits.timeout:
         return

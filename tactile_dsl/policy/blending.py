@@ -17,7 +17,8 @@ fires, μ records the outcome (1: it succeeded, 0: it is repeated) and the next 
   milliseconds of the measured force falling below the primitive's contact-loss threshold,
   long before the debounced loss is declared.
 - P3 (break contact) runs until arrived (line 13).
-- A repeated block runs again until the success criterion holds, at most ``max_count`` times.
+- A repeated block runs again until the success criterion holds, at most ``max_count`` times,
+  then ``after_success`` times more (a margin for what the sensing cannot resolve).
   The criterion is the skill's sensed one (:class:`~tactile_dsl.compiled.Criterion`), advanced
   every step from the measured tip pose, in the task frame the policy was given, the measured
   wrench and eq. (9)'s contact switch, before the transitions are checked: what a robot can
@@ -105,6 +106,7 @@ class Blender:
     reason: str = field(init=False, default="")
     mu: int = field(init=False, default=1)
     blocks_done: int = field(init=False, default=0)
+    blocks_after_success: int = field(init=False, default=0)  # run once the criterion held
     attempts: list[int] = field(init=False)
     phases: list[PhaseRecord] = field(init=False, default_factory=list)
     contact_losses: list[float] = field(init=False, default_factory=list)
@@ -353,6 +355,9 @@ class Blender:
             else Target("end")
         )
         if self.criterion is not None and self.criterion.holds:
+            if self.blocks_after_success < r.after_success:
+                self.blocks_after_success += 1
+                return Target("primitive", r.first)
             return after
         if self.blocks_done < r.max_count:
             return Target("primitive", r.first)

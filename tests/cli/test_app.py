@@ -95,20 +95,15 @@ def test_show_json_is_the_compiled_policy(in_repo: Path) -> None:
     result = runner.invoke(app, ["show", "skills/unscrew.yaml", "--format", "json"])
     assert result.exit_code == 0
     data = json.loads(result.stdout)
-    # the repeated stroke and the two strokes after it
-    assert [p["id"] for p in data["primitives"]] == [
-        f"{step}{suffix}"
-        for suffix in ("", "_more", "_last")
-        for step in ("engage", "turn", "release")
-    ]
-    assert [p["symbol"] for p in data["primitives"]] == ["P1", "P2", "P3"] * 3
+    assert [p["id"] for p in data["primitives"]] == ["engage", "turn", "release"]
+    assert [p["symbol"] for p in data["primitives"]] == ["P1", "P2", "P3"]
     turn = data["primitives"][1]
     assert turn["force"]["wrench"] == [0, 0, -5.0, 0, 0, 0]
     # no `success` in the turn: the stroke that senses the rise turns on to its end
     assert {t["when"] for t in turn["transitions"]} == {"completed", "contact_lost", "timeout"}
     lost = next(t for t in turn["transitions"] if t["when"] == "contact_lost")
     assert lost["target"] == {"kind": "primitive", "index": 0, "id": "engage"}
-    assert data["repeat"] == {"first": 0, "last": 2, "max_count": 12}
+    assert data["repeat"] == {"first": 0, "last": 2, "max_count": 12, "after_success": 2}
 
 
 def test_show_mermaid_is_the_blending_state_machine(in_repo: Path) -> None:

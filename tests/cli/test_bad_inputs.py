@@ -34,7 +34,7 @@ def _clean(output: str) -> None:
 
 
 VALUES = [
-    ("timeout: 200.0", "timeout: 1.0e+7", "skill.yaml:201:12: limits.timeout: must lie in"),
+    ("timeout: 200.0", "timeout: 1.0e+7", "skill.yaml:120:12: limits.timeout: must lie in"),
     ("timeout: 200.0", "timeout: 1.0e+308", "limits.timeout: must lie in (0, 3600] s"),
     ("duration: 5.0", "duration: 30000", "primitives.1.motion.duration: must lie in"),
     ("duration: 5.0", "duration: 1.0e+308", "got 1e+308"),

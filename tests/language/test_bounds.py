@@ -211,12 +211,10 @@ def test_the_shipped_skills_have_no_warnings() -> None:
 def test_a_press_force_pulling_the_bit_away_is_a_warning_with_the_force() -> None:
     text = SHIPPED_UNSCREW.read_text(encoding="utf-8")
     found = _warnings(text, "params.press_force=-5")
-    assert len(found) == 3, found  # the repeated stroke's turn and the two after it
+    assert len(found) == 1, found
     assert (
         "force.wrench: warning: the desired force [0, 0, 5] N points the way 'release'" in found[0]
     )
-    assert "the way 'release_more'" in found[1], found
-    assert "the way 'release_last'" in found[2], found
     assert _warnings(text, "params.press_force=5") == []
 
 

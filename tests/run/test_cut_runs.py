@@ -12,7 +12,9 @@ limits.max_contact_force (15 N) by 0.5 N (14.3 N at 10 N material, the deeper gr
 when it was cut to the depth asked); P2's force within 6.5 % RMS of f_d with ρ_frc ≥ 0.975
 (nothing faded: the groove is cut 1.8 mm deeper than the depth asked, for a misperceived tilt,
 and the deeper groove's segments ripple the drag more: 5.96 % at 3 N, 4.46 % when it was cut
-to the depth asked); the steady edge depth within 0.1 mm of the law's; the drag
+to the depth asked); the steady edge depth within 0.1 mm of the law's where its bound does not
+act (at 10 N the law asks more than its 12.5 N bound throughout, and the press is the bound's,
+within 0.5 N); the drag
 (the along-cut force on the blade) changing sign at most twice in the steady middle of the draw.
 """
 
@@ -34,6 +36,7 @@ from ..conftest import ROOT
 CUT = ROOT / "skills" / "cut.yaml"
 OMEGA_N_M = 5000.0  # skills/cut.yaml: press_stiffness z [N/m]
 ZERO_FORCE_BELOW_TOUCH_M = 0.0074  # ... x_zf: the blade axis this far below its touch [m]
+MAX_FORCE_N = 12.5  # ... press_force, eq. 8's bound
 
 
 def _steady(s: dict[str, Any], t: np.ndarray) -> np.ndarray:
@@ -65,8 +68,13 @@ def test_the_whole_line_is_cut_to_depth_in_one_pass_from_3_to_10_n(
     zero_force_edge_depth = ZERO_FORCE_BELOW_TOUCH_M + BLADE_RADIUS_M - z_touch
     edge_depth = BLADE_RADIUS_M - z[steady]  # the tip frame is r above the edge
     press = -rec.column("fz")[steady]
-    law = zero_force_edge_depth - press / OMEGA_N_M
-    assert np.median(np.abs(edge_depth - law)) < 1e-4
+    asked = OMEGA_N_M * (zero_force_edge_depth - edge_depth)  # eq. 8 unbounded [N]
+    free = asked < MAX_FORCE_N - 0.5  # where the bound does not act
+    if free.sum() > 1000:  # the edge settled where the law falls to what the material holds
+        law = zero_force_edge_depth - press[free] / OMEGA_N_M
+        assert np.median(np.abs(edge_depth[free] - law)) < 1e-4
+    else:  # 10 N material: the law asks more than its bound all the way, and the bound presses
+        assert np.median(np.abs(press - MAX_FORCE_N)) < 0.5, np.median(press)
     assert 3e-3 <= np.median(edge_depth) <= zero_force_edge_depth
 
 

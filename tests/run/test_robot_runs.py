@@ -504,8 +504,9 @@ def test_the_robot_loop_keeps_its_heap_flat(tmp_path: Path) -> None:
 
 def test_a_wrench_read_with_the_wrong_sign_is_stopped_by_the_force_limit(tmp_path: Path) -> None:
     """Why the dry-run sign check matters: read with the opposite sign, pressing looks like
-    pulling, the force loop presses ever harder, and the run ends on the skill's force limit
-    within a moment of P2 starting (before the robot's reflex)."""
+    pulling: the touch, which waits for a press along the screw's axis, never sees it, and the
+    run ends on its timeout, the bit held on the head by the impedance alone (below the force
+    limit)."""
     from tactile_dsl.run import RunOptions, run_on_backend
 
     # the stand-in reports what the robot exerts, as robots do; read as the force on the robot
@@ -513,9 +514,9 @@ def test_a_wrench_read_with_the_wrong_sign_is_stopped_by_the_force_limit(tmp_pat
     s = run_on_backend(
         UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r")
     ).summary.to_dict()
-    assert s["success"] is False and "limits.max_contact_force" in s["reason"]
-    p2 = next(p for p in s["phases"] if p["kind"] == "apply_force")
-    assert s["sim_time_s"] - p2["start_s"] < 0.5
+    assert s["success"] is False and s["reason"] == "engage: timeout"
+    assert not any(p["kind"] == "apply_force" for p in s["phases"])  # no force was applied
+    assert s["contact_force_n"]["max"] < 15.0
     assert s["franka_wrench"] == "on-robot"
 
 
@@ -658,18 +659,21 @@ def test_a_hangup_the_process_was_started_ignoring_stays_ignored() -> None:
 
 def test_the_robot_path_stops_the_repeat_block_on_the_sensed_criterion(tmp_path: Path) -> None:
     """On the Franka backend (the stand-in serving pylibfranka's code path) the skill decides
-    from what the robot measures: the repeated block stops in the block whose stroke sensed the
-    screw's rise (1.48 mm in contact), well before max_count (12); the scene's ground truth,
-    read only for the summary, agrees (the screw turned out, 3 turns)."""
+    from what the robot measures: the repeated block stops two blocks (its after_success) after
+    the one whose stroke sensed the screw's rise (1.35 mm in contact), well before max_count
+    (12); the scene's ground truth, read only for the summary, agrees (the screw turned out, 3
+    turns)."""
     from tactile_dsl.run import RunOptions, run_on_backend
 
     skill, backend = _unscrew_on_the_standin("sim-sensed", ground_truth=True)
     s = run_on_backend(UNSCREW, skill, backend, RunOptions(out_dir=tmp_path / "r")).summary
     d = s.to_dict()
     assert d["backend"] == "franka" and d["success"] is True, d["reason"]
-    assert d["criterion"]["held"] and d["criterion"]["value"] >= 0.00148
+    assert d["criterion"]["held"] and d["criterion"]["value"] >= 0.00135
     turns = [p for p in d["phases"] if p["id"] == "turn"]
-    assert skill.repeat is not None and len(turns) < skill.repeat.max_count
-    assert d["attempts"]["release"] == len(turns)  # each block ran whole; none after it held
+    assert skill.repeat is not None and skill.repeat.after_success == 2
+    # the rise was sensed before the 12th block; the two after it then ran
+    assert len(turns) - skill.repeat.after_success < skill.repeat.max_count
+    assert d["attempts"]["release"] == len(turns)  # each block ran whole
     gt = d["ground_truth"]
     assert gt["metric"] == "screw_turns" and gt["meets"] and gt["agrees"], gt

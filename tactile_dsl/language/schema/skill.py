@@ -978,6 +978,14 @@ class Repeat(StrictModel):
         None, description="Id of the block's last primitive. Default: the last."
     )
     max_count: int = Field(ge=1, le=1000, description="Most executions of the block [-].")
+    after_success: int = Field(
+        0,
+        ge=0,
+        le=100,
+        description="Executions of the block once the success criterion holds, beyond "
+        "max_count's [-]: a margin for what the sensing cannot resolve (the unscrew's rise, "
+        "read a tenth of a mm off, stops the block short of the thread's end). Default 0.",
+    )
 
 
 class Simulation(StrictModel):
