@@ -102,10 +102,19 @@ def build_skill(
     if template is not None:
         sections = template_sections(template)
         by_kind = {f.kind: f.id for f in fits}
+        before_force = True  # no apply_force seen yet
         for p in template.get("primitives", []):
-            t_prims.setdefault(p.get("kind"), p)
-            if p.get("kind") in by_kind:
-                id_map[str(p.get("id"))] = by_kind[p["kind"]]
+            kind = p.get("kind")
+            if kind == "apply_force":
+                before_force = False
+            # of staged P1s, the one that makes the contact (the last before the first P2: the
+            # lever's hook, not its free-space alignment) lends its transitions
+            if kind == "establish_contact" and before_force:
+                t_prims[kind] = p
+            else:
+                t_prims.setdefault(kind, p)
+            if kind in by_kind:
+                id_map[str(p.get("id"))] = by_kind[kind]
     else:
         sections = {}
     doc["description"] = sections.get(
