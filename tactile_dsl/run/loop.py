@@ -102,12 +102,10 @@ class Commander(Protocol):
         state: BackendState,
         quat: FloatArray,
         force: float,
-        metric: float,
         inp: ControllerInput,
     ) -> bool:
-        """Write this cycle's command into ``inp``; ``force`` the contact force [N], ``metric``
-        the task state the success criterion reads (NaN where unmeasured). False: it has
-        ended (its own verdict is kept by the commander)."""
+        """Write this cycle's command into ``inp``; ``force`` the contact force [N]. False: it
+        has ended (its own verdict is kept by the commander)."""
 
     def fail(self, t: float, reason: str) -> None:
         """End from outside (a guard, the timeout, an interruption) at ``t`` [s]."""
@@ -194,10 +192,9 @@ class RunLoop:
 
     ``header``: the recording's header, built after ``connect`` (a backend may describe what
     it found there); ``out_dir``: where ``recording.tsrec`` goes (None: nothing recorded);
-    ``metric_name``: the task-state quantity the commander is given each cycle and progress
-    reports show, or ``progress_value`` (a skill's sensed criterion's progress) in its place;
-    ``target`` and ``unit``: its target and the unit reports show it in (``scale`` from SI to
-    that unit);
+    ``progress_value``: what progress reports show against ``target`` (a skill's sensed
+    criterion's progress; None: nothing, NaN), read only when a report is made; ``unit``: the
+    unit reports show it in (``scale`` from SI to that unit);
     ``true_force_name``: the backend's metric that is the true normal contact force [N] (the
     scene's ground truth), tracked against |f_d| beside the measured force ("" or a metric the
     backend does not report: not tracked);
@@ -216,7 +213,6 @@ class RunLoop:
         *,
         header: Callable[[], dict[str, Any]] | None = None,
         out_dir: Path | None = None,
-        metric_name: str = "",
         progress_value: Callable[[], float] | None = None,
         target: float = math.nan,
         unit: str = "",
@@ -229,7 +225,7 @@ class RunLoop:
     ) -> None:
         self.backend, self.ctl, self.commander, self.limits = backend, ctl, commander, limits
         self.header, self.out_dir = header, out_dir
-        self.metric_name, self.target, self.unit, self.scale = metric_name, target, unit, scale
+        self.target, self.unit, self.scale = target, unit, scale
         self.progress_value = progress_value
         self.true_force_name = true_force_name
         self.feedforward, self.dry_run, self.progress = feedforward, dry_run, progress
@@ -262,7 +258,7 @@ class RunLoop:
             rot_flat = state.ee_rotation.reshape(-1)  # a view
             rt = quat_to_matrix(backend.task_quaternion)
             tp = backend.task_position
-            metric_fn = self.progress_value or self.metric_fns.get(self.metric_name, _no_metric)
+            progress_fn = self.progress_value or _no_metric
             mujoco.mju_mat2Quat(quat, rot_flat)
             cmd.start(0.0, state, quat, inp)
             ctl.reset(backend.hold_torque())  # the rate limit starts from holding the arm
@@ -329,13 +325,12 @@ class RunLoop:
                 t = k / RATE_HZ  # k / 1000, not k * 1e-3: times read back as 31.298 s
                 x = state.ee_position
                 mujoco.mju_mat2Quat(quat, rot_flat)
-                metric = float(metric_fn())
                 force = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
                 max_force = max(max_force, force)
                 if force > CONTACT_FORCE_N:
                     n_contact += 1
                     sum_contact += force
-                if not cmd.step(t, state, quat, force, metric, inp):
+                if not cmd.step(t, state, quat, force, inp):
                     break
                 applying = cmd.applying
                 if applying:
@@ -409,7 +404,7 @@ class RunLoop:
                             cmd.kind,
                             cmd.mu,
                             force,
-                            metric * self.scale,
+                            float(progress_fn()) * self.scale,
                             self.target * self.scale,
                             self.unit,
                             lim.timeout_s,

@@ -90,10 +90,8 @@ class SkillCommander:
         state: BackendState,
         quat: FloatArray,
         force: float,
-        metric: float,
         inp: ControllerInput,
     ) -> bool:
-        # the scene's metric is not the policy's business: it decides on what it measures
         return self.blender.step(
             t, state.ee_position, quat, state.ee_rotation, inp.q, state.wrench, inp
         )

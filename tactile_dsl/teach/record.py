@@ -313,7 +313,6 @@ class TeleopCommander:
         state: BackendState,
         quat: FloatArray,
         force: float,
-        metric: float,
         inp: ControllerInput,
     ) -> bool:
         try:

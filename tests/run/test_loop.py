@@ -98,7 +98,6 @@ class HoldCommander:
         state: BackendState,
         quat: FloatArray,
         force: float,
-        metric: float,
         inp: ControllerInput,
     ) -> bool:
         if self.nan_from is not None and self.steps >= self.nan_from:
