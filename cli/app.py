@@ -2,7 +2,7 @@
 
 The root of the command line: the commands are registered from one module per group
 (:mod:`.language`, :mod:`.run`, :mod:`.recording`, :mod:`.compare`, :mod:`.teach`,
-:mod:`.bench`), each of which
+:mod:`.sweep`, :mod:`.tune`, :mod:`.bench`), each of which
 delegates to :mod:`tactile_dsl`; :mod:`.errors` says how a user's mistake, a bug and an
 interruption are reported.
 """
@@ -15,7 +15,7 @@ import typer
 
 from tactile_dsl import __version__
 
-from . import bench, compare, language, recording, run, teach
+from . import bench, compare, language, recording, run, sweep, teach, tune
 from .errors import EXIT_FAILED, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_WARNED
 
 __all__ = [
@@ -60,5 +60,5 @@ def _root(
     """Tactile disassembly skills for the Franka Panda, written as YAML files."""
 
 
-for group in (language, run, recording, compare, teach, bench):
+for group in (language, run, recording, compare, teach, sweep, tune, bench):
     group.register(app)

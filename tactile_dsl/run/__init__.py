@@ -14,7 +14,7 @@
   Panda's limits, and the record a robot run requires.
 """
 
-from .api import open_backend, prepare, run_skill
+from .api import CheckedRun, check_run, open_backend, prepare, run_skill
 from .loop import Commander, LoopLimits, LoopStats, OutputFault, Progress, RunLoop
 from .options import RobotTarget, RunOptions, parse_disturbance, parse_task_pose, split_overrides
 from .outputs import RunOutputError
@@ -22,6 +22,7 @@ from .skill import RunResult, run_on_backend
 from .summary import RecordSummary, RunSummary
 
 __all__ = [
+    "CheckedRun",
     "Commander",
     "LoopLimits",
     "LoopStats",
@@ -34,6 +35,7 @@ __all__ = [
     "RunOutputError",
     "RunResult",
     "RunSummary",
+    "check_run",
     "open_backend",
     "parse_disturbance",
     "parse_task_pose",

@@ -22,8 +22,8 @@ from ..backends.base import Backend
 from ..compiled import CompiledSkill
 from ..errors import TskillError
 from ..language.compiler import load_skill
-from ..plant import mass_errors, perceived_pose, plant_named
-from ..scene_catalog import SCENE_NAMES
+from ..plant import Plant, mass_errors, perceived_pose, plant_named
+from ..scene_catalog import SCENE_NAMES, resolve_settings
 from ..sim.plant_physics import JointFriction, set_mass_errors
 from ..sim.scenes import Scene, build_scene
 from ..sim.wrench_estimate import WrenchEstimate
@@ -35,11 +35,24 @@ from .skill import RunResult, run_on_backend
 if TYPE_CHECKING:
     from ..backends.mujoco_backend import MuJoCoBackend
 
-__all__ = ["open_backend", "prepare", "run_skill", "simulation_backend"]
+__all__ = ["CheckedRun", "check_run", "open_backend", "prepare", "run_skill", "simulation_backend"]
 
 
-def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene]:
-    """Compile the skill and build its scene (raises for the user's mistakes)."""
+@dataclasses.dataclass(frozen=True)
+class CheckedRun:
+    """What :func:`check_run` found: the compiled skill, its scene's settings (the file's with
+    the overrides) and the plant."""
+
+    skill: CompiledSkill
+    scene: str
+    settings: dict[str, float]
+    plant: Plant
+
+
+def check_run(path: str | Path, options: RunOptions) -> CheckedRun:
+    """Compile the skill with the options' overrides and check its scene settings and plant
+    knobs, without building anything (raises for the user's mistakes, naming the file, line
+    and field or the override)."""
     params, scene_overrides, plant_overrides = split_run_overrides(options.overrides)
     skill = load_skill(path, params)
     if skill.scene is None:
@@ -48,11 +61,19 @@ def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene
             f"(NAME one of {', '.join(SCENE_NAMES)}) to run it on the MuJoCo backend"
         )
     settings = {**skill.scene_settings, **scene_overrides}
+    resolve_settings(skill.scene, settings)
+    plant = plant_named(options.plant or skill.plant or "ideal").with_values(plant_overrides)
+    return CheckedRun(skill, skill.scene, settings, plant)
+
+
+def prepare(path: str | Path, options: RunOptions) -> tuple[CompiledSkill, Scene]:
+    """Compile the skill and build its scene (raises for the user's mistakes)."""
+    checked = check_run(path, options)
+    skill, plant = checked.skill, checked.plant
     pose = None
     if options.task_pose is not None:
         pose = (np.array(options.task_pose[:3]), np.array(options.task_pose[3:]))
-    scene = build_scene(skill.scene, skill.tool, settings, pose)
-    plant = plant_named(options.plant or skill.plant or "ideal").with_values(plant_overrides)
+    scene = build_scene(checked.scene, skill.tool, checked.settings, pose)
     scene.plant = plant
     # the plant's physics: friction in the arm's joints, which the controller does not know
     if plant["joint_friction_scale"] > 0.0:
