@@ -86,6 +86,7 @@ class SweepProgress:
         self._bar: Progress | None = None
         self._task: TaskID | None = None
         self._next = 0.0
+        self._told = False
 
     def __enter__(self) -> SweepProgress:
         if self.console.is_terminal:
@@ -131,7 +132,8 @@ class SweepProgress:
         self.done += held
         self.successes += held_successes
         self.failed += held - held_successes
-        if held:
+        if held and not self._told:  # a tune plans each generation: said once
+            self._told = True
             self.console.print(f"{held} of {total} {self.what} already in the directory: resumed")
         self._show(force=True)
 

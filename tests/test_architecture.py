@@ -4,6 +4,7 @@ module, modules stay small, and only the backends (and the bench) step MuJoCo's 
 from __future__ import annotations
 
 import ast
+import tomllib
 from pathlib import Path
 
 from .conftest import ROOT
@@ -111,6 +112,15 @@ def test_no_private_name_is_imported_from_another_module() -> None:
                     f"{path.relative_to(ROOT)}:{line}: {module}.{n}" for n in names if _private(n)
                 ]
     assert not found, "\n".join(found)
+
+
+def test_every_package_is_installed() -> None:
+    """A package missing from pyproject.toml's list works in an editable install only."""
+    listed = set(
+        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    found = {m for m, p in _modules().items() if _is_package(p)}
+    assert found == listed, f"not listed: {sorted(found - listed)}; gone: {sorted(listed - found)}"
 
 
 def test_modules_stay_small() -> None:

@@ -169,9 +169,13 @@ def parse_vary(text: str, option: str = "--vary") -> Vary:
         return Vary(text, namespace, name, distribution=dist)
     if ":" in spec:
         parts = spec.split(":")
+        form = "a range is LOW:HIGH:N (N values, both ends included)"
+        try:
+            low, high = _number(parts[0], where), _number(parts[1], where)
+        except TskillError as exc:
+            raise TskillError(f"{exc}; {form}") from None
         if len(parts) != 3:
-            raise TskillError(f"{where}: a range is LOW:HIGH:N (N values, both ends included)")
-        low, high = _number(parts[0], where), _number(parts[1], where)
+            raise TskillError(f"{where}: {form}")
         try:
             n = int(parts[2])
         except ValueError:

@@ -70,12 +70,13 @@ def make_runs(
     store: SweepStore,
     listener: SweepListener | None = None,
 ) -> int:
-    """Make the runs of ``specs`` that ``store`` does not hold, keeping each record as it
-    ends; returns how many were made."""
+    """Make the runs of ``specs`` that ``store`` does not hold (each once), keeping each
+    record as it ends; returns how many were made."""
     listener = listener or _Quiet()
-    todo = [s for s in specs if not store.done(s.run_id)]
-    held = [store.records[s.run_id] for s in specs if store.done(s.run_id)]
-    listener.planned(len(specs), len(held), sum(r.success for r in held))
+    unique = {s.run_id: s for s in specs}  # a tune may ask for one θ twice: one run
+    todo = [s for s in unique.values() if not store.done(s.run_id)]
+    held = [store.records[i] for i in unique if store.done(i)]
+    listener.planned(len(unique), len(held), sum(r.success for r in held))
 
     def done(rec: RunRecord) -> None:
         store.add(rec)

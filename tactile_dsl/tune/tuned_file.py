@@ -36,9 +36,9 @@ def tuned_text(text: str, path: str, values: Mapping[str, float], comment: Seque
         entry = doc.data.get("params", {}).get(name)
         loc: tuple[str, ...] = ("params", name)
         if isinstance(entry, dict):
-            loc = (*loc, "value")
+            loc, entry = (*loc, "value"), entry.get("value")
         pos = doc.positions.get(loc)
-        if pos is None:
+        if pos is None or isinstance(entry, bool) or not isinstance(entry, int | float):
             raise TskillError(f"{path}: params.{name} is not written as one number")
         edits.append((pos.line - 1, pos.column - 1, repr(v)))
     for line, col, new in sorted(edits, reverse=True):

@@ -20,17 +20,19 @@ import signal
 import threading
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from multiprocessing.process import BaseProcess
 
 from ...errors import TskillError
 from ..plan import RunSpec
+from ..record import RunRecord
 from .base import Executor, OnDone, OnStart, crashed_record
 
 __all__ = ["LocalPool"]
 
+RunFunction = Callable[[RunSpec], RunRecord]
 PARENT_POLL_S = 1.0  # [s] how often a worker checks that its parent lives
 STOP_GRACE_S = 2.0  # [s] a stopped worker's time to exit before it is killed
 
@@ -42,13 +44,15 @@ def _watch_parent(parent: int) -> None:
             os._exit(1)
 
 
-def _worker_main(conn: Connection, parent: int) -> None:
+def _worker_main(conn: Connection, parent: int, run: RunFunction | None) -> None:
     """A worker's life: runs in, records out, until told to stop or the pipe closes."""
     os.setpgrp()  # the terminal's Ctrl-C goes to the sweep, which stops its workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
-    from ..worker import execute  # loads MuJoCo and pinocchio once per worker
+    if run is None:
+        from ..worker import execute  # loads MuJoCo and pinocchio once per worker
 
+        run = execute
     while True:
         try:
             spec = conn.recv()
@@ -56,7 +60,7 @@ def _worker_main(conn: Connection, parent: int) -> None:
             return
         if spec is None:
             return
-        conn.send(execute(spec))
+        conn.send(run(spec))
 
 
 @dataclass
@@ -81,14 +85,17 @@ def _exit_text(code: int | None) -> str:
 
 
 class LocalPool(Executor):
-    """``workers`` worker processes on this machine."""
+    """``workers`` worker processes on this machine, each making runs with ``run`` (a
+    module-level function, which a spawned process imports; default:
+    :func:`~tactile_dsl.sweep.worker.execute`)."""
 
     name = "local"
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, run: RunFunction | None = None) -> None:
         if workers < 1:
             raise TskillError(f"--workers {workers}: at least one worker")
         self._n = workers
+        self._run = run
         self._ctx = mp.get_context("spawn")
 
     @property
@@ -101,7 +108,10 @@ class LocalPool(Executor):
     def _start(self) -> _Worker:
         parent_end, child_end = self._ctx.Pipe()
         p = self._ctx.Process(
-            target=_worker_main, args=(child_end, os.getpid()), name="tskill-sweep", daemon=True
+            target=_worker_main,
+            args=(child_end, os.getpid(), self._run),
+            name="tskill-sweep",
+            daemon=True,
         )
         p.start()
         child_end.close()
