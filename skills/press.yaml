@@ -94,8 +94,8 @@ limits:
 success:
   kind: force_held
   axis: [0, 0, -1]
-  at_least: 9.0                     # [N]: f_d − 10 %
-  tolerance: 2.0                    # [N]: 9-11 N
+  at_least: 10.0                    # [N]: with a tolerance, the band's centre (f_d)
+  tolerance: 1.0                    # [N]: |f − 10 N| ≤ 1 N, 9-11 N
   duration: 2.0                     # [s]
 
 simulation:

@@ -1,10 +1,11 @@
 """``sweep.png``: the success rate over the sweep's first two keys.
 
-Two or more keys on a grid: a heat map of the rate (red 0 to green 1), each cell annotated with
-its successes of its runs; with more keys the runs of the other keys' values are pooled, as the
-title says. One key: the rate against its values, with Wilson 95 % intervals as error bars. A
-sampled key (drawn, not on a grid) is drawn as a scatter of its cells' rates over the drawn
-values. No key: one bar.
+Two or more keys on a grid: a heat map of the (sensed) rate (red 0 to green 1), each cell
+annotated with its successes of its runs and, where the simulation's ground truth judged some of
+them otherwise, how many (``≠ truth``); with more keys the runs of the other keys' values are
+pooled, as the title says. One key: the rate against its values, with Wilson 95 % intervals as
+error bars. A sampled key (drawn, not on a grid) is drawn as a scatter of its cells' rates over
+the drawn values. No key: one bar.
 """
 
 from __future__ import annotations
@@ -30,6 +31,18 @@ def _pooled(
         at = tuple(r.values[k] for k in keys)
         k, n = out.get(at, (0, 0))
         out[at] = (k + int(r.success), n + 1)
+    return out
+
+
+def _truth(records: Sequence[RunRecord], keys: Sequence[str]) -> dict[tuple[float, ...], int]:
+    """By the values of ``keys``: the runs the simulation's ground truth judged otherwise
+    than the sensing."""
+    out: dict[tuple[float, ...], int] = {}
+    for r in records:
+        gt = (r.summary or {}).get("ground_truth")
+        if gt and not gt["agrees"]:
+            at = tuple(r.values[k] for k in keys)
+            out[at] = out.get(at, 0) + 1
     return out
 
 
@@ -86,6 +99,7 @@ def plot_sweep(
             ax.set_ylim(-0.05, 1.05)
         else:
             pooled = _pooled(records, keys[:2])
+            disputed = _truth(records, keys[:2])
             xs = list(plan.varies[0].values)
             ys = list(plan.varies[1].values)
             grid = [[float("nan")] * len(xs) for _ in ys]
@@ -94,7 +108,10 @@ def plot_sweep(
                     k, n = pooled.get((x, y), (0, 0))
                     if n:
                         grid[j][i] = k / n
-                    ax.text(i, j, f"{k}/{n}", ha="center", va="center", fontsize=9)
+                    text = f"{k}/{n}"
+                    if (d := disputed.get((x, y), 0)) > 0:
+                        text += f"\n{d} ≠ truth"
+                    ax.text(i, j, text, ha="center", va="center", fontsize=9)
             im = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=1, origin="lower", aspect="auto")
             ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
             ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])

@@ -4,8 +4,13 @@ Each objective maps a candidate's run records to a key that sorts best first; ca
 compared by their keys alone (CMA-ES is comparison-based: it is told each generation's ranks,
 so a lexicographic objective needs no weights). The :data:`OBJECTIVES` registry:
 
-- ``lexicographic`` (the default): the success rate first, then P2's force-tracking RMS error
-  [% of f_d, to 0.1 %], then the mean simulated time [s, to 0.1 s];
+- ``lexicographic`` (the default): the success rate first, and among equal rates the sensed
+  criterion's mean progress (how far each run got towards its success criterion: the value
+  over the target, at most 1, a run that raised 0; to 0.001), then P2's force-tracking RMS
+  error [% of f_d, to 0.1 %], then the mean simulated time [s, to 0.1 s]. The progress is the
+  success rate made continuous: a success rate is flat (0 everywhere) until a candidate
+  succeeds once, and a narrow band of θ that succeeds (the press's force held within 9-11 N
+  under a noisy wrench) is found by following it, where the tracking error points elsewhere;
 - ``success``: the success rate alone; ``tracking``: the tracking error alone (a candidate
   whose runs have no P2 long enough to judge sorts last); ``time``: the time alone.
 
@@ -22,6 +27,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 from ..run.tracking import RHO_TRACKING
 from ..sweep.record import RunRecord
@@ -33,12 +39,14 @@ Key = tuple[float, ...]
 
 @dataclass(frozen=True)
 class Measured:
-    """A candidate's runs in numbers: successes of runs, the mean P2 tracking RMS error [%]
+    """A candidate's runs in numbers: successes of runs, the criterion's mean progress [0-1]
+    (0 for a skill without a criterion), the mean P2 tracking RMS error [%]
     over the runs that tracked a force (nan: none did), the mean simulated time [s] (nan: none
     ran)."""
 
     successes: int
     runs: int
+    progress: float
     tracking_percent: float
     time_s: float
 
@@ -56,12 +64,27 @@ def measure(records: Sequence[RunRecord]) -> Measured:
         if s.get("force_tracking") and s["force_tracking"]["rho_mean"] >= RHO_TRACKING
     ]
     times = [s["sim_time_s"] for s in done]
+    progress = [_progress(s) for s in done] + [0.0] * (len(records) - len(done))
     return Measured(
         successes=sum(r.success for r in records),
         runs=len(records),
+        progress=sum(progress) / len(progress) if progress else 0.0,
         tracking_percent=sum(tracking) / len(tracking) if tracking else math.nan,
         time_s=sum(times) / len(times) if times else math.nan,
     )
+
+
+def _progress(summary: dict[str, Any]) -> float:
+    """How far a run got towards its success criterion, 0 to 1 (1 when it held)."""
+    c = summary.get("criterion")
+    if not c:
+        return 0.0
+    if c["held"]:
+        return 1.0
+    value, target = c.get("value"), c.get("target")
+    if value is None or not target:
+        return 0.0
+    return min(max(float(value) / float(target), 0.0), 1.0)
 
 
 def _last(x: float, digits: int) -> float:
@@ -81,18 +104,23 @@ class Objective(ABC):
 
 class Lexicographic(Objective):
     name = "lexicographic"
-    description = "success rate, then P2 force-tracking error, then time"
+    description = "success rate (ties: the criterion's progress), then P2 force tracking, then time"
 
     def key(self, m: Measured) -> Key:
-        return (-m.rate, _last(m.tracking_percent, 1), _last(m.time_s, 1))
+        return (
+            -m.rate,
+            -round(m.progress, 3),
+            _last(m.tracking_percent, 1),
+            _last(m.time_s, 1),
+        )
 
 
 class Success(Objective):
     name = "success"
-    description = "success rate"
+    description = "success rate (ties: the criterion's progress)"
 
     def key(self, m: Measured) -> Key:
-        return (-m.rate,)
+        return (-m.rate, -round(m.progress, 3))
 
 
 class Tracking(Objective):

@@ -12,7 +12,8 @@ have, and evaluates one trial at a time.
 
 The box is searched in normalised coordinates u ∈ [0, 1]ⁿ (``cma``'s bound transform keeps every
 candidate inside); the search starts at the file's θ (clipped into the box) with step size
-:data:`SIGMA0`; candidates are rounded to :data:`DIGITS` significant digits in the file's units.
+:data:`SIGMA0`, held to at most :data:`MAX_STD` of the box; candidates are rounded to
+:data:`DIGITS` significant digits in the file's units.
 """
 
 from __future__ import annotations
@@ -26,10 +27,15 @@ import numpy as np
 from ..errors import TskillError
 from ..sweep.spec import round_value
 
-__all__ = ["DIGITS", "SIGMA0", "CmaSearch", "TunedParam", "parse_param", "rank"]
+__all__ = ["DIGITS", "MAX_STD", "SIGMA0", "CmaSearch", "TunedParam", "parse_param", "rank"]
 
 _RANK_BLIND = ("tolfun", "tolfunhist", "tolflatfitness", "tolfunrel", "tolstagnation")
 SIGMA0 = 0.3  # the initial step size, as a share of the box
+# the largest standard deviation of the search in any coordinate, as a share of the box (cma's
+# own default with bounds): without it the step size of a small population on a flat or noisy
+# ranking grows past the box, the bound transform folds the mean back in, and the search walks
+# the box at random instead of converging
+MAX_STD = 0.25
 DIGITS = 4  # significant digits of a candidate's values
 
 
@@ -91,9 +97,8 @@ class CmaSearch:
             "verbose": -9,
             "verb_log": 0,
             "verb_disp": 0,
-            # no limit on the step size per coordinate: cma's own (set from the bounds) fails
-            # in one dimension (cma 4.6: "not yet initialized"), and the bound transform keeps
-            # every candidate in the box anyway
+            # cma's own limit of the step size per coordinate (set from the bounds) fails in
+            # one dimension (cma 4.6: "not yet initialized"): tell() applies MAX_STD instead
             "maxstd": math.inf,
         }
         if popsize is not None:
@@ -116,8 +121,12 @@ class CmaSearch:
         ]
 
     def tell(self, ranks: Sequence[float]) -> None:
-        """The ranks of the candidates :meth:`ask` gave, in its order."""
+        """The ranks of the candidates :meth:`ask` gave, in its order; then the step size is
+        held to :data:`MAX_STD` of the box in every coordinate."""
         self.es.tell(self._asked, list(ranks))
+        widest = float(np.max(self.es.stds))
+        if widest > MAX_STD:
+            self.es.sigma *= MAX_STD / widest
 
     def stopped(self) -> str | None:
         """Why CMA-ES would stop (its step size has collapsed, ...), or None."""

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import TskillError, number_text
+from ..errors import TskillError, did_you_mean, number_text
 from ..language.compiler import load_skill
 from ..sweep.executors.base import Executor
 from ..sweep.plan import SweepPlan, override_text
@@ -65,6 +65,7 @@ class Candidate:
             "successes": m.successes,
             "runs": m.runs,
             "rate": round(m.rate, 4),
+            "progress": round(m.progress, 4),
             "tracking_percent": None
             if math.isnan(m.tracking_percent)
             else round(m.tracking_percent, 3),
@@ -104,7 +105,10 @@ def check_params(
         where = f"--param {name}={number_text(low)}:{number_text(high)}"
         value = skill.params.get(name)
         if value is None:
-            raise TskillError(f"{where}: the skill has no θ parameter '{name}'")
+            raise TskillError(
+                f"{where}: the skill has no θ parameter '{name}'; "
+                f"{did_you_mean(name, skill.params)}"
+            )
         if not isinstance(value, float):
             raise TskillError(
                 f"{where}: params.{name} is a vector; tune parameters that are one number"
@@ -178,7 +182,7 @@ def tune(
         out_: list[Candidate] = []
         for theta, refused, specs in batch:
             recs = [store.records[s.run_id] for s in specs]
-            m = measure(recs) if not refused else Measured(0, 0, float("nan"), float("nan"))
+            m = measure(recs) if not refused else Measured(0, 0, 0.0, float("nan"), float("nan"))
             key = objective.key(m) if not refused else (float("inf"),)
             out_.append(Candidate(generation, theta, m, key, refused))
         candidates.extend(out_)

@@ -108,3 +108,13 @@ def test_a_sweep_on_a_ray_head_gives_the_local_pools_results(
         assert a.run_id == b.run_id and b.status == "done", b.error
         assert _physics(a.summary or {}) == _physics(b.summary or {})
     assert [s.to_dict() for s in local.stats] == [s.to_dict() for s in remote.stats]
+
+
+def test_recordings_are_kept_only_when_asked(local: SweepResult, tmp_path: Path) -> None:
+    assert not (local.out / "recordings").exists()
+    plan = build_plan(PRESS, [], (1,), "ideal")
+    kept = run_sweep(plan, LocalPool(1), tmp_path, keep_recordings=True)
+    (rec,) = kept.records
+    run_dir = tmp_path / "recordings" / rec.run_id
+    assert (run_dir / "recording.tsrec").stat().st_size > 0
+    assert json.loads((run_dir / "summary.json").read_text())["success"] == rec.success
