@@ -112,3 +112,25 @@ def test_a_mistuned_press_is_tuned_back(tmp_path: Path) -> None:
     comment = (out / "press.tuned.yaml").read_text().splitlines()[1]
     assert comment.startswith("# Tuned by tskill tune on ")
     assert (out / "convergence.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_sweep_keeps_what_finished_and_says_how_to_go_on(
+    tmp_path: Path, sig: signal.Signals
+) -> None:
+    out = tmp_path / "sweep"
+    runs = out / "runs.jsonl"
+    first = subprocess.Popen(_sweep(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 240
+    while len(_lines(runs)) < 1 and time.monotonic() < deadline and first.poll() is None:
+        time.sleep(0.2)
+    first.send_signal(sig)
+    _, err = first.communicate(timeout=60)
+    text = err.decode()
+    assert first.returncode == 130, text
+    assert "interrupted with" in text and "the same --out" in text and "Traceback" not in text
+    kept = _lines(runs)
+    table = (out / "runs.csv").read_text().splitlines()
+    assert len(table) == len(kept) + 1  # the table holds what finished
+    pids = {int(json.loads(x)["worker"].rpartition(":")[2]) for x in kept}
+    assert not any(_alive(p) for p in pids)  # stopped, not left running
