@@ -31,8 +31,12 @@ def _sweep(args: argparse.Namespace, workers: int) -> tuple[float, list[dict[str
         args.skill, [parse_vary(v) for v in args.vary], parse_seeds(args.seeds), args.plant
     )
     with tempfile.TemporaryDirectory(prefix="tskill-bench-sweep-") as tmp:
+        pool = LocalPool(workers)
         t0 = time.perf_counter()
-        result = run_sweep(plan, LocalPool(workers), Path(tmp))
+        try:
+            result = run_sweep(plan, pool, Path(tmp))
+        finally:
+            pool.close()
         wall = time.perf_counter() - t0
     physics = [
         {k: v for k, v in (r.summary or {}).items() if k not in WALL_CLOCK} for r in result.records

@@ -286,6 +286,11 @@ def sweep(
     from tactile_dsl.sweep import build_plan, open_executor, parse_seeds, parse_vary, run_sweep
 
     check_executor_options(workers, ray)
+    if keep_recordings and ray is not None:
+        raise TskillError(
+            "--keep-recordings writes each run's directory on the machine that made it: on a "
+            "Ray cluster they would be scattered over its nodes; keep recordings of a local sweep"
+        )
     varies = [parse_vary(t) for t in vary or []]
     plan = build_plan(
         file,
@@ -320,7 +325,10 @@ def sweep(
         raise interrupted_exit(out_dir, progress.done, total) from None
     finally:
         executor.close()
-    failing = [s for s in result.stats if require is not None and (s.rate or 0.0) < require]
+    # a cell without a finished run has no rate: it does not meet a requirement
+    failing = [
+        s for s in result.stats if require is not None and (s.rate is None or s.rate < require)
+    ]
     if json_:
         typer.echo(json.dumps(_result_dict(result, require, not failing), indent=2))
     else:

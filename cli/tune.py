@@ -98,6 +98,9 @@ def tune(
             help="Exit 3 when the tuned θ succeeds less often than RATE on the fresh seeds.",
         ),
     ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="Overwrite the tuned file if it exists.")
+    ] = False,
     json_: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
     """Tune θ parameters of a skill in simulation: CMA-ES over the box given, each candidate
@@ -128,6 +131,8 @@ def tune(
     params = check_params(file, [parse_param(p) for p in param], plan)
     fresh = tuple(range(tuning_seeds[-1] + 1, tuning_seeds[-1] + 1 + check_seeds))
     out_dir = out if out is not None else Path("tunes") / file.stem
+    target = output if output is not None else out_dir / f"{file.stem}.tuned{file.suffix}"
+    _check_output(file, target, force)
     executor = open_executor(workers, ray)
     err = Console(highlight=False, stderr=True)
     per = len(plan.cells) * len(plan.seeds)
@@ -150,7 +155,7 @@ def tune(
                 check_seeds=fresh,
                 popsize=popsize,
                 search_seed=search_seed,
-                tuned_path=output,
+                tuned_path=target,
                 listener=progress,
             )
     except KeyboardInterrupt:
@@ -191,6 +196,20 @@ def tune(
             err=True,
         )
         raise typer.Exit(EXIT_FAILED)
+
+
+def _check_output(source: Path, target: Path, force: bool) -> None:
+    """Before any run: the tuned file can be written where it goes, and overwrites nothing
+    unless told to (never the source)."""
+    from tactile_dsl.writing import check_directory
+
+    if target.exists() and target.resolve() == source.resolve():
+        raise TskillError(f"--output {target}: is the skill file being tuned; write a copy")
+    if target.is_dir():
+        raise TskillError(f"--output {target}: is a directory; give the tuned file's name")
+    if target.exists() and not force:
+        raise TskillError(f"{target}: exists; give --force to overwrite it, or another --output")
+    check_directory(target.parent)  # (made when missing: the tune ends by writing there)
 
 
 def register(app: typer.Typer) -> None:

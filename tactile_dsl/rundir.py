@@ -4,8 +4,7 @@
 their directory. :class:`RunDirectory` holds it for one run:
 
 - a second run into the same directory while the first is writing is refused, naming the
-  first one's PID (an advisory ``flock`` on ``.tskill.lock``, released by the kernel when its
-  process ends, however it ends: the file a killed run leaves holds no lock);
+  first one's PID (:func:`~tactile_dsl.dirlock.lock_directory`);
 - the files of an earlier, finished run are moved aside, into ``DIR.previous/`` (which keeps
   only the latest earlier run), before the new run writes anything: the directory then holds
   one run's files, never a mix (no stale ``plot.svg`` beside a new ``plot.png``). Files that
@@ -18,17 +17,16 @@ their directory. :class:`RunDirectory` holds it for one run:
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import os
 from pathlib import Path
 from types import TracebackType
 
+from .dirlock import LOCK_NAME, lock_directory, unlock_directory
 from .errors import TskillError
 from .writing import check_directory, os_reason
 
 __all__ = ["LOCK_NAME", "RUN_FILES", "RunDirectory"]
 
-LOCK_NAME = ".tskill.lock"
 RUN_FILES = ("recording.tsrec", "summary.json", "plot.png", "plot.svg")
 _WHAT = {"recording.tsrec": "recording", "summary.json": "summary", "plot.png": "plot"}
 _WHAT["plot.svg"] = "plot"
@@ -57,30 +55,7 @@ class RunDirectory:
                 f"{self.shown}: cannot create the run directory: {os_reason(exc)}"
             ) from None
         check_directory(self.path, self.shown, create=False)  # (the lock file may exist already)
-        try:
-            fd = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
-        except OSError as exc:
-            raise TskillError(
-                f"{self.shown}/{LOCK_NAME}: cannot open the run directory's lock: {os_reason(exc)}"
-            ) from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.read(fd, 64).decode("ascii", "replace").strip() or "unknown"
-            os.close(fd)
-            raise TskillError(
-                f"{self.shown}: another tskill run (PID {holder}) is writing into this directory; "
-                "wait for it to end or give another --out"
-            ) from None
-        self._fd = fd
-        try:
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
-        except OSError as exc:  # a full disk
-            self.__exit__(None, None, None)
-            raise TskillError(
-                f"{self.shown}/{LOCK_NAME}: cannot write the run directory's lock: {os_reason(exc)}"
-            ) from None
+        self._fd = lock_directory(self.path, self.shown, "tskill run")
         taken = [
             n for n in RUN_FILES if os.path.lexists(self.path / n) and not (self.path / n).is_file()
         ]
@@ -120,11 +95,5 @@ class RunDirectory:
         tb: TracebackType | None,
     ) -> None:
         fd, self._fd = self._fd, None
-        if fd is None:
-            return
-        # the lock file stays (unlinking it would let a run waiting on it and a new one each
-        # lock a file of their own); emptied, it names no holder
-        with contextlib.suppress(OSError):
-            os.ftruncate(fd, 0)
-            fcntl.flock(fd, fcntl.LOCK_UN)
-        os.close(fd)
+        if fd is not None:
+            unlock_directory(fd)

@@ -57,7 +57,7 @@ def plot_sweep(
 
     keys = plan.keys
     sampled = any(v.sampled for v in plan.varies[:2])
-    pooled_over = keys[2:] if not sampled else keys[1:] if len(keys) > 1 else []
+    pooled_over = keys[2:]  # the figure's axes are the first two keys
     title = f"{Path(plan.skill_file).name}: success over {len(plan.seeds)} seed(s) per cell"
     title += f", plant {plan.plant}"
     if pooled_over:

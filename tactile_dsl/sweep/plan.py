@@ -14,13 +14,15 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .. import __version__
 from ..errors import TskillError, did_you_mean, number_text
 from ..language.compiler import load_skill
 from ..plant import PLANT_KNOBS
@@ -31,6 +33,7 @@ from .spec import DRAW_DIGITS, Vary, round_value
 
 __all__ = ["Cell", "RunSpec", "SweepPlan", "build_plan", "parse_seeds", "run_id"]
 
+MAX_RUNS = 100_000  # the most runs a sweep plans (a day of 1 s runs on a 1-core machine)
 Values = tuple[tuple[str, float], ...]  # (key, value) pairs in the order of the --vary options
 
 
@@ -42,8 +45,12 @@ def parse_seeds(text: str) -> tuple[int, ...]:
         a, b = (int(first), int(last)) if dash else (1, int(first))
     except ValueError:
         raise TskillError(f"{where}: give N (seeds 1 to N) or A-B (seeds A to B)") from None
+    if not dash and b < 1:
+        raise TskillError(f"{where}: at least one seed (N >= 1)")
     if a < 0 or b < a or b > 2**32 - 1:
-        raise TskillError(f"{where}: the seeds must run upwards from 0 or more")
+        raise TskillError(f"{where}: A-B runs upwards from 0 or more (A <= B)")
+    if b - a + 1 > MAX_RUNS:
+        raise TskillError(f"{where}: at most {MAX_RUNS} seeds")
     return tuple(range(a, b + 1))
 
 
@@ -86,7 +93,6 @@ class RunSpec:
     skill_text: str
     skill_sha256: str
     keep_dir: str | None = None
-    tag: dict[str, Any] = field(default_factory=dict)  # the caller's (tune: the candidate)
 
 
 @dataclass(frozen=True)
@@ -143,10 +149,11 @@ class SweepPlan:
     def manifest(self) -> dict[str, Any]:
         """What the sweep is, as ``sweep.json`` keeps it."""
         return {
+            "tskill": __version__,
             "skill_file": self.skill_file,
             "skill_sha256": self.skill_sha256,
             "plant": self.plant,
-            "set": list(self.fixed),
+            "set": sorted(self.fixed),
             "vary": [v.describe() for v in self.varies],
             "samples": self.samples,
             "sample_seed": self.sample_seed,
@@ -254,9 +261,20 @@ def build_plan(
         raise TskillError(f"--samples {samples}: draw at least once")
     if not seeds:
         raise TskillError("--seeds: at least one seed")
+    n_cells = math.prod(len(v.values) for v in varies if not v.sampled) * (samples or 1)
+    if n_cells * len(seeds) > MAX_RUNS:
+        raise TskillError(
+            f"the sweep would make {n_cells} cell(s) × {len(seeds)} seed(s) = "
+            f"{n_cells * len(seeds)} runs, more than {MAX_RUNS}: vary fewer values"
+        )
     cells = _cells(varies, samples or 0, sample_seed)
     if not cells:
         raise TskillError("the sweep has no cells (an empty grid)")
+    if len({c.values for c in cells}) != len(cells):
+        raise TskillError(
+            f"two draws of --samples {samples} coincide to {DRAW_DIGITS} significant digits: "
+            "draw from a wider distribution, or fewer times"
+        )
     _check_cells(path, varies, cells, fixed, checked)
     p = Path(path)
     text = p.read_bytes().decode("utf-8")  # exactly its bytes (no newline translation)

@@ -8,7 +8,7 @@ A run ends in one of three ways: ``done`` (it ran; its summary says whether it s
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
 __all__ = ["RunRecord", "RunStatus"]
@@ -20,8 +20,7 @@ RunStatus = Literal["done", "error", "crashed"]
 class RunRecord:
     """One run's outcome: its id, cell, seed and varied values, how it ended, its summary
     (``summary.json``'s content; None unless ``done``), the error it raised or how its worker
-    died, its wall time [s] and the worker that ran it; ``tag``: its caller's (tune: the
-    candidate)."""
+    died, its wall time [s] and the worker that ran it."""
 
     run_id: str
     cell: int
@@ -32,7 +31,6 @@ class RunRecord:
     error: str | None = None
     elapsed_s: float = 0.0
     worker: str = ""
-    tag: dict[str, Any] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -55,5 +53,4 @@ class RunRecord:
             error=d.get("error"),
             elapsed_s=float(d.get("elapsed_s", 0.0)),
             worker=str(d.get("worker", "")),
-            tag=dict(d.get("tag") or {}),
         )

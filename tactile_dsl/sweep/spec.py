@@ -42,6 +42,7 @@ _KEY = re.compile(r"^(params|scene|plant)\.([A-Za-z_][A-Za-z0-9_]*)$")
 _CALL = re.compile(r"^([a-z_]+)\((.*)\)$")
 GRID_DIGITS = 12  # significant digits a listed or ranged value keeps
 DRAW_DIGITS = 6  # significant digits a drawn value keeps
+MAX_VALUES = 10_000  # the most values one range gives
 
 
 def round_value(v: float, digits: int = GRID_DIGITS) -> float:
@@ -182,9 +183,13 @@ def parse_vary(text: str, option: str = "--vary") -> Vary:
             raise TskillError(f"{where}: N in LOW:HIGH:N must be a whole number") from None
         if n < 2:
             raise TskillError(f"{where}: N in LOW:HIGH:N must be 2 or more (one value: give it)")
+        if n > MAX_VALUES:
+            raise TskillError(f"{where}: N in LOW:HIGH:N must be at most {MAX_VALUES}")
         if not low < high:
             raise TskillError(f"{where}: LOW must be below HIGH in LOW:HIGH:N")
         values = tuple(round_value(float(v)) for v in np.linspace(low, high, n))
+        if len(set(values)) != len(values):
+            raise TskillError(f"{where}: {n} values between LOW and HIGH coincide to 12 digits")
         return Vary(text, namespace, name, values=values)
     items = [s for s in spec.split(",")]
     if any(not s.strip() for s in items):

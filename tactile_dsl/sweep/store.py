@@ -4,11 +4,13 @@ run ends) and ``runs.csv`` (the same runs as a flat table, one row each).
 
 A sweep re-run into the same directory resumes: the runs ``runs.jsonl`` holds as ``done`` or
 ``error`` are not made again (a ``crashed`` run is: its worker's death may have been the
-machine's, not the run's). The directory must hold the same sweep in what makes its runs (the
-skill file's bytes, the plant, the fixed ``--set``): otherwise it is refused, since its results
-would be another skill's. Its cells and seeds may differ (a grid widened, seeds added); runs
-outside the plan are kept in the file and left out of the table. A last line torn by a kill in
-mid-write is dropped (that run is made again).
+machine's, not the run's; so is a run that met a bug of ours). One sweep at a time writes into
+a directory (:func:`~tactile_dsl.dirlock.lock_directory`). The directory must hold the same
+sweep in what makes its runs (the tskill version, the skill file's bytes, the plant, the fixed
+``--set``): otherwise it is refused, since its results would be another skill's. Its cells and
+seeds may differ (a grid widened, seeds added); runs outside the plan are kept in the file and
+left out of the table. A last line torn by a kill in mid-write is dropped (that run is made
+again).
 
 The CSV is written whole (never torn) at the sweep's end and when it is interrupted; Parquet
 would need pyarrow, which tskill does not depend on.
@@ -24,6 +26,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import IO, Any
 
+from ..dirlock import lock_directory, unlock_directory
 from ..errors import TskillError
 from ..writing import check_directory, os_reason, write_whole
 from .record import RunRecord
@@ -33,8 +36,10 @@ __all__ = ["CSV_COLUMNS", "SweepStore"]
 MANIFEST = "sweep.json"
 RUNS = "runs.jsonl"
 TABLE = "runs.csv"
-# what must agree for a directory's runs to be this sweep's
-IDENTITY = ("skill_sha256", "plant", "set")
+# what must agree for a directory's runs to be this sweep's (the tskill version too: another
+# version's runs may be another physics)
+IDENTITY = ("tskill", "skill_sha256", "plant", "set")
+INTERNAL = "internal error"  # how a record's error starts when the run met a bug of ours
 
 CSV_COLUMNS = (
     "run_id",
@@ -60,9 +65,12 @@ CSV_COLUMNS = (
 )
 
 
-def csv_row(rec: RunRecord) -> dict[str, Any]:
-    """A record as a row of ``runs.csv`` (its varied values first, by key)."""
+def csv_row(rec: RunRecord, keys: Sequence[str] = ()) -> dict[str, Any]:
+    """A record as a row of ``runs.csv``: its values of ``keys`` first."""
     s = rec.summary or {}
+    params = s.get("params") or {}
+    # a tune's θ are not among the cell's values: they are in the summary's params
+    theta = {k: params.get(k.partition(".")[2], "") for k in keys if k not in rec.values}
     cf = s.get("contact_force_n") or {}
     lim = s.get("limits") or {}
     ft = s.get("force_tracking") or {}
@@ -70,6 +78,7 @@ def csv_row(rec: RunRecord) -> dict[str, Any]:
     gt = s.get("ground_truth") or {}
     return {
         **rec.values,
+        **theta,
         "run_id": rec.run_id,
         "cell": rec.cell,
         "seed": rec.seed,
@@ -102,6 +111,7 @@ class SweepStore:
         self.keys = list(keys)
         self.records: dict[str, RunRecord] = {}
         self._file: IO[str] | None = None
+        self._lock: int | None = None
 
     @property
     def runs_path(self) -> Path:
@@ -112,6 +122,15 @@ class SweepStore:
         :class:`~tactile_dsl.errors.TskillError` for another sweep's directory or one that
         cannot be written."""
         check_directory(self.out)
+        self._lock = lock_directory(self.out, self.out, "tskill sweep or tune")
+        try:
+            self._open()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def _open(self) -> None:
         mpath = self.out / MANIFEST
         if mpath.exists():
             try:
@@ -133,7 +152,6 @@ class SweepStore:
             self._file = self.runs_path.open("a", encoding="utf-8")
         except OSError as exc:
             raise TskillError(f"{self.runs_path}: cannot be written ({os_reason(exc)})") from None
-        return self
 
     def _read_runs(self) -> None:
         path = self.runs_path
@@ -163,9 +181,12 @@ class SweepStore:
             self.records[rec.run_id] = rec
 
     def done(self, run_id: str) -> bool:
-        """Whether the directory holds this run (``done`` or ``error``; not ``crashed``)."""
+        """Whether the directory holds this run: ``done``, or an ``error`` the skill raised;
+        not a ``crashed`` run, nor one that met a bug of ours (it may be fixed since)."""
         rec = self.records.get(run_id)
-        return rec is not None and rec.status != "crashed"
+        if rec is None or rec.status == "crashed":
+            return False
+        return not (rec.status == "error" and (rec.error or "").startswith(INTERNAL))
 
     def add(self, rec: RunRecord) -> None:
         """Append ``rec`` to ``runs.jsonl``, on the disk before this returns."""
@@ -187,7 +208,7 @@ class SweepStore:
         w = csv.DictWriter(buf, fieldnames=[*self.keys, *CSV_COLUMNS], extrasaction="ignore")
         w.writeheader()
         for rec in records:
-            w.writerow(csv_row(rec))
+            w.writerow(csv_row(rec, self.keys))
         path = self.out / TABLE
         write_whole(path, buf.getvalue(), "sweep table")
         return path
@@ -196,3 +217,6 @@ class SweepStore:
         if self._file is not None:
             self._file.close()
             self._file = None
+        if self._lock is not None:
+            unlock_directory(self._lock)
+            self._lock = None

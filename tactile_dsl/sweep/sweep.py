@@ -7,6 +7,7 @@ ones the store already holds not made again.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,11 +98,17 @@ def run_sweep(
     """Run ``plan`` into ``out`` (resuming what it holds); the CSV is written even when the
     sweep is interrupted (KeyboardInterrupt, re-raised)."""
     store = SweepStore(out, plan.manifest(), plan.keys).open()
-    specs = plan.runs(out / RECORDINGS if keep_recordings else None)
+    specs = plan.runs((out / RECORDINGS).resolve() if keep_recordings else None)
     held = sum(store.done(s.run_id) for s in specs)
 
     def ours() -> list[RunRecord]:
-        return [store.records[s.run_id] for s in specs if s.run_id in store.records]
+        # a record keeps the cell index of the sweep that made it: a resumed sweep's grid may
+        # number its cells otherwise (a value added, the keys in another order)
+        return [
+            dataclasses.replace(store.records[s.run_id], cell=s.cell)
+            for s in specs
+            if s.run_id in store.records
+        ]
 
     try:
         made = make_runs(specs, executor, store, listener)

@@ -63,7 +63,6 @@ def execute(spec: RunSpec) -> RunRecord:
             error=error,
             elapsed_s=round(time.monotonic() - t0, 3),
             worker=worker,
-            tag=dict(spec.tag),
         )
 
     options = RunOptions(

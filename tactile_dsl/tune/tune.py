@@ -99,7 +99,8 @@ def check_params(
     """The tuned parameters: each a θ of the skill that is one number, not varied or fixed by
     the sweep, its box's ends accepted by the skill (each end with the others at the file's
     values); raises naming the problem."""
-    skill = load_skill(path, [t for t in plan.fixed if t.startswith("params.")])
+    fixed_params = [t for t in plan.fixed if t.startswith("params.")]
+    skill = load_skill(path, fixed_params)
     out: list[TunedParam] = []
     for name, low, high in boxes:
         where = f"--param {name}={number_text(low)}:{number_text(high)}"
@@ -120,7 +121,7 @@ def check_params(
             raise TskillError(f"{where}: params.{name} is tuned twice")
         for end in (low, high):
             try:
-                load_skill(path, [*plan.fixed, override_text(key, end)])
+                load_skill(path, [*fixed_params, override_text(key, end)])
             except TskillError as exc:
                 raise TskillError(
                     f"{where}: the skill refuses {key}={number_text(end)}:\n{exc}"
@@ -206,6 +207,7 @@ def tune(
         make_runs(check_specs, executor, store, listener)
         check = measure([store.records[s.run_id] for s in check_specs])
     finally:
+        store.write_table(store.records.values())
         store.close()
     source = Path(path)
     target = tuned_path or out / f"{source.stem}.tuned{source.suffix}"
@@ -222,10 +224,11 @@ def tune(
         budget,
         generation,
     )
-    write_tuned(source, target, best.theta, comment)
     figure = plot_convergence(candidates, params, objective, out / FIGURE, per)
     result = TuneResult(candidates, best, check, tuple(check_seeds), used, stopped, target, figure)
     write_whole(out / REPORT, json.dumps(report_dict(result, plan), indent=2) + "\n", "tune report")
+    # from the text the runs were made with (the file may have changed since)
+    write_tuned(plan.skill_text, plan.skill_file, target, best.theta, comment)
     return result
 
 

@@ -29,6 +29,8 @@ _PLAIN = re.compile(r"[^\s#,\]}]+")
 def tuned_text(text: str, path: str, values: Mapping[str, float], comment: Sequence[str]) -> str:
     """``text`` with the θ ``values`` (by name) written in and ``comment`` (lines, without
     ``#``) on top."""
+    bom = "\ufeff" if text.startswith("\ufeff") else ""
+    text = text.removeprefix(bom)
     doc = parse_source_text(text, path)
     lines = text.splitlines(keepends=True)
     edits: list[tuple[int, int, str]] = []
@@ -59,16 +61,15 @@ def tuned_text(text: str, path: str, values: Mapping[str, float], comment: Seque
         or ["#"]
     ]
     at = 1 if lines and lines[0].startswith("# yaml-language-server") else 0
-    return "".join(lines[:at] + head + lines[at:])
+    return bom + "".join(lines[:at] + head + lines[at:])
 
 
 def write_tuned(
-    source: Path, out: Path, values: Mapping[str, float], comment: Sequence[str]
+    text: str, source: str, out: Path, values: Mapping[str, float], comment: Sequence[str]
 ) -> Path:
-    """Write the tuned copy of ``source`` to ``out`` after checking that it compiles to the
-    tuned θ."""
-    text = source.read_bytes().decode("utf-8")
-    new = tuned_text(text, str(source), values, comment)
+    """Write the tuned copy of the skill file ``source``, whose text is ``text``, to ``out``
+    after checking that it compiles to the tuned θ."""
+    new = tuned_text(text, source, values, comment)
     skill = compile_skill(new, str(out))
     wrong = {n: skill.params.get(n) for n, v in values.items() if skill.params.get(n) != v}
     if wrong:

@@ -40,6 +40,34 @@ def test_bad_specs_are_errors_before_any_run(tmp_path: Path, vary: str, says: st
     assert not out.exists()  # nothing ran, nothing was written
 
 
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--seeds", "0"], "at least one seed"),
+        (["--vary", "scene.stiffness_n_m=1000:20000:100000000"], "at most 10000"),
+        (
+            ["--vary", "scene.stiffness_n_m=1000:20000:10000", "--seeds", "20"],
+            "more than 100000",
+        ),
+        (["--keep-recordings", "--ray", "auto"], "scattered over its nodes"),
+    ],
+)
+def test_sweeps_too_big_or_impossible_are_refused(args: list[str], says: str) -> None:
+    r = runner.invoke(app, ["sweep", str(PRESS), *args])
+    assert r.exit_code == 1 and says in r.output, r.output
+
+
+def test_a_tune_will_not_overwrite_a_file_or_the_skill(tmp_path: Path) -> None:
+    there = tmp_path / "tuned.yaml"
+    there.write_text("keep me")
+    base = ["tune", str(PRESS), "--param", "press_force=8:12", "--out", str(tmp_path / "t")]
+    r = runner.invoke(app, [*base, "--output", str(there)])
+    assert r.exit_code == 1 and "give --force" in r.output and there.read_text() == "keep me"
+    r = runner.invoke(app, [*base, "--output", str(PRESS), "--force"])
+    assert r.exit_code == 1 and "is the skill file being tuned" in r.output
+    assert not (tmp_path / "t").exists()
+
+
 def test_workers_and_ray_are_one_or_the_other(tmp_path: Path) -> None:
     r = runner.invoke(app, ["sweep", str(PRESS), "--workers", "2", "--ray", "auto"])
     assert r.exit_code == 1 and "give one or the other" in r.output

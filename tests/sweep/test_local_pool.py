@@ -20,7 +20,10 @@ def _specs(n: int) -> list[RunSpec]:
 def _run(pool: LocalPool, specs: list[RunSpec]) -> tuple[list[str], list[RunRecord]]:
     started: list[str] = []
     done: list[RunRecord] = []
-    pool.run(specs, lambda s: started.append(s.run_id), done.append)
+    try:
+        pool.run(specs, lambda s: started.append(s.run_id), done.append)
+    finally:
+        pool.close()
     return started, done
 
 
@@ -41,6 +44,19 @@ def test_a_worker_that_dies_is_reported_and_replaced() -> None:
     crashed = by_seed[3]
     assert crashed.status == "crashed" and "killed by SIGKILL" in (crashed.error or "")
     assert all(by_seed[s].status == "done" for s in (1, 2, 4, 5, 6))
+
+
+def test_the_workers_are_kept_between_runs_until_closed() -> None:
+    pool = LocalPool(2, helpers.echo)
+    first: list[RunRecord] = []
+    second: list[RunRecord] = []
+    try:
+        pool.run(_specs(4), lambda s: None, first.append)
+        pool.run(_specs(4), lambda s: None, second.append)
+    finally:
+        pool.close()
+    pids = {r.summary["pid"] for r in first if r.summary}
+    assert pids == {r.summary["pid"] for r in second if r.summary} and len(pids) == 2
 
 
 def test_an_empty_list_starts_no_worker() -> None:

@@ -36,7 +36,11 @@ def _plan():
 
 @pytest.fixture(scope="module")
 def local(tmp_path_factory: pytest.TempPathFactory) -> SweepResult:
-    return run_sweep(_plan(), LocalPool(2), tmp_path_factory.mktemp("sweep-local"))
+    pool = LocalPool(2)
+    try:
+        return run_sweep(_plan(), pool, tmp_path_factory.mktemp("sweep-local"))
+    finally:
+        pool.close()
 
 
 def test_a_sweeps_runs_are_the_single_runs(local: SweepResult) -> None:
@@ -113,7 +117,11 @@ def test_a_sweep_on_a_ray_head_gives_the_local_pools_results(
 def test_recordings_are_kept_only_when_asked(local: SweepResult, tmp_path: Path) -> None:
     assert not (local.out / "recordings").exists()
     plan = build_plan(PRESS, [], (1,), "ideal")
-    kept = run_sweep(plan, LocalPool(1), tmp_path, keep_recordings=True)
+    pool = LocalPool(1)
+    try:
+        kept = run_sweep(plan, pool, tmp_path, keep_recordings=True)
+    finally:
+        pool.close()
     (rec,) = kept.records
     run_dir = tmp_path / "recordings" / rec.run_id
     assert (run_dir / "recording.tsrec").stat().st_size > 0

@@ -15,7 +15,9 @@ from ..conftest import ROOT
 
 def test_values_are_written_where_the_file_writes_them(tmp_path: Path) -> None:
     src = ROOT / "skills" / "lever.yaml"
-    out = write_tuned(src, tmp_path / "lever.tuned.yaml", {"lift_force": 7.25}, ["tuned, " * 30])
+    out = write_tuned(
+        src.read_text(), str(src), tmp_path / "lever.tuned.yaml", {"lift_force": 7.25}, ["x" * 30]
+    )
     old, new = src.read_text().splitlines(), out.read_text().splitlines()
     assert new[0] == old[0] and new[0].startswith("# yaml-language-server")
     head = [line for line in new[1:] if line not in old]
@@ -35,6 +37,13 @@ def test_a_value_under_value_is_replaced() -> None:
     text = (ROOT / "skills" / "unscrew.yaml").read_text()
     new = tuned_text(text, "u.yaml", {"press_force": 7.5}, ["x"])
     assert "    value: 7.5\n" in new and "    value: 5.0\n" not in new
+
+
+def test_a_byte_order_mark_stays_first() -> None:
+    text = "\ufeff" + (ROOT / "skills" / "lever.yaml").read_text()
+    new = tuned_text(text, "l.yaml", {"lift_force": 3.0}, ["tuned"])
+    assert new.startswith("\ufeff# yaml-language-server") and new.count("\ufeff") == 1
+    assert new.splitlines()[1] == "# tuned"
 
 
 def test_a_vector_is_not_tuned() -> None:

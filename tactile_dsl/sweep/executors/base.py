@@ -55,5 +55,4 @@ def crashed_record(spec: RunSpec, why: str, elapsed_s: float, worker: str) -> Ru
         error=why,
         elapsed_s=round(elapsed_s, 3),
         worker=worker,
-        tag=dict(spec.tag),
     )

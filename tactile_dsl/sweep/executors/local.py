@@ -7,9 +7,11 @@ parent waits on every busy worker's pipe and its process sentinel at once: a rec
 the process is gone, in which case its run is reported ``crashed`` (with the exit code or the
 signal) and a new worker takes its place.
 
-Workers sit in a process group of their own, so that a Ctrl-C at the terminal reaches the
-sweep alone, which then stops them; and each watches its parent, exiting when the parent is
-gone (a sweep killed with SIGKILL leaves no orphans running on).
+The workers are kept from one :meth:`LocalPool.run` to the next (a tune's generations) until
+:meth:`LocalPool.close`. They start ignoring SIGINT and sit in a process group of their own, so
+that a Ctrl-C at the terminal reaches the sweep alone, which then stops them; and each watches
+its parent, exiting when the parent is gone (a sweep killed with SIGKILL leaves no orphans
+running on).
 """
 
 from __future__ import annotations
@@ -96,6 +98,7 @@ class LocalPool(Executor):
             raise TskillError(f"--workers {workers}: at least one worker")
         self._n = workers
         self._run = run
+        self._pool: list[_Worker] = []  # kept between run() calls (a tune's generations)
         self._ctx = mp.get_context("spawn")
 
     @property
@@ -113,7 +116,13 @@ class LocalPool(Executor):
             name="tskill-sweep",
             daemon=True,
         )
-        p.start()
+        # the child starts ignoring SIGINT (an ignored signal stays ignored across exec): a
+        # Ctrl-C while it imports reaches the sweep alone, not a child without its handler yet
+        held = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            p.start()
+        finally:
+            signal.signal(signal.SIGINT, held)
         child_end.close()
         return _Worker(p, parent_end)
 
@@ -121,14 +130,27 @@ class LocalPool(Executor):
         todo = deque(specs)
         if not todo:
             return
-        pool = [self._start() for _ in range(min(self._n, len(todo)))]
+        pool = self._pool
+        while len(pool) < min(self._n, len(todo)):
+            pool.append(self._start())
         try:
             while todo or any(w.spec is not None for w in pool):
-                for w in pool:
-                    if w.spec is None and todo:
-                        w.spec, w.started = todo.popleft(), time.monotonic()
-                        w.conn.send(w.spec)
-                        on_start(w.spec)
+                for i, w in enumerate(pool):
+                    if w.spec is not None or not todo:
+                        continue
+                    if not w.process.is_alive():  # died between runs
+                        w.conn.close()
+                        pool[i] = w = self._start()
+                    spec = todo.popleft()
+                    try:
+                        w.conn.send(spec)
+                    except OSError:  # it died as the run was sent: a new worker takes it
+                        todo.appendleft(spec)
+                        w.conn.close()
+                        pool[i] = self._start()
+                        continue
+                    w.spec, w.started = spec, time.monotonic()
+                    on_start(spec)
                 busy = [w for w in pool if w.spec is not None]
                 ready = set(wait([x for w in busy for x in (w.conn, w.process.sentinel)]))
                 for i, w in enumerate(pool):
@@ -150,10 +172,14 @@ class LocalPool(Executor):
                         on_done(crashed_record(spec, why, time.monotonic() - w.started, w.label))
                         w.conn.close()
                         pool[i] = self._start()
-        finally:
-            self._stop(pool)
+        except BaseException:
+            self.close()  # interrupted (or a callback failed): the runs under way are abandoned
+            raise
 
-    def _stop(self, pool: list[_Worker]) -> None:
+    def close(self) -> None:
+        """Stop every worker: an idle one is asked to exit, a busy one (its run abandoned) is
+        terminated; any left after :data:`STOP_GRACE_S` is killed."""
+        pool, self._pool = self._pool, []
         for w in pool:
             try:
                 if w.spec is None and w.process.is_alive():

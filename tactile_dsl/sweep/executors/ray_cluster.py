@@ -55,8 +55,11 @@ class RayCluster(Executor):
     def connect(self) -> None:
         """Connect (raises :class:`~tactile_dsl.errors.TskillError` when no cluster answers)."""
         ray = _ray()
-        if ray.is_initialized():
-            return
+        if not ray.is_initialized():
+            self._init(ray)
+        self._cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+    def _init(self, ray: Any) -> None:
         try:
             ray.init(
                 address=self.address,
@@ -66,7 +69,6 @@ class RayCluster(Executor):
             )
         except (ConnectionError, RuntimeError, ValueError) as exc:
             raise TskillError(f"--ray {self.address}: no Ray cluster answered ({exc})") from None
-        self._cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
 
     def run(self, specs: Sequence[RunSpec], on_start: OnStart, on_done: OnDone) -> None:
         ray = _ray()
