@@ -6,7 +6,7 @@ import json
 import time
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
@@ -21,7 +21,7 @@ from .run import PlantChoice
 if TYPE_CHECKING:
     from tactile_dsl.sweep import CellStats, RunRecord, RunSpec, SweepResult
 
-__all__ = ["SweepProgress", "register", "stats_table", "wide_console"]
+__all__ = ["SweepProgress", "register", "require_option", "stats_table", "wide_console"]
 
 LINE_EVERY_S = 10.0  # [s] between progress lines when not on a terminal
 
@@ -73,6 +73,11 @@ RayOption = Annotated[
         "workers; needs pip install 'tskill[ray]'.",
     ),
 ]
+
+
+def require_option(help_: str) -> Any:
+    """``--require RATE``, a success rate in [0, 1]."""
+    return typer.Option("--require", min=0.0, max=1.0, metavar="RATE", help=help_)
 
 
 class SweepProgress:
@@ -265,14 +270,7 @@ def sweep(
         ),
     ] = False,
     require: Annotated[
-        float | None,
-        typer.Option(
-            "--require",
-            min=0.0,
-            max=1.0,
-            metavar="RATE",
-            help="Exit 3 when any cell's success rate falls below RATE (0-1).",
-        ),
+        float | None, require_option("Exit 3 when any cell's success rate falls below RATE (0-1).")
     ] = None,
     json_: Annotated[
         bool, typer.Option("--json", help="Print the cells' statistics as JSON on stdout.")

@@ -27,6 +27,7 @@ from .sweep import (
     WorkersOption,
     check_executor_options,
     interrupted_exit,
+    require_option,
     wide_console,
 )
 
@@ -90,13 +91,7 @@ def tune(
     ] = None,
     require: Annotated[
         float | None,
-        typer.Option(
-            "--require",
-            min=0.0,
-            max=1.0,
-            metavar="RATE",
-            help="Exit 3 when the tuned θ succeeds less often than RATE on the fresh seeds.",
-        ),
+        require_option("Exit 3 when the tuned θ succeeds less often than RATE (0-1), fresh seeds."),
     ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="Overwrite the tuned file if it exists.")

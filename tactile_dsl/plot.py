@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from .recording import Recording
 from .recording_reader import read_recording
 from .writing import write_whole
 
-__all__ = ["PLOT_COLUMNS", "plot_recording", "plot_run", "read_for_plot"]
+__all__ = ["PLOT_COLUMNS", "plot_recording", "plot_run", "read_for_plot", "save_figure"]
 
 PLOT_COLUMNS: tuple[str, ...] = (
     "t", "x", "y", "z", "xd_x", "xd_y", "xd_z", "fx", "fy", "fz", "fd_x", "fd_y", "fd_z",
@@ -24,6 +25,21 @@ PLOT_COLUMNS: tuple[str, ...] = (
 MAX_DRAWN_VALUE = 1e9  # [m, N]: beyond any pose or force of a run; matplotlib overflows near 1e308
 _COLOURS = {"establish_contact": "#cfe2f3", "apply_force": "#f4cccc", "break_contact": "#d9ead3"}
 _SYMBOL = {"establish_contact": "P1", "apply_force": "P2", "break_contact": "P3"}
+
+
+def save_figure(fig: Any, out: Path, what: str, fmt: str = "png") -> Path:
+    """Lay ``fig`` out, close it and write it to ``out`` whole (a full disk leaves no torn
+    image); ``what`` names it in a message."""
+    import matplotlib.pyplot as plt
+
+    image = io.BytesIO()
+    try:
+        fig.tight_layout()
+        fig.savefig(image, format=fmt, dpi=110)
+    finally:
+        plt.close(fig)
+    write_whole(out, image.getvalue(), what)
+    return out
 
 
 def read_for_plot(run: str | Path) -> Recording:

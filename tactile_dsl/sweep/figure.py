@@ -10,11 +10,10 @@ the drawn values. No key: one bar.
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..writing import write_whole
+from ..plot import save_figure
 from .plan import SweepPlan
 from .record import RunRecord
 from .stats import CellStats, wilson
@@ -119,10 +118,7 @@ def plot_sweep(
             ax.set_ylabel(keys[1])
             fig.colorbar(im, ax=ax, label="success rate")
         ax.set_title(title, fontsize=10)
-        fig.tight_layout()
-        image = io.BytesIO()
-        fig.savefig(image, format="png", dpi=110)
-    finally:
+    except BaseException:
         plt.close(fig)
-    write_whole(out, image.getvalue(), "sweep figure")
-    return out
+        raise
+    return save_figure(fig, out, "sweep figure")

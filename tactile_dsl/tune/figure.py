@@ -7,12 +7,11 @@ so far (a line). Bottom: each tuned θ of each candidate, as a share of its box 
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..writing import write_whole
+from ..plot import save_figure
 
 if TYPE_CHECKING:
     from .objective import Objective
@@ -72,10 +71,7 @@ def plot_convergence(
         bottom.set_xlabel("runs used")
         bottom.set_ylim(-0.05, 1.05)
         bottom.legend(loc="best", fontsize=8)
-        fig.tight_layout()
-        image = io.BytesIO()
-        fig.savefig(image, format="png", dpi=110)
-    finally:
+    except BaseException:
         plt.close(fig)
-    write_whole(out, image.getvalue(), "convergence plot")
-    return out
+        raise
+    return save_figure(fig, out, "convergence plot")

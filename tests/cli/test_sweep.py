@@ -85,6 +85,17 @@ def _lines(path: Path) -> list[str]:
     return path.read_text().splitlines() if path.exists() else []
 
 
+def _started(out: Path, runs: int) -> subprocess.Popen[bytes]:
+    """The sweep of :func:`_sweep` started, once ``runs`` of its runs are in runs.jsonl."""
+    sweep = subprocess.Popen(_sweep(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 240
+    while len(_lines(out / "runs.jsonl")) < runs and time.monotonic() < deadline:
+        if sweep.poll() is not None:
+            break
+        time.sleep(0.2)
+    return sweep
+
+
 def _alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -96,10 +107,7 @@ def _alive(pid: int) -> bool:
 def test_a_killed_sweep_resumed_makes_only_the_missing_runs(tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     runs = out / "runs.jsonl"
-    first = subprocess.Popen(_sweep(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 240
-    while len(_lines(runs)) < 2 and time.monotonic() < deadline and first.poll() is None:
-        time.sleep(0.2)
+    first = _started(out, 2)
     first.send_signal(signal.SIGKILL)  # no clean stop: as the machine going down
     first.communicate()
     kept = _lines(runs)
@@ -148,10 +156,7 @@ def test_an_interrupted_sweep_keeps_what_finished_and_says_how_to_go_on(
 ) -> None:
     out = tmp_path / "sweep"
     runs = out / "runs.jsonl"
-    first = subprocess.Popen(_sweep(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 240
-    while len(_lines(runs)) < 1 and time.monotonic() < deadline and first.poll() is None:
-        time.sleep(0.2)
+    first = _started(out, 1)
     first.send_signal(sig)
     _, err = first.communicate(timeout=60)
     text = err.decode()
