@@ -137,6 +137,9 @@ class SweepProgress:
         self.done += held
         self.successes += held_successes
         self.failed += held - held_successes
+        if held and self._bar is not None and self._task is not None:
+            # the runs held are not made now: the time left is estimated from what is made
+            self._bar.reset(self._task, total=self.total, completed=self.done)
         if held and not self._told:  # a tune plans each generation: said once
             self._told = True
             self.console.print(f"{held} of {total} {self.what} already in the directory: resumed")

@@ -8,7 +8,7 @@ A run ends in one of three ways: ``done`` (it ran; its summary says whether it s
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 __all__ = ["RunRecord", "RunStatus"]
@@ -20,7 +20,8 @@ RunStatus = Literal["done", "error", "crashed"]
 class RunRecord:
     """One run's outcome: its id, cell, seed and varied values, how it ended, its summary
     (``summary.json``'s content; None unless ``done``), the error it raised or how its worker
-    died, its wall time [s] and the worker that ran it."""
+    died, its wall time [s], the worker that ran it, and every override it ran with (``--set``
+    texts: the sweep's fixed ones, a tune's θ, the cell's values)."""
 
     run_id: str
     cell: int
@@ -31,6 +32,7 @@ class RunRecord:
     error: str | None = None
     elapsed_s: float = 0.0
     worker: str = ""
+    overrides: list[str] = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -49,6 +51,7 @@ class RunRecord:
             seed=int(d["seed"]),
             values={str(k): float(v) for k, v in d["values"].items()},
             status=d["status"],
+            overrides=[str(o) for o in d.get("overrides") or []],
             summary=d.get("summary"),
             error=d.get("error"),
             elapsed_s=float(d.get("elapsed_s", 0.0)),

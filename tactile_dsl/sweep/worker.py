@@ -59,6 +59,7 @@ def execute(spec: RunSpec) -> RunRecord:
             seed=spec.seed,
             values=dict(spec.values),
             status=status,
+            overrides=list(spec.overrides),
             summary=summary,
             error=error,
             elapsed_s=round(time.monotonic() - t0, 3),

@@ -48,8 +48,9 @@ def test_a_sweeps_runs_are_the_single_runs(local: SweepResult) -> None:
     for rec in local.records:
         assert rec.status == "done", rec.error
         ((key, value),) = rec.values.items()
+        assert rec.overrides == [f"{key}={value!r}"]  # as `tskill run --set` is given it
         single = run_skill(
-            PRESS, RunOptions(overrides=[f"{key}={value!r}"], plant="realistic", seed=rec.seed)
+            PRESS, RunOptions(overrides=rec.overrides, plant="realistic", seed=rec.seed)
         )
         assert rec.summary is not None
         assert _physics(rec.summary) == _physics(single.summary.to_dict())

@@ -52,6 +52,7 @@ def crashed_record(spec: RunSpec, why: str, elapsed_s: float, worker: str) -> Ru
         seed=spec.seed,
         values=dict(spec.values),
         status="crashed",
+        overrides=list(spec.overrides),
         error=why,
         elapsed_s=round(elapsed_s, 3),
         worker=worker,
