@@ -5,6 +5,7 @@ head started here on the loopback address; and its table counts them."""
 from __future__ import annotations
 
 import json
+import secrets
 import shutil
 import socket
 import subprocess
@@ -77,19 +78,26 @@ def _free_port() -> int:
 
 
 @pytest.fixture
-def ray_head() -> Iterator[str]:
+def ray_head(monkeypatch: pytest.MonkeyPatch) -> Iterator[str]:
+    """A Ray head on the loopback address with token authentication (Ray 2.61's default): the
+    token in a file of the test's, named to the head and to this process (the driver)."""
     pytest.importorskip("ray")
     ray = shutil.which("ray", path=str(Path(sys.executable).parent))
     assert ray is not None, "ray's command is installed with the package"
     port = _free_port()
     # short: Ray's sockets live under it, and a Unix socket's path has at most 107 bytes
     temp = tempfile.mkdtemp(prefix="tskill-ray-", dir="/tmp")
+    token = Path(temp) / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    monkeypatch.setenv("RAY_AUTH_MODE", "token")
+    monkeypatch.setenv("RAY_AUTH_TOKEN_PATH", str(token))
     start = [
         ray, "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
         "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
         "--object-store-memory=200000000", f"--temp-dir={temp}",
     ]  # fmt: skip
-    subprocess.run(start, check=True, capture_output=True, timeout=180)
+    started = subprocess.run(start, capture_output=True, text=True, timeout=180)
+    assert started.returncode == 0, started.stdout + started.stderr
     try:
         yield f"127.0.0.1:{port}"
     finally:
