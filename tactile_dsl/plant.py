@@ -60,6 +60,12 @@ class PlantKnob:
     low: float = 0.0
     high: float = math.inf
 
+    def check(self, value: float) -> str | None:
+        """Why ``value`` is not allowed for this knob, or None."""
+        if self.low <= value <= self.high:
+            return None
+        return f"{self.models} must lie in [{self.low:g}, {self.high:g}] {self.unit}"
+
 
 PLANT_KNOBS: tuple[PlantKnob, ...] = (
     PlantKnob(
@@ -222,11 +228,8 @@ class Plant:
                 raise TskillError(
                     f"--set plant.{name}: no such plant setting; {did_you_mean(name, _KNOBS)}"
                 )
-            if not (knob.low <= value <= knob.high):
-                raise TskillError(
-                    f"--set plant.{name}={value:g}: {knob.models} must lie in "
-                    f"[{knob.low:g}, {knob.high:g}] {knob.unit}"
-                )
+            if (why := knob.check(value)) is not None:
+                raise TskillError(f"--set plant.{name}={value:g}: {why}")
             values[name] = float(value)
         changed = "" if values == dict(self.values) else "+"
         return Plant(self.name + changed, MappingProxyType(values))

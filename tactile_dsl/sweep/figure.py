@@ -23,25 +23,15 @@ __all__ = ["plot_sweep"]
 
 def _pooled(
     records: Sequence[RunRecord], keys: Sequence[str]
-) -> dict[tuple[float, ...], tuple[int, int]]:
-    """(successes, runs) by the values of ``keys``, pooled over every other key."""
-    out: dict[tuple[float, ...], tuple[int, int]] = {}
+) -> dict[tuple[float, ...], tuple[int, int, int]]:
+    """By the values of ``keys``, pooled over every other key: (successes, runs, runs the
+    simulation's ground truth judged otherwise than the sensing)."""
+    out: dict[tuple[float, ...], tuple[int, int, int]] = {}
     for r in records:
         at = tuple(r.values[k] for k in keys)
-        k, n = out.get(at, (0, 0))
-        out[at] = (k + int(r.success), n + 1)
-    return out
-
-
-def _truth(records: Sequence[RunRecord], keys: Sequence[str]) -> dict[tuple[float, ...], int]:
-    """By the values of ``keys``: the runs the simulation's ground truth judged otherwise
-    than the sensing."""
-    out: dict[tuple[float, ...], int] = {}
-    for r in records:
-        gt = (r.summary or {}).get("ground_truth")
-        if gt and not gt["agrees"]:
-            at = tuple(r.values[k] for k in keys)
-            out[at] = out.get(at, 0) + 1
+        gt = (r.summary or {}).get("ground_truth") or {}
+        k, n, d = out.get(at, (0, 0, 0))
+        out[at] = (k + int(r.success), n + 1, d + int(gt.get("agrees") is False))
     return out
 
 
@@ -87,7 +77,7 @@ def plot_sweep(
             xs = sorted(v for (v,) in pooled)
             rates, lo, hi = [], [], []
             for x in xs:
-                k, n = pooled[(x,)]
+                k, n, _ = pooled[(x,)]
                 a, b = wilson(k, n)
                 rates.append(k / n)
                 lo.append(k / n - a)
@@ -98,17 +88,16 @@ def plot_sweep(
             ax.set_ylim(-0.05, 1.05)
         else:
             pooled = _pooled(records, keys[:2])
-            disputed = _truth(records, keys[:2])
             xs = list(plan.varies[0].values)
             ys = list(plan.varies[1].values)
             grid = [[float("nan")] * len(xs) for _ in ys]
             for j, y in enumerate(ys):
                 for i, x in enumerate(xs):
-                    k, n = pooled.get((x, y), (0, 0))
+                    k, n, d = pooled.get((x, y), (0, 0, 0))
                     if n:
                         grid[j][i] = k / n
                     text = f"{k}/{n}"
-                    if (d := disputed.get((x, y), 0)) > 0:
+                    if d:
                         text += f"\n{d} ≠ truth"
                     ax.text(i, j, text, ha="center", va="center", fontsize=9)
             im = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=1, origin="lower", aspect="auto")

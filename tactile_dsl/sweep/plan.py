@@ -198,9 +198,7 @@ def _value_problem(v: Vary, value: float, checked: CheckedRun) -> str | None:
         spec = next(s for s in SCENE_SETTINGS[checked.scene] if s.name == v.name)
         return spec.check(value)
     if v.namespace == "plant":
-        knob = next(k for k in PLANT_KNOBS if k.name == v.name)
-        if not knob.low <= value <= knob.high:
-            return f"{knob.models} must lie in [{knob.low:g}, {knob.high:g}] {knob.unit}"
+        return next(k for k in PLANT_KNOBS if k.name == v.name).check(value)
     return None
 
 
