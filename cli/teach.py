@@ -12,6 +12,7 @@ from rich.table import Table
 
 from tactile_dsl.errors import TskillError
 from tactile_dsl.scene_catalog import SCENE_NAMES
+from tactile_dsl.teach.smoothing import DEFAULT_WINDOW_S
 
 from .errors import guarded, warn
 
@@ -79,11 +80,12 @@ def record(
 
 @guarded
 def teach(
-    recording: Annotated[
-        Path,
+    recordings: Annotated[
+        list[Path],
         typer.Argument(
-            help="A directory written by `tskill run`/`tskill record`, a recording file, an "
-            "exported CSV, or a ROS 2 bag directory (sqlite3 or MCAP).",
+            help="One or more demonstrations: directories written by `tskill run`/`tskill "
+            "record`, recording files, exported CSVs, or ROS 2 bag directories (sqlite3 or "
+            "MCAP; PoseStamped/WrenchStamped topics, or franka_ros2's robot state).",
             show_default=False,
         ),
     ],
@@ -95,12 +97,32 @@ def teach(
             help="Skill whose tool, gains, transitions, repeat, limits and success to keep.",
         ),
     ] = None,
+    tool: Annotated[
+        Path | None,
+        typer.Option(
+            "--tool",
+            help="A skill or operator file whose tool (and gains and simulated scene, where it "
+            "has them) the demonstration was made with: for a CSV or a bag, which name none.",
+        ),
+    ] = None,
     name: Annotated[
         str | None, typer.Option("--name", help="Skill name (default: the output file's stem).")
     ] = None,
     episode: Annotated[
-        int, typer.Option("--episode", min=1, help="Which contact episode to teach from.")
-    ] = 1,
+        int | None,
+        typer.Option(
+            "--episode", min=1, help="Teach from this contact episode alone (default: all)."
+        ),
+    ] = None,
+    smooth_s: Annotated[
+        float,
+        typer.Option(
+            "--smooth",
+            metavar="SECONDS",
+            help="The motion's smoothing window (a cubic Savitzky–Golay filter) [s]; longer "
+            "for a noisier recording.",
+        ),
+    ] = DEFAULT_WINDOW_S,
     pose_topic: Annotated[
         str | None,
         typer.Option(
@@ -120,9 +142,14 @@ def teach(
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite OUTPUT.")] = False,
 ) -> None:
-    """Teach a skill from a demonstration: segment it by contact into P1–P3, fit each
-    primitive's DMP and P2's force model, and write a skill file that `tskill validate`
-    accepts and `tskill run` executes.
+    """Teach a skill from demonstrations: segment each by contact into P1–P3 episodes, group
+    similar episodes into a repeated block, fit each primitive's DMP and P2's force model from
+    all of them, derive the transitions, limits and success criterion, and write a skill file
+    that `tskill validate` accepts and `tskill run` executes.
+
+    A fit that does not reproduce its demonstration (position RMSE above 1 mm, a weight above
+    the bound, a rollout that leaves the workspace) is refused: exit 1, nothing written, with
+    what was wrong and what to try.
 
     A damaged recording is read as far as it is good: what is damaged, and from which row (rows
     counted from 0, the first after the header), is a warning on stderr, and the exit code 0
@@ -136,11 +163,13 @@ def teach(
     if report is not None:
         check_directory(report)  # before the teaching, not after its fit
     result = teach_to_file(
-        recording,
+        recordings,
         output,
         name=name,
         template=template,
-        episode=episode - 1,
+        tool=tool,
+        episode=None if episode is None else episode - 1,
+        smooth_s=smooth_s,
         pose_topic=pose_topic,
         wrench_topic=wrench_topic,
         force=force,
@@ -153,14 +182,15 @@ def teach(
             raise TskillError(f"{exc} (the skill file {output} was written)") from None
     for f in result.primitives:
         typer.echo(
-            f"{f.id:>10} {f.kind:<18} {f.start_s:8.3f}–{f.end_s:8.3f} s  RMSE "
-            f"{f.rmse_position_m * 1e3:.3f} mm, {math.degrees(f.rmse_orientation_rad):.3f}°"
-            + (f", {f.rmse_force_n:.2f} N" if f.force is not None else ""),
+            f"{f.id:>12} {f.kind:<18} {len(f.pieces):3d} segment(s), λ {f.duration:7.3f} s, "
+            f"N {f.n_basis:2d}: RMSE {f.rmse_position_m * 1e3:.3f} mm, "
+            f"{math.degrees(f.rmse_orientation_rad):.3f}°"
+            + (f", {f.rmse_force_n:.2f} N" if f.force is not None else "")
+            + f"; |ω| ≤ {f.max_weight:.3g}",
             err=True,
         )
-    typer.echo(
-        f"wrote {output} ({len(result.segmentation.episodes)} contact episode(s) found)", err=True
-    )
+    episodes = sum(len(t.segmentation.episodes) for t in result.taught)
+    typer.echo(f"wrote {output} ({episodes} contact episode(s) found)", err=True)
 
 
 def register(app: typer.Typer) -> None:

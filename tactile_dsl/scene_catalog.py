@@ -31,6 +31,7 @@ __all__ = [
     "SUCCESS_METRICS",
     "SceneEntry",
     "SceneSetting",
+    "TaskDone",
     "TaskMetric",
     "check_settings",
     "outcome_of",
@@ -83,6 +84,23 @@ class TaskMetric:
 
 
 @dataclass(frozen=True, slots=True)
+class TaskDone:
+    """When the scene's task is done, in its success metric: at least the scene setting
+    ``setting`` times ``scale`` (the metric's SI unit per the setting's), or ``value`` where no
+    setting says it. ``tskill teach`` writes it as a taught skill's ground-truth check: what
+    the demonstration reached is no measure of the task being done."""
+
+    metric: str
+    setting: str | None = None
+    scale: float = 1.0
+    value: float = 0.0
+
+    def at_least(self, settings: Mapping[str, float]) -> float:
+        """The metric's least value of a done task, for the scene's ``settings`` (resolved)."""
+        return self.value if self.setting is None else settings[self.setting] * self.scale
+
+
+@dataclass(frozen=True, slots=True)
 class SceneEntry:
     """A scene: its settings, its metrics and where its builder lives.
 
@@ -96,6 +114,7 @@ class SceneEntry:
     settings: tuple[SceneSetting, ...]
     metrics: tuple[TaskMetric, ...]
     builder: str
+    done: TaskDone | None = None  # when the task is done (None: the scene does not say)
 
     @property
     def true_force_metric(self) -> TaskMetric | None:
@@ -159,6 +178,7 @@ _UNSCREW = SceneEntry(
         ),
     ),
     "tactile_dsl.sim.scenes.unscrew",
+    TaskDone("screw_turns", "turns_required"),  # the thread has run out
 )
 _LEVER = SceneEntry(
     "lever",
@@ -196,6 +216,8 @@ _LEVER = SceneEntry(
         ),
     ),
     "tactile_dsl.sim.scenes.lever",
+    # open: about 29°, well past the snap fit's few degrees (the shipped lever's check)
+    TaskDone("lid_angle", value=0.5),
 )
 _CUT = SceneEntry(
     "cut",
@@ -264,6 +286,7 @@ _CUT = SceneEntry(
         ),
     ),
     "tactile_dsl.sim.scenes.cut",
+    TaskDone("cut_depth", "required_depth_mm", 1e-3),  # the line is cut that deep everywhere
 )
 
 _SURFACE = SceneEntry(

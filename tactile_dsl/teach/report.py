@@ -1,9 +1,12 @@
 """``tskill teach --report DIR``: how well each primitive's fit reproduces the demonstration.
 
-``report.json``: per primitive its segment, λ, N, the fit's RMSE in position [m], orientation
-[rad] and force [N] (the force model against the demonstrated force, P2), and the segmentation's
-thresholds. ``report.png``: the demonstration's x(1), x(2), x(3) and |f| against time, the
-episodes' P1–P3 shaded, the taught episode's reproduced trajectories and force drawn over it.
+``report.json``: per demonstration its noise, smoothing and segmentation; the groups of
+episodes (which primitives, which episodes, the press and P1's threshold and depth); per
+primitive its segments, λ (and the segments' range), N, the regulariser, the condition number,
+the largest weight, the fit's RMSE in position [m], orientation [rad] and force [N] (the force
+model against the demonstrated normal force, P2), the goals' spread; and how each derived number
+was derived. ``report.png``: the first demonstration's x(1), x(2), x(3) and |f| against time,
+the episodes' P1–P3 shaded, each primitive's reproduction of its first segment drawn over it.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..writing import check_directory, write_whole
+from .structure import describe_group
 from .teach import TeachResult
 
 __all__ = ["write_report"]
@@ -24,39 +28,74 @@ _COLOURS = {"establish_contact": "#cfe2f3", "apply_force": "#f4cccc", "break_con
 
 
 def report_dict(result: TeachResult) -> dict[str, Any]:
-    seg = result.segmentation
+    demos = []
+    for t in result.taught:
+        seg = t.segmentation
+        demos.append(
+            {
+                "source": t.demo.source,
+                "duration_s": round(t.demo.duration, 4),
+                "position_noise_m": t.smoothed.position_noise_m,
+                "smoothing_window_s": t.smoothed.window_s,
+                "segmentation": {
+                    "f_on_n": round(seg.f_on, 4),
+                    "f_off_n": round(seg.f_off, 4),
+                    "noise_n": round(seg.noise_n, 4),
+                    "episodes": [
+                        {
+                            kind: [round(float(t.demo.t[a]), 4), round(float(t.demo.t[b - 1]), 4)]
+                            for kind, (a, b) in (("p1", e.p1), ("p2", e.p2), ("p3", e.p3))
+                        }
+                        for e in seg.episodes
+                    ],
+                },
+            }
+        )
     return {
-        "source": result.demo.source,
-        "duration_s": round(result.demo.duration, 4),
-        "segmentation": {
-            "f_on_n": round(seg.f_on, 4),
-            "f_off_n": round(seg.f_off, 4),
-            "noise_n": round(seg.noise_n, 4),
-            "episodes": [
-                {
-                    kind: [round(float(result.demo.t[a]), 4), round(float(result.demo.t[b - 1]), 4)]
-                    for kind, (a, b) in (("p1", e.p1), ("p2", e.p2), ("p3", e.p3))
-                }
-                for e in seg.episodes
-            ],
-            "taught_episode": result.episode + 1,
-        },
+        "demonstrations": demos,
+        "groups": [
+            {
+                "primitives": [f.id for f in plan.fits],
+                "episodes": describe_group(plan.group, result.taught),
+                "repeated": plan.group.repeated,
+                "threshold_n": plan.threshold,
+                "normal": [float(v) for v in plan.press.normal],
+                "held_force_n": plan.press.held_n,
+                "depth_m": plan.press.depth,
+            }
+            for plan in result.plans
+        ],
         "primitives": [
             {
                 "id": f.id,
                 "kind": f.kind,
-                "start_s": round(f.start_s, 4),
-                "end_s": round(f.end_s, 4),
+                "segments": [
+                    {
+                        "source": p.source,
+                        "episode": p.episode + 1,
+                        "start_s": round(p.start_s, 4),
+                        "end_s": round(p.end_s, 4),
+                        "extended_s": round(p.extended_s, 4),
+                    }
+                    for p in f.pieces
+                ],
                 "duration_s": round(f.duration, 4),
+                "duration_range_s": [round(v, 4) for v in f.duration_range],
+                "goal_spread_m": f.goal_spread_m,
                 "basis_functions": f.n_basis,
+                "ridge": f.ridge,
+                "condition_number": f.condition,
+                "max_weight": f.max_weight,
                 "rmse_position_m": f.rmse_position_m,
                 "rmse_orientation_rad": f.rmse_orientation_rad,
                 "rmse_force_n": f.rmse_force_n if f.force is not None else None,
                 "mean_force_n": round(f.mean_force_n, 4),
+                "held_force_range_n": list(f.held_range) if f.force is not None else None,
                 "force": f.force,
             }
             for f in result.primitives
         ],
+        "derived": result.notes,
     }
 
 
@@ -87,7 +126,9 @@ def write_report(result: TeachResult, out: Path) -> Path:
             for ax in axes:
                 ax.axvspan(t[a], t[b - 1], color=_COLOURS[kind], lw=0)
     for f in result.primitives:
-        i0 = round((f.start_s - t[0]) / demo.dt)
+        if f.pieces[0].source != demo.source:
+            continue
+        i0 = round((f.pieces[0].start_s - t[0]) / demo.dt)
         n = len(f.reproduced_position)
         tt = t[i0 : i0 + n]
         for k, ax in enumerate(axes[:3]):

@@ -7,9 +7,12 @@ below ``f_off`` < ``f_on``. Episodes and gaps shorter than ``min_duration`` are 
 merged away. The thresholds adapt to the recording: above the free-motion noise floor (a robust
 spread estimate over the samples below the median) and a fraction of the peak contact force.
 
-Each contact episode k gives a P2 (apply force); before it, from the end of the previous retreat
-(or the start), its P1 (establish contact); after it, until the tool has backed away furthest
-before the next approach (or the end), its P3 (break contact).
+Each contact episode k gives a P2 (apply force), from the contact's onset to where its motion
+comes to rest before the contact ends (a DMP ends at rest at its goal); before it, from the end
+of the previous retreat (or the start), its P1 (establish contact); after it, from there until
+the tool has backed away furthest before the next approach, at rest or turning back (or, the
+last, until it comes to rest), its P3 (break contact). The motion is read smoothed
+(:mod:`~tactile_dsl.teach.smoothing`), "at rest" above the speed its noise alone leaves.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import numpy as np
 from ..compiled import FloatArray
 from .demonstration import Demonstration, DemonstrationError
 from .filters import moving_average
+from .smoothing import Smoothed, smooth
 
 __all__ = ["Episode", "Segmentation", "segment"]
 
@@ -32,6 +36,9 @@ NOISE_SIGMAS = 8.0  # ... nor below the free-motion noise floor plus this many Ï
 RAMP_S = 0.5  # a contact's force ramp is looked for this far from its threshold crossing [s]
 STILL_SPEED = 1e-3  # the tool counts as still below this speed [m/s] (trimming P1 and P3)
 STILL_TURN_RATE = 1e-2  # ... and this turn rate [rad/s]
+REST_SEARCH_S = 1.0  # P2 ends at its least motion within this of the contact's end [s]
+REST_SLACK = 0.01  # ... the latest sample within this of the least activity
+FAR_M = 5e-4  # P3 ends at its least motion within this of its furthest retreat [m]
 
 
 @dataclass(frozen=True)
@@ -102,8 +109,21 @@ def _refine(
     return new_on, max(new_off, new_on + 2)
 
 
-def segment(demo: Demonstration, min_duration: float = MIN_DURATION_S) -> Segmentation:
-    """Contact episodes of ``demo``; raises :class:`DemonstrationError` if there is none."""
+def _activity(sm: Smoothed) -> FloatArray:
+    """How much the tool moves at each sample, speed and turn rate each against its 95th
+    percentile over the demonstration (at least the still thresholds): 0 at rest."""
+    v = max(float(np.percentile(sm.speed, 95)), STILL_SPEED)
+    w = max(float(np.percentile(sm.turn_rate, 95)), STILL_TURN_RATE)
+    out: FloatArray = sm.speed / v + sm.turn_rate / w
+    return out
+
+
+def segment(
+    demo: Demonstration, min_duration: float = MIN_DURATION_S, smoothed: Smoothed | None = None
+) -> Segmentation:
+    """Contact episodes of ``demo`` (its motion read through ``smoothed``, by default
+    :func:`~tactile_dsl.teach.smoothing.smooth`'s); raises :class:`DemonstrationError` if there
+    is none."""
     dt = demo.dt
     n_filter = max(1, round(FILTER_S / dt))
     f = np.linalg.norm(moving_average(demo.wrench[:, :3], n_filter), axis=1)
@@ -147,29 +167,43 @@ def segment(demo: Demonstration, min_duration: float = MIN_DURATION_S) -> Segmen
         )
     floor = base + 2.0 * sigma
     contacts = [_refine(f, on, off, f_on, floor, dt) for on, off in contacts]
-    speed = np.linalg.norm(np.gradient(demo.position, dt, axis=0), axis=1)
-    moving = speed > STILL_SPEED
+    sm = smoothed if smoothed is not None else smooth(demo)
+    still_speed = max(STILL_SPEED, 3.0 * sm.speed_noise)
+    moving = (sm.speed > still_speed) | (sm.turn_rate > STILL_TURN_RATE)
+    activity = _activity(sm)
     episodes: list[Episode] = []
     start = 0
     for i, (on, off) in enumerate(contacts):
         nxt = contacts[i + 1][0] if i + 1 < len(contacts) else len(state)
-        # P3: until the tool has backed away furthest from where contact ended (the last time
-        # within 0.5 mm of that), before the next approach
-        away = np.linalg.norm(demo.position[off:nxt] - demo.position[off - 1], axis=1)
+        # P2 ends where its motion comes to rest before the contact ends (a DMP ends at rest
+        # at its goal): the least motion over its last REST_SEARCH_S (the easing off that
+        # follows is P3's)
+        reach = min(round(REST_SEARCH_S / dt), (off - on) // 3)
+        p2_end = off
+        if reach:
+            window = activity[off - reach : off]
+            # the latest of the least-moving samples (a P2 at rest to its end keeps its end)
+            least = np.flatnonzero(window <= window.min() + REST_SLACK)
+            p2_end = off - reach + int(least[-1]) + 1
+        # P3: until the tool has backed away furthest from where contact ended, before the
+        # next approach: where it comes to rest (or turns back) among the samples within
+        # FAR_M of the furthest
+        away = np.linalg.norm(sm.position[off:nxt] - sm.position[off - 1], axis=1)
         if len(away):
-            near_max = np.flatnonzero(away >= away.max() - 5e-4)
-            p3_end = off + int(near_max[-1]) + 1
+            near = np.flatnonzero(away >= away.max() - FAR_M)
+            p3_end = off + int(near[np.argmin(activity[off + near])]) + 1
         else:
             p3_end = off
         if i + 1 == len(contacts):  # the last retreat: until the tool comes to rest
-            still = np.flatnonzero(moving[off:p3_end])
-            p3_end = off + int(still[-1]) + 2 if len(still) else p3_end
+            going = np.flatnonzero(moving[off:p3_end])
+            p3_end = off + int(going[-1]) + 2 if len(going) else p3_end
             p3_end = min(p3_end, len(state))
         # P1: from where the tool starts moving (the first approach) or from the previous P3
         p1_start = start
         if i == 0:
             first = np.flatnonzero(moving[:on])
             p1_start = max(0, int(first[0]) - 1) if len(first) else 0
-        episodes.append(Episode((p1_start, on), (on, off), (off, max(p3_end, off + 2))))
+        p2_end = max(p2_end, on + 2)
+        episodes.append(Episode((p1_start, on), (on, p2_end), (p2_end, max(p3_end, p2_end + 2))))
         start = p3_end
     return Segmentation(tuple(episodes), f_on, f_off, f, sigma)

@@ -10,13 +10,14 @@ disk leaves neither a torn skill nor a half-replaced one with ``--force``).
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ..errors import TskillError
 from ..language.compiler import check_document
 from ..language.source import parse_source_text
 from ..writing import check_directory, write_whole
+from .smoothing import DEFAULT_WINDOW_S
 from .teach import TeachResult, teach
 
 __all__ = ["skill_name_for", "teach_to_file"]
@@ -30,20 +31,22 @@ def skill_name_for(output: Path) -> str:
 
 
 def teach_to_file(
-    recording: Path,
+    recording: Path | Sequence[Path],
     output: Path,
     *,
     name: str | None = None,
     template: Path | None = None,
-    episode: int = 0,
+    tool: Path | None = None,
+    episode: int | None = None,
+    smooth_s: float = DEFAULT_WINDOW_S,
     pose_topic: str | None = None,
     wrench_topic: str | None = None,
     force: bool = False,
     warn: Callable[[str], None] | None = None,
 ) -> TeachResult:
-    """Teach from ``recording`` (``episode`` counted from 0) and write the skill to ``output``
-    (refused if it exists, unless ``force``); ``warn`` receives what of the recording was found
-    damaged and read around, one line each."""
+    """Teach from ``recording`` (one or several; ``episode`` counted from 0, None: all) and
+    write the skill to ``output`` (refused if it exists, unless ``force``); ``warn`` receives
+    what of a recording was found damaged and read around, one line each."""
     if output.is_dir():
         raise TskillError(f"{output}: is a directory; give the skill file to write")
     if output.exists() and not force:
@@ -53,7 +56,9 @@ def teach_to_file(
         recording,
         name=name or skill_name_for(output),
         template=template,
+        tool=tool,
         episode=episode,
+        smooth_s=smooth_s,
         pose_topic=pose_topic,
         wrench_topic=wrench_topic,
         warn=warn,
@@ -63,7 +68,7 @@ def teach_to_file(
         # what was learned does not fit the template's sections (its force thresholds, limits)
         source = f"the template {template}" if template is not None else "the defaults"
         raise TskillError(
-            f"{recording}: what was taught does not fit {source}; nothing was written:\n"
+            f"{result.demo.source}: what was taught does not fit {source}; nothing was written:\n"
             + "\n".join(p.format() for p in check.errors)
         )
     write_whole(output, result.text, "skill file")

@@ -1,131 +1,296 @@
-"""``tskill teach``: from a demonstration to a skill file.
+"""``tskill teach``: from one or several demonstrations to a skill file.
 
-The demonstration (:mod:`~tactile_dsl.teach.demonstration`) is segmented by contact
-(:mod:`~tactile_dsl.teach.segment`); one of its P1–P2–P3 episodes (the first, by default) is
-encoded, primitive by primitive, as the seed's policies:
+Each demonstration is smoothed (:mod:`~tactile_dsl.teach.smoothing`) and segmented by contact
+(:mod:`~tactile_dsl.teach.segment`) into P1–P2–P3 episodes; similar consecutive episodes are
+grouped (:mod:`~tactile_dsl.teach.structure`), the longest group the repeated block. Each
+group's primitives are fitted from all of its episodes, across the demonstrations
+(:mod:`~tactile_dsl.teach.fit`), as the seed's policies:
 
-- motion (eqs. 3–7): a DMP with λ the segment's duration and the forcing weights of position and
-  orientation fitted by least squares to the segment's x(t) and q(t) (task frame), towards an
-  absolute goal g in the task frame: the segment's last pose. P1 is fitted to the impedance set
-  point that produced the demonstration, x + K_C⁻¹ f (the demonstrated x stops at the surface
-  while the set point pressing it went on), from the start of the approach until the contact
-  force had risen past P1's threshold (the template's ``force_above``, else the segmentation's)
-  by half again: the replayed P1 meets its threshold on the way, at the demonstrated speed.
-- force (eqs. 8–9), P2 only: f = Ω (x_zf − x) where the contact force follows the position along
-  an axis that moved (≥ 2 mm), significantly and explaining at least half the force's variance
-  (:func:`~tactile_dsl.force.profile.fit_virtual_stiffness`), else a constant f_d, the median
-  of the segment's low-pass filtered contact force (the turn of a screw is the motion's,
-  through the rotational stiffness: no moments are taught).
+- motion (eqs. 3–7): a DMP per primitive, the segments aligned by phase;
+- P1 (:mod:`~tactile_dsl.teach.approach`): the demonstrated approach to the contact point,
+  carried on past it along the normal deep enough that the impedance alone meets P1's
+  threshold, which is a share of the force P2 held (:mod:`~tactile_dsl.teach.press`), with a
+  guarded approach at the demonstrated contact speed;
+- P2 from where the demonstrated force reached that threshold (where the replayed P1 hands
+  over) to where its motion comes to rest; its force (eqs. 8–9) along the normal only;
+- P3 from there to the furthest retreat, carried on to rest where the demonstration ended moving.
 
-The skill file is written in the language of hand-written skills, commented with what it was
-taught from. With a template skill, its tool, gains, transitions (by primitive kind), repeat
-block, limits, success criterion and simulation section are taken over and only the primitives'
-motion and force are filled in; without one, the recording's tool, gains and scene are used,
-with default transitions and, for a demonstration of several episodes, a repeat block.
+Without a template, the transitions, the repeat block, the success criterion, the limits and
+the ground-truth check are derived from the demonstrations (:mod:`~tactile_dsl.teach.outcome`),
+the tool and gains are the recording's (or ``--tool FILE``'s). With a template, its tool,
+gains, transitions (by primitive kind), repeat block, limits, success criterion and simulation
+section are kept and the primitives of its kinds are fitted from the largest group's episodes.
+
+Before anything is written, every fit is checked (:mod:`~tactile_dsl.teach.quality`): a bad fit
+is refused with what was wrong and what to try.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
+from ..compiled import FloatArray
 from ..errors import TskillError
+from .approach import Guard, p1_piece, starts_elsewhere
 from .demonstration import Demonstration
-from .filters import moving_median
-from .fit import PrimitiveFit, fit_primitive
+from .extend import brake, brake_time
+from .filters import moving_average
+from .fit import Piece, PrimitiveFit, fit_primitive
+from .outcome import TaughtSuccess, taught_check, taught_limits, taught_success
+from .plan import GroupPlan
+from .press import Press, held_force, normal_of, p1_depth, p1_threshold
+from .quality import check_fits
 from .segment import FILTER_S, Episode, Segmentation, segment
 from .skill_file import build_skill
+from .smoothing import DEFAULT_WINDOW_S, smooth
 from .sources import load_demonstration
-from .template import check_template, compliance, default_p1_threshold, p1_threshold
+from .structure import Group, Structure, Taught, group_structure
+from .template import check_template, compliance, p1_threshold_of
 
 __all__ = ["TeachResult", "teach"]
 
 KINDS = ("establish_contact", "apply_force", "break_contact")
 DEFAULT_IDS = ("approach", "apply", "retreat")
-P1_OVERSHOOT = 1.5  # P1 is taught until the contact force reached this times its threshold
 
 
 @dataclass
 class TeachResult:
-    demo: Demonstration
-    segmentation: Segmentation
-    episode: int
-    primitives: list[PrimitiveFit]
+    taught: list[Taught]
+    structure: Structure
+    plans: list[GroupPlan]
     text: str  # the skill file
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def demo(self) -> Demonstration:
+        return self.taught[0].demo
+
+    @property
+    def segmentation(self) -> Segmentation:
+        return self.taught[0].segmentation
+
+    @property
+    def primitives(self) -> list[PrimitiveFit]:
+        """Every taught primitive, in the skill's order."""
+        return [f for p in self.plans for f in p.fits]
+
+
+def _setup_file(path: Path) -> dict[str, Any]:
+    """The tool, gains and simulation sections of a skill or operator file (``--tool``)."""
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise TskillError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:
+        raise TskillError(f"{path}: not YAML ({exc})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("tool"), dict):
+        raise TskillError(f"{path}: has no `tool:` section (give a skill or an operator file)")
+    return {k: data[k] for k in ("tool", "gains", "simulation") if k in data}
+
+
+def _moving_at_end(t: Taught, end: int) -> FloatArray | None:
+    """The velocity (3,) at sample ``end`` − 1 if the tool is still moving there, else None."""
+    sm = t.smoothed
+    i = end - 1
+    if sm.speed[i] <= max(1e-3, 3.0 * sm.speed_noise):
+        return None
+    out: FloatArray = sm.velocity[i]
+    return out
+
+
+def _piece(t: Taught, index: int, span: tuple[int, int], held: FloatArray) -> Piece:
+    """A P2 or P3 segment as a piece, carried on to rest if it ends moving."""
+    demo, sm = t.demo, t.smoothed
+    a, b = span
+    position = sm.position[a:b]
+    quaternion = sm.quaternion[a:b]
+    ext_s = 0.0
+    v = _moving_at_end(t, b)
+    if v is not None:
+        duration = brake_time(float(np.linalg.norm(v)))
+        ext = brake(position[-1], v, duration, demo.dt)
+        position = np.vstack((position, ext))
+        quaternion = np.vstack((quaternion, np.tile(quaternion[-1], (len(ext), 1))))
+        ext_s = len(ext) * demo.dt
+    return Piece(
+        source=demo.source,
+        episode=index,
+        start_s=float(demo.t[a]),
+        end_s=float(demo.t[b - 1]),
+        dt=demo.dt,
+        position=position,
+        quaternion=quaternion,
+        force=demo.wrench[a:b, :3].copy(),
+        held=held,
+        extended_s=ext_s,
+    )
+
+
+def _p2_start(t: Taught, ep: Episode, normal: FloatArray, threshold: float) -> int:
+    """Where the demonstrated force along ``normal`` first reached ``threshold`` in P2 (the
+    replayed P1 hands over there), else the contact's onset."""
+    on, off = ep.p2
+    n_filter = max(1, round(FILTER_S / t.demo.dt))
+    f = moving_average(t.demo.wrench[on:off, :3], min(n_filter, off - on)) @ normal
+    reached = np.flatnonzero(f >= threshold)
+    start = on + int(reached[0]) if len(reached) else on
+    return min(start, off - 10)
+
+
+def _press_of(
+    taught: list[Taught],
+    members: Sequence[tuple[int, int]],
+    k_inv: FloatArray,
+    threshold: float | None = None,
+) -> Press:
+    """How the group ``members`` presses (:mod:`.press`), with P1's ``threshold`` [N] where a
+    template gives it, and ``k_inv`` (3, 3) the compliance [m/N] the demonstrations were made
+    with."""
+    helds = [held_force(taught[d].demo, taught[d].segmentation.episodes[e].p2) for d, e in members]
+    held = np.median(np.array(helds), axis=0)
+    n = normal_of(held)
+    held_n = float(held @ n)
+    if threshold is None:
+        threshold = p1_threshold(held_n)
+    k_n = 1.0 / float(n @ k_inv @ n)  # the translational stiffness along n [N/m]
+    return Press(n, held_n, threshold, p1_depth(threshold, k_n))
+
+
+def _fit_group(
+    taught: list[Taught],
+    members: Sequence[tuple[int, int]],
+    ids: Sequence[str],
+    press: Press,
+    threshold: float,
+) -> tuple[list[PrimitiveFit], Guard]:
+    """P1–P3 of a group and its guard (see :mod:`.approach`)."""
+    later = [
+        taught[d].smoothed.position[taught[d].segmentation.episodes[e].p1[0]]
+        for d, e in members
+        if e > 0
+    ]
+    start = np.median(np.array(later), axis=0) if later else None
+    p1s, p2s, p3s, guards = [], [], [], []
+    for d, e in members:
+        t = taught[d]
+        ep = t.segmentation.episodes[e]
+        piece, guard = p1_piece(t, e, ep, press.normal, press.depth)
+        if not (start is not None and e == 0 and starts_elsewhere(t, ep, start)):
+            p1s.append(piece)
+            guards.append(guard)
+        p2_start = _p2_start(t, ep, press.normal, threshold)
+        held = held_force(t.demo, ep.p2)
+        p2s.append(_piece(t, e, (p2_start, ep.p2[1]), held))
+        p3s.append(_piece(t, e, ep.p3, np.zeros(3)))
+    fits = [
+        fit_primitive(p1s, ids[0], KINDS[0]),
+        fit_primitive(p2s, ids[1], KINDS[1]),
+        fit_primitive(p3s, ids[2], KINDS[2]),
+    ]
+    guard = Guard(
+        speed=float(np.median([g.speed for g in guards])),
+        distance=max(g.distance for g in guards),
+    )
+    return fits, guard
 
 
 def teach(
-    recording: str | Path,
+    recordings: str | Path | Sequence[str | Path],
     *,
     name: str = "taught",
     template: str | Path | None = None,
-    episode: int = 0,
+    tool: str | Path | None = None,
+    episode: int | None = None,
+    smooth_s: float = DEFAULT_WINDOW_S,
     pose_topic: str | None = None,
     wrench_topic: str | None = None,
     warn: Callable[[str], None] | None = None,
 ) -> TeachResult:
-    """Teach a skill from ``recording``; the result's ``text`` is the skill file. ``warn``
-    receives what of the recording was found damaged and read around, one line each."""
-    demo = load_demonstration(
-        recording, pose_topic=pose_topic, wrench_topic=wrench_topic, warn=warn
-    )
+    """Teach a skill from ``recordings``; the result's ``text`` is the skill file. ``episode``
+    (from 0) teaches from that one contact episode (of a single recording) alone. ``warn``
+    receives what of a recording was found damaged and read around, one line each."""
+    paths = [recordings] if isinstance(recordings, str | Path) else list(recordings)
+    if not paths:
+        raise TskillError("teach needs a recording")
+    demos = [
+        load_demonstration(p, pose_topic=pose_topic, wrench_topic=wrench_topic, warn=warn)
+        for p in paths
+    ]
+    taught = []
+    for demo in demos:
+        sm = smooth(demo, smooth_s)
+        taught.append(Taught(demo, sm, segment(demo, smoothed=sm)))
+    setup = _setup_file(Path(tool)) if tool is not None else {}
     template_data: dict[str, Any] | None = None
-    template_path = None
     if template is not None:
         from ..language.compiler import load_skill
 
         load_skill(template)  # the template itself must be a valid skill
-        template_path = str(template)
         template_data = yaml.safe_load(Path(template).read_text(encoding="utf-8"))
-    seg = segment(demo)
-    if not 0 <= episode < len(seg.episodes):
-        raise TskillError(
-            f"{demo.source}: the demonstration has {len(seg.episodes)} contact episode(s); "
-            f"--episode {episode + 1} does not exist"
-        )
-    ep: Episode = seg.episodes[episode]
-    threshold = (
-        p1_threshold(template_data) if template_data is not None else default_p1_threshold(seg)
-    )
-    if threshold is not None:
-        # P1 ends where the skill's own P1 transition would fire: the contact force reaching
-        # the template's force_above threshold (if the demonstration reached it)
-        on, off = ep.p2
-        reached = np.flatnonzero(seg.filtered[on:off] >= threshold)
-        if len(reached) and reached[0] > 0:
-            cut = on + int(reached[0])
-            ep = Episode((ep.p1[0], cut), (cut, off), ep.p3)
-    ids = list(DEFAULT_IDS)
+        for t in taught:
+            check_template(template_data, str(template), t.demo)
+    if episode is not None:
+        if len(taught) > 1:
+            raise TskillError("--episode picks an episode of one recording; give one")
+        n_ep = len(taught[0].segmentation.episodes)
+        if not 0 <= episode < n_ep:
+            raise TskillError(
+                f"{taught[0].demo.source}: the demonstration has {n_ep} contact episode(s); "
+                f"--episode {episode + 1} does not exist"
+            )
+        structure = Structure((Group(((0, episode),), False, (1,)),))
+    else:
+        structure, _ = group_structure(taught)
+    k_inv = compliance(taught[0].demo, template_data, setup.get("gains"))
+    notes: list[str] = []
+    plans: list[GroupPlan] = []
     if template_data is not None:
+        # the template's structure: its kinds fitted from the largest group's episodes
+        groups = [max(structure.groups, key=lambda g: len(g.members))]
         by_kind: dict[str, str] = {}
         for p in template_data.get("primitives", []):
             by_kind.setdefault(p.get("kind"), p.get("id"))
         ids = [by_kind.get(k) or d for k, d in zip(KINDS, DEFAULT_IDS, strict=True)]
-    # P1 is fitted to the set point x + K⁻¹ f that produced the demonstrated contact, on until
-    # the force had risen past its threshold by half again, so that the replayed P1 meets the
-    # threshold on its way (as the demonstration did), not only as its DMP settles
-    k_inv = compliance(demo, template_data)
-    on, off = ep.p2
-    target = P1_OVERSHOOT * (threshold if threshold is not None else seg.f_on)
-    if template_data is not None:
-        check_template(template_data, str(template), demo)
-    past = np.flatnonzero(seg.filtered[on:off] >= target)
-    p1_end = on + int(past[0]) + 1 if len(past) else on + int(np.argmax(seg.filtered[on:off])) + 1
-    # (the force through a moving median: an impact's spike is inertia, not the set point's
-    # doing, and a median neither keeps it nor smears it back before the contact)
-    a = ep.p1[0]
-    quasi_static = moving_median(demo.wrench[a:p1_end, :3], max(1, round(FILTER_S / demo.dt)))
-    setpoint = demo.position.copy()
-    setpoint[a:p1_end] += quasi_static @ k_inv.T
-    fits = [
-        fit_primitive(demo, (ep.p1[0], p1_end), ids[0], KINDS[0], setpoint),
-        fit_primitive(demo, ep.p2, ids[1], KINDS[1]),
-        fit_primitive(demo, ep.p3, ids[2], KINDS[2]),
-    ]
-    text = build_skill(name, demo, seg, episode, fits, template_data, template_path)
-    return TeachResult(demo, seg, episode, fits, text)
+        press = _press_of(taught, groups[0].members, k_inv, p1_threshold_of(template_data))
+        fits, guard = _fit_group(taught, groups[0].members, ids, press, press.threshold)
+        plans.append(GroupPlan(groups[0], fits, press, press.threshold, guard))
+        success: TaughtSuccess | None = None
+        limits, max_count, check = None, None, None
+    else:
+        block = structure.block
+        for g, group in enumerate(structure.groups):
+            suffix = "" if g == (block if block is not None else 0) else f"_{g + 1}"
+            ids = [f"{d}{suffix}" for d in DEFAULT_IDS]
+            press = _press_of(taught, group.members, k_inv)
+            fits, guard = _fit_group(taught, group.members, ids, press, press.threshold)
+            plans.append(GroupPlan(group, fits, press, press.threshold, guard))
+        main = plans[block if block is not None else 0]
+        success = taught_success(taught, structure, main.press.normal, main.press.held_n)
+        notes += success.notes
+        all_fits = [f for p in plans for f in p.fits]
+        counts = structure.groups[block].counts if block is not None else None
+        limits, max_count, lim_notes = taught_limits(taught, all_fits, counts)
+        notes += lim_notes
+        check = taught_check(taught)
+    check_fits(plans, taught, limits, smooth_s)
+    text = build_skill(
+        name,
+        taught,
+        structure,
+        plans,
+        template_data,
+        str(template) if template is not None else None,
+        setup,
+        success,
+        limits,
+        max_count,
+        check,
+        notes,
+    )
+    return TeachResult(taught, structure, plans, text, notes)

@@ -1,6 +1,6 @@
-"""What a template skill gives a taught one, and the defaults without a template: its sections
-taken over, its transitions' targets renamed to the taught primitives, P1's contact threshold,
-the compliance the demonstration was made with, and the checks that it fits the demonstration.
+"""What a template skill gives a taught one: its sections taken over, its transitions' targets
+renamed to the taught primitives, P1's contact threshold; the compliance the demonstration was
+made with; and the checks that a template fits the demonstration.
 Templates are the parsed YAML (plain dicts), checked as skills before they get here."""
 
 from __future__ import annotations
@@ -14,17 +14,13 @@ from ..compiled import FloatArray
 from ..errors import TskillError
 from ..geometry import quat_to_matrix
 from .demonstration import Demonstration
-from .fit import significant
-from .segment import Segmentation
 
 __all__ = [
     "DEFAULT_STIFFNESS",
     "check_template",
     "compliance",
-    "default_p1_threshold",
-    "default_transitions",
     "map_target",
-    "p1_threshold",
+    "p1_threshold_of",
     "referenced_params",
     "template_sections",
 ]
@@ -47,26 +43,6 @@ def referenced_params(obj: Any, out: set[str]) -> set[str]:
         for v in obj:
             referenced_params(v, out)
     return out
-
-
-def default_p1_threshold(seg: Segmentation) -> float:
-    """P1's contact threshold without a template: the segmentation's own [N]."""
-    return significant(seg.f_on, 3)
-
-
-def default_transitions(kind: str, seg: Segmentation) -> list[dict[str, Any]]:
-    if kind == "establish_contact":
-        return [{"when": "force_above", "threshold": default_p1_threshold(seg)}]
-    if kind == "apply_force":
-        return [
-            {"when": "completed"},
-            {
-                "when": "contact_lost",
-                "force_below": significant(max(seg.f_off, 0.1), 3),
-                "min_duration": 0.1,
-            },
-        ]
-    return []
 
 
 def map_target(tr: Any, id_map: dict[str, str], own: str) -> Any:
@@ -100,7 +76,7 @@ def check_template(template: dict[str, Any], path: str, demo: Demonstration) -> 
         )
 
 
-def p1_threshold(template: dict[str, Any] | None) -> float | None:
+def p1_threshold_of(template: dict[str, Any] | None) -> float | None:
     """The force_above threshold of the template's P1, if it has one [N]."""
     for p in (template or {}).get("primitives", []):
         if p.get("kind") != "establish_contact":
@@ -113,13 +89,16 @@ def p1_threshold(template: dict[str, Any] | None) -> float | None:
     return None
 
 
-def compliance(demo: Demonstration, template: dict[str, Any] | None) -> FloatArray:
+def compliance(
+    demo: Demonstration, template: dict[str, Any] | None, gains: Any = None
+) -> FloatArray:
     """K_C⁻¹ of the translational stiffness the demonstration was made with, in task axes
-    (K_C is diagonal in world axes) [m/N]: the recording's own gains, else the template's."""
+    (K_C is diagonal in world axes) [m/N]: the recording's own gains, else ``gains`` (a
+    ``--tool`` file's), else the template's, else :data:`DEFAULT_STIFFNESS`."""
     k = np.array(DEFAULT_STIFFNESS)
-    for gains in (demo.meta.get("gains"), (template or {}).get("gains")):
+    for source in (demo.meta.get("gains"), gains, (template or {}).get("gains")):
         try:
-            value = gains["stiffness"]["translation"]  # type: ignore[index]
+            value = source["stiffness"]["translation"]  # type: ignore[index]
             arr = np.broadcast_to(np.asarray(value, float), (3,))
         except (KeyError, TypeError, ValueError):
             continue

@@ -21,7 +21,7 @@ from tactile_dsl.recording import write_csv
 from tactile_dsl.recording_reader import read_recording
 from tactile_dsl.run import RunOptions, run_skill
 from tactile_dsl.teach.demonstration import Demonstration
-from tactile_dsl.teach.fit import fit_primitive
+from tactile_dsl.teach.press import held_force
 from tactile_dsl.teach.record import record
 from tactile_dsl.teach.segment import segment
 from tactile_dsl.teach.sources import load_demonstration
@@ -243,9 +243,8 @@ def test_segmentation_holds_under_sensor_noise(unscrew_demo: Path) -> None:
 
 
 def _p2_force(demo: Demonstration) -> list[float]:
-    fit = fit_primitive(demo, segment(demo).episodes[0].p2, "apply", "apply_force")
-    assert fit.force is not None and "wrench" in fit.force
-    return list(fit.force["wrench"])
+    """The force P2 held over the first episode, as teaching reads it [N]."""
+    return [float(v) for v in held_force(demo, segment(demo).episodes[0].p2)]
 
 
 def _demo(n: int = 3000, dt: float = 1e-3, contact: bool = True) -> Demonstration:
