@@ -3,9 +3,9 @@ a DMP (eqs. 3–7: position and orientation weights, λ and the goal) and, for P
 (eqs. 8–9), with the errors of their reproduction.
 
 - The segments are time-aligned by phase and fitted together
-  (:func:`~tactile_dsl.motion.fit.fit_rollout`: the rollouts' own positions regressed, the goal
-  held after λ); λ is their median duration, the goal position their median end, the goal
-  orientation the mean of their ends (the task frame's absolute pose: a repeated stroke aims
+  (:func:`~tactile_dsl.motion.rollout_fit.fit_rollout`: the rollouts' own positions regressed,
+  the goal held after λ); λ is their median duration, the goal position their median end, the
+  goal orientation the mean of their ends (the task frame's absolute pose: a repeated stroke aims
   where the demonstrations did, from wherever it starts).
 - The forcing's scale, axis by axis: eq. (6)'s g − x0 where the motion is a transfer (its span
   at least :data:`TRANSFER_SHARE` of the range it covers, and at least :data:`TRANSFER_MIN_M`
@@ -47,9 +47,9 @@ from ..force.profile import fit_virtual_stiffness
 from ..geometry import quat_conj, quat_exp, quat_log, quat_mul, quat_sign_continuous
 from ..language.schema.bounds import DURATION_S
 from ..motion.basis import POSITION_SCALE_FLOOR, ROTATION_SCALE_FLOOR, DmpConstants
-from ..motion.fit import RolloutFit, fit_rollout
 from ..motion.position_dmp import PositionDmp
 from ..motion.quaternion_dmp import QuaternionDmp
+from ..motion.rollout_fit import RolloutFit, fit_rollout
 from .filters import moving_average
 from .press import FILTER_SAMPLES, commanded_force, normal_of
 
@@ -122,6 +122,7 @@ class PrimitiveFit:
     force_commanded: bool = True  # P2: False where the held force is commanded at the floor
     rmse_position_m: float = 0.0
     rmse_orientation_rad: float = 0.0
+    spread_position_m: float = 0.0  # several demonstrations: the joint fit's RMSE over them [m]
     rmse_force_n: float = 0.0  # P2: the model against the demonstrated normal force [N]
     mean_force_n: float = 0.0  # |f| over the segments, demonstrated [N]
     goal_spread_m: float = 0.0  # the largest distance of a segment's end from the goal [m]
@@ -145,7 +146,7 @@ def n_basis_for(duration: float) -> int:
 
 def _orientation_motion(q: FloatArray) -> FloatArray:
     """−2 log(g ∗ q̄(t)) (T, 3) of unit quaternions q (T, 4), g their last: Ude's error, towards
-    0 (:func:`~tactile_dsl.motion.fit.fit_rollout` fits it as a motion)."""
+    0 (:func:`~tactile_dsl.motion.rollout_fit.fit_rollout` fits it as a motion)."""
     q = quat_sign_continuous(q)
     out: FloatArray = -2.0 * quat_log(quat_mul(q[-1][None, :], quat_conj(q)))
     return out
@@ -183,24 +184,27 @@ def _fixed_scales(
     return out, extent >= still
 
 
-def fit_primitive(pieces: list[Piece], pid: str, kind: str) -> PrimitiveFit:
-    """Fit one primitive to ``pieces`` (at least one)."""
-    if not pieces:
-        raise ValueError("a primitive needs a segment to be fitted from")
-    for p in pieces:
-        if len(p.position) < 10 or p.duration < DURATION_S.low:
-            raise TskillError(
-                f"{p.source}: the {kind} segment at t = {p.start_s:.3f} s lasts "
-                f"{p.duration:.3f} s: too short to teach a primitive from (a primitive lasts "
-                f"at least {DURATION_S.low:g} s)"
-            )
-    durations = [p.duration for p in pieces]
-    lam = float(np.median(durations))
-    n = n_basis_for(lam)
-    k = DmpConstants(n_basis=n)
+@dataclass(frozen=True)
+class _Motion:
+    """A DMP fitted to pieces, and how well it reproduces them."""
+
+    duration: float
+    constants: DmpConstants
+    position: RolloutFit
+    orientation: RolloutFit
+    weights_position: FloatArray
+    weights_orientation: FloatArray
+    rmse_position_m: float  # the largest over the pieces
+    rmse_orientation_rad: float
+    first_reproduced: FloatArray  # (T, 3) the first piece's reproduction
+
+
+def _fit_motion(pieces: list[Piece], kind: str) -> _Motion:
+    lam = float(np.median([p.duration for p in pieces]))
+    k = DmpConstants(n_basis=n_basis_for(lam))
     motions = [p.position for p in pieces]
     fixed, shaped = _fixed_scales(motions, POSITION_SCALE_FLOOR, TRANSFER_MIN_M, STILL_POSITION_M)
-    pos_fit: RolloutFit = fit_rollout(motions, lam, k, POSITION_SCALE_FLOOR, fixed=fixed)
+    pos_fit = fit_rollout(motions, lam, k, POSITION_SCALE_FLOOR, fixed=fixed)
     rot_motions = [_orientation_motion(p.quaternion) for p in pieces]
     fixed_rot, shaped_rot = _fixed_scales(
         rot_motions, ROTATION_SCALE_FLOOR, TRANSFER_MIN_RAD, STILL_ROTATION_RAD
@@ -214,9 +218,6 @@ def fit_primitive(pieces: list[Piece], pid: str, kind: str) -> PrimitiveFit:
             "weights that are not finite numbers (a pose out of range in the demonstration?); "
             "nothing was taught"
         )
-    ends = np.array([p.position[-1] for p in pieces])
-    goal_x = np.median(ends, axis=0)
-    goal_q = _mean_quaternion([quat_sign_continuous(p.quaternion)[-1] for p in pieces])
     pos_dmp = PositionDmp(w_pos, lam, k, pos_fit.fixed_scale)
     rot_dmp = QuaternionDmp(w_rot, lam, k, rot_fit.fixed_scale)
     rmse_x = rmse_q = 0.0
@@ -234,26 +235,55 @@ def fit_primitive(pieces: list[Piece], pid: str, kind: str) -> PrimitiveFit:
         rmse_q = max(rmse_q, float(np.sqrt(np.mean(ang**2))))
         if i == 0:
             first_rep = rx
+    return _Motion(lam, k, pos_fit, rot_fit, w_pos, w_rot, rmse_x, rmse_q, first_rep)
+
+
+def fit_primitive(pieces: list[Piece], pid: str, kind: str) -> PrimitiveFit:
+    """Fit one primitive to ``pieces`` (at least one). Of pieces from several demonstrations,
+    the reported RMSE is the largest of each demonstration's own fit (how well the DMP can
+    reproduce what was shown), the joint fit's the spread: what the demonstrations disagree
+    on, which no one motion reproduces."""
+    if not pieces:
+        raise ValueError("a primitive needs a segment to be fitted from")
+    for p in pieces:
+        if len(p.position) < 10 or p.duration < DURATION_S.low:
+            raise TskillError(
+                f"{p.source}: the {kind} segment at t = {p.start_s:.3f} s lasts "
+                f"{p.duration:.3f} s: too short to teach a primitive from (a primitive lasts "
+                f"at least {DURATION_S.low:g} s)"
+            )
+    durations = [p.duration for p in pieces]
+    joint = _fit_motion(pieces, kind)
+    sources = list(dict.fromkeys(p.source for p in pieces))
+    own = (
+        [_fit_motion([p for p in pieces if p.source == s], kind) for s in sources]
+        if len(sources) > 1
+        else [joint]
+    )
+    ends = np.array([p.position[-1] for p in pieces])
+    goal_x = np.median(ends, axis=0)
+    goal_q = _mean_quaternion([quat_sign_continuous(p.quaternion)[-1] for p in pieces])
     fit = PrimitiveFit(
         id=pid,
         kind=kind,
         pieces=pieces,
-        duration=lam,
-        n_basis=n,
+        duration=joint.duration,
+        n_basis=joint.constants.n_basis,
         goal_position=goal_x,
         goal_quaternion=goal_q,
-        weights_position=w_pos,
-        weights_orientation=w_rot,
-        scale_position=pos_fit.fixed_scale,
-        scale_orientation=rot_fit.fixed_scale,
-        ridge=pos_fit.ridge,
-        condition=max(pos_fit.condition, rot_fit.condition),
-        rmse_position_m=rmse_x,
-        rmse_orientation_rad=rmse_q,
+        weights_position=joint.weights_position,
+        weights_orientation=joint.weights_orientation,
+        scale_position=joint.position.fixed_scale,
+        scale_orientation=joint.orientation.fixed_scale,
+        ridge=joint.position.ridge,
+        condition=max(joint.position.condition, joint.orientation.condition),
+        rmse_position_m=max(m.rmse_position_m for m in own),
+        rmse_orientation_rad=max(m.rmse_orientation_rad for m in own),
+        spread_position_m=joint.rmse_position_m if len(sources) > 1 else 0.0,
         mean_force_n=float(np.mean([np.mean(np.linalg.norm(p.force, axis=1)) for p in pieces])),
         goal_spread_m=float(np.max(np.linalg.norm(ends - goal_x, axis=1))),
         duration_range=(min(durations), max(durations)),
-        reproduced_position=first_rep,
+        reproduced_position=joint.first_reproduced,
     )
     if kind == "apply_force":
         fit_force(fit)

@@ -136,11 +136,7 @@ def taught_success(
     taught: list[Taught], structure: Structure, normal: FloatArray, held_n: float
 ) -> TaughtSuccess:
     """The success criterion of the demonstrations (see the module docstring)."""
-    min_force = (
-        significant(MIN_FORCE_SHARE * abs(held_n), 3)
-        if MIN_FORCE_SHARE * abs(held_n) >= THRESHOLD_FLOOR_N
-        else None
-    )
+    min_force = significant(max(MIN_FORCE_SHARE * abs(held_n), THRESHOLD_FLOOR_N), 3)
     # the direction: along or against n, whichever the first demonstration went further
     probe = _travel(taught[0], normal, min_force)
     ahead = probe.along[probe.pressed]
@@ -246,13 +242,18 @@ def taught_success(
     return TaughtSuccess(crit, after, notes)
 
 
-def taught_check(taught: list[Taught]) -> dict[str, Any] | None:
-    """The simulation's ground-truth check: the scene's definition of a done task."""
+def taught_check(
+    taught: list[Taught], simulation: dict[str, Any] | None = None
+) -> dict[str, Any] | None:
+    """The simulation's ground-truth check: the scene's definition of a done task, in the
+    demonstration's scene (else ``simulation``'s, a ``--tool`` file's section)."""
     demo = taught[0].demo
-    entry = SCENES.get(demo.scene or "")
+    sim = simulation or {}
+    entry = SCENES.get(demo.scene or str(sim.get("scene", "")))
     if entry is None or entry.done is None:
         return None
-    settings = resolve_settings(entry.name, demo.meta.get("settings") or {})
+    given = demo.meta.get("settings") or sim.get("settings") or {}
+    settings = resolve_settings(entry.name, {k: float(v) for k, v in given.items()})
     return {"metric": entry.done.metric, "at_least": significant(entry.done.at_least(settings))}
 
 

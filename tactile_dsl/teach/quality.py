@@ -49,7 +49,7 @@ __all__ = [
 
 MAX_RMSE_M = 1e-3
 MAX_RMSE_RAD = math.radians(2.0)
-MAX_WEIGHT = 5000.0
+MAX_WEIGHT = 1e4
 GOAL_SHIFT_M = 0.005
 GOAL_TURN_RAD = math.radians(10.0)
 SETTLE = 0.5  # the rollouts run on for this share of λ after it

@@ -8,7 +8,8 @@ merged away. The thresholds adapt to the recording: above the free-motion noise 
 spread estimate over the samples below the median) and a fraction of the peak contact force.
 
 Each contact episode k gives a P2 (apply force), from the contact's onset to where its motion
-comes to rest before the contact ends (a DMP ends at rest at its goal); before it, from the end
+comes to rest before the contact ends (a DMP ends at rest at its goal), while still pressing
+(the easing off of the force that ends a contact is breaking it); before it, from the end
 of the previous retreat (or the start), its P1 (establish contact); after it, from there until
 the tool has backed away furthest before the next approach, at rest or turning back (or, the
 last, until it comes to rest), its P3 (break contact). The motion is read smoothed
@@ -37,7 +38,8 @@ RAMP_S = 0.5  # a contact's force ramp is looked for this far from its threshold
 STILL_SPEED = 1e-3  # the tool counts as still below this speed [m/s] (trimming P1 and P3)
 STILL_TURN_RATE = 1e-2  # ... and this turn rate [rad/s]
 REST_SEARCH_S = 1.0  # P2 ends at its least motion within this of the contact's end [s]
-REST_SLACK = 0.01  # ... the latest sample within this of the least activity
+REST_SLACK = 0.01  # ... the latest sample within this of the least activity ...
+EASE_SHARE = 0.5  # ... while the force is still at least this share of the contact's median
 FAR_M = 5e-4  # P3 ends at its least motion within this of its furthest retreat [m]
 
 
@@ -109,12 +111,16 @@ def _refine(
     return new_on, max(new_off, new_on + 2)
 
 
-def _activity(sm: Smoothed) -> FloatArray:
-    """How much the tool moves at each sample, speed and turn rate each against its 95th
-    percentile over the demonstration (at least the still thresholds): 0 at rest."""
+def _activity(sm: Smoothed, still_speed: float) -> FloatArray:
+    """How much the tool moves at each sample: its speed above ``still_speed`` (what noise
+    alone leaves) and its turn rate above STILL_TURN_RATE, each against its 95th percentile
+    over the demonstration: 0 at rest, however noisy the rest."""
     v = max(float(np.percentile(sm.speed, 95)), STILL_SPEED)
     w = max(float(np.percentile(sm.turn_rate, 95)), STILL_TURN_RATE)
-    out: FloatArray = sm.speed / v + sm.turn_rate / w
+    out: FloatArray = (
+        np.maximum(sm.speed - still_speed, 0.0) / v
+        + np.maximum(sm.turn_rate - STILL_TURN_RATE, 0.0) / w
+    )
     return out
 
 
@@ -167,10 +173,19 @@ def segment(
         )
     floor = base + 2.0 * sigma
     contacts = [_refine(f, on, off, f_on, floor, dt) for on, off in contacts]
+    # refined ramps of neighbouring contacts may overlap (a noisy force between close
+    # contacts): those are one contact
+    merged: list[tuple[int, int]] = []
+    for on, off in contacts:
+        if merged and on <= merged[-1][1] + 2:
+            merged[-1] = (merged[-1][0], max(off, merged[-1][1]))
+        else:
+            merged.append((on, off))
+    contacts = merged
     sm = smoothed if smoothed is not None else smooth(demo)
     still_speed = max(STILL_SPEED, 3.0 * sm.speed_noise)
     moving = (sm.speed > still_speed) | (sm.turn_rate > STILL_TURN_RATE)
-    activity = _activity(sm)
+    activity = _activity(sm, still_speed)
     episodes: list[Episode] = []
     start = 0
     for i, (on, off) in enumerate(contacts):
@@ -180,8 +195,11 @@ def segment(
         # follows is P3's)
         reach = min(round(REST_SEARCH_S / dt), (off - on) // 3)
         p2_end = off
-        if reach:
-            window = activity[off - reach : off]
+        # still pressing: the easing off at the end (the force falling where the tool rests)
+        # breaks contact, P3's
+        pressing = f[off - reach : off] >= EASE_SHARE * float(np.median(f[on:off]))
+        if reach and pressing.any():
+            window = np.where(pressing, activity[off - reach : off], np.inf)
             # the latest of the least-moving samples (a P2 at rest to its end keeps its end)
             least = np.flatnonzero(window <= window.min() + REST_SLACK)
             p2_end = off - reach + int(least[-1]) + 1

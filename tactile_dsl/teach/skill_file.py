@@ -158,6 +158,8 @@ def _fit_line(fit: PrimitiveFit) -> str:
             f"\n#     {len(fit.pieces)} segments: λ {lo:.2f}–{hi:.2f} s, goals within "
             f"{fit.goal_spread_m * 1e3:.2f} mm"
         )
+        if fit.spread_position_m:
+            line += f", the demonstrations' spread {fit.spread_position_m * 1e3:.2f} mm RMS"
         if fit.force is not None:
             a, b = fit.held_range
             line += f", held force {a:.2f} to {b:.2f} N"

@@ -5,7 +5,8 @@ cubic over ``window`` seconds), and the noise the filter leaves.
 Why Savitzky–Golay: it keeps a hand's motion (a cubic follows a change of speed within the
 window without the lag or flattening of a moving average of the same length) and gives the
 velocity of the same polynomial, evaluated at the ends from a whole window rather than from
-two samples. The DMP fit itself takes no derivative (:func:`~tactile_dsl.motion.fit.fit_rollout`
+two samples. The DMP fit itself takes no derivative
+(:func:`~tactile_dsl.motion.rollout_fit.fit_rollout`
 regresses positions); the velocities serve where the demonstration comes to rest and how fast
 it met the workpiece.
 

@@ -8,8 +8,9 @@ normal within that factor, and the turn and travel within it, or each too small 
 (:data:`SMALL_TURN_RAD`, :data:`SMALL_TRAVEL_M`). Runs of similar episodes are groups; the
 longest group of a demonstration (the first of equals) is its repeated block, the groups before
 and after it are primitives run once, in order. Several demonstrations must show the same
-sequence of groups (each group similar to its counterpart), and each group is fitted from all
-of them.
+sequence of groups (each group doing what its counterpart does: the same direction of press,
+the same turn and travel; the force and the pace are each demonstration's own), and each group
+is fitted from all of them.
 """
 
 from __future__ import annotations
@@ -109,12 +110,14 @@ def _close(a: float, b: float, small: float) -> bool:
     return lo > 0 and hi / lo <= SIMILAR_RATIO
 
 
-def similar(a: EpisodeSummary, b: EpisodeSummary) -> bool:
-    """Whether two episodes' P2s do the same (see the module docstring)."""
+def similar(a: EpisodeSummary, b: EpisodeSummary, across: bool = False) -> bool:
+    """Whether two episodes' P2s do the same (see the module docstring); ``across``: of two
+    demonstrations, which may press and move at their own force and pace, so only the
+    direction of the press and the turn and travel count."""
+    pace = across or (_close(a.duration_s, b.duration_s, 0.0) and _close(a.held_n, b.held_n, 0.0))
     return (
         a.normal == b.normal
-        and _close(a.duration_s, b.duration_s, 0.0)
-        and _close(a.held_n, b.held_n, 0.0)
+        and pace
         and _close(a.turn_rad, b.turn_rad, SMALL_TURN_RAD)
         and _close(a.travel_m, b.travel_m, SMALL_TRAVEL_M)
     )
@@ -149,7 +152,7 @@ def group_structure(taught: list[Taught]) -> tuple[Structure, list[list[EpisodeS
         repeated = longest if len(r[longest]) > 1 else None
         layouts.append((len(r), repeated))
     if len(set(layouts)) > 1 or not all(
-        similar(summaries[0][runs[0][g][0]], summaries[d][runs[d][g][0]])
+        similar(summaries[0][runs[0][g][0]], summaries[d][runs[d][g][0]], across=True)
         for d in range(1, len(taught))
         for g in range(len(runs[0]))
     ):

@@ -277,7 +277,7 @@ def teach(
         counts = structure.groups[block].counts if block is not None else None
         limits, max_count, lim_notes = taught_limits(taught, all_fits, counts)
         notes += lim_notes
-        check = taught_check(taught)
+        check = taught_check(taught, setup.get("simulation"))
     check_fits(plans, taught, limits, smooth_s)
     text = build_skill(
         name,
