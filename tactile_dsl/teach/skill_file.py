@@ -208,7 +208,8 @@ def build_skill(
             entry: dict[str, Any] = {
                 "id": fit.id,
                 "kind": fit.kind,
-                "description": f"Taught from {describe_group(plan.group, taught)}.",
+                "description": f"Taught from {len(fit.pieces)} segment(s), of "
+                f"{describe_group(plan.group, taught)}.",
                 "motion": motion_section(fit),
             }
             if fit.kind == "establish_contact":
