@@ -44,7 +44,7 @@ import numpy as np
 from ..compiled import FloatArray
 from ..errors import TskillError
 from ..force.profile import fit_virtual_stiffness
-from ..geometry import quat_conj, quat_exp, quat_log, quat_mul, quat_sign_continuous
+from ..geometry import quat_conj, quat_log, quat_mul, quat_sign_continuous
 from ..language.schema.bounds import DURATION_S
 from ..motion.basis import POSITION_SCALE_FLOOR, ROTATION_SCALE_FLOOR, DmpConstants
 from ..motion.position_dmp import PositionDmp
@@ -354,11 +354,3 @@ def significant(v: float, digits: int = 6) -> float:
     if v == 0.0 or not math.isfinite(v):
         return 0.0 if not math.isfinite(v) else v
     return float(f"{v:.{digits}g}")
-
-
-def rotate_goal(q: FloatArray, axis: FloatArray, angle: float) -> FloatArray:
-    """``q`` turned by ``angle`` [rad] about the task axis ``axis`` (unit) (a goal moved, for
-    the checks of :mod:`~tactile_dsl.teach.quality`)."""
-    turn = quat_exp(0.5 * angle * np.asarray(axis, float))
-    out: FloatArray = quat_mul(turn, q)
-    return out

@@ -116,8 +116,11 @@ def _travel(t: Taught, axis: FloatArray, min_force: float | None) -> _Travel:
     demonstration was in contact (the taught P2 presses at least as hard), elsewhere at ≥ the
     switch's default; the first contact where the switch first turns on."""
     force = _filtered_force(t)
-    on = force >= CONTACT_FORCE_N + HYSTERESIS_N
-    first = int(np.argmax(on)) if on.any() else t.segmentation.episodes[0].p2[0]
+    onset = t.segmentation.episodes[0].p2[0]
+    # from the segmentation's first contact on: its thresholds sit above the force's noise,
+    # the switch's fixed one need not (3 N of noise crosses it in the air)
+    on = np.flatnonzero(force[onset:] >= CONTACT_FORCE_N + HYSTERESIS_N)
+    first = onset + int(on[0]) if len(on) else onset
     pos = t.smoothed.position
     if min_force is not None:
         pressed = force >= min_force

@@ -25,11 +25,12 @@ import numpy as np
 
 from ..compiled import FloatArray
 from ..errors import TskillError
-from ..geometry import quat_conj, quat_log, quat_mul
+from ..geometry import quat_conj, quat_exp, quat_log, quat_mul
 from ..motion.basis import DmpConstants
 from ..motion.position_dmp import PositionDmp
 from ..motion.quaternion_dmp import QuaternionDmp
-from .fit import PrimitiveFit, rotate_goal
+from .fit import PrimitiveFit
+from .outcome import WORKSPACE_MARGIN_M
 from .plan import GroupPlan
 from .structure import Taught
 
@@ -109,6 +110,12 @@ def rollout(
 SMOOTH_FACTOR = 1.5
 
 
+def rotate_goal(q: FloatArray, axis: FloatArray, angle: float) -> FloatArray:
+    """``q`` turned by ``angle`` [rad] about the task axis ``axis`` (unit): a goal turned."""
+    out: FloatArray = quat_mul(quat_exp(0.5 * angle * np.asarray(axis, float)), q)
+    return out
+
+
 @dataclass(frozen=True)
 class GoalShift:
     """One moved goal's rollout, judged. ``excess``: how much more the peak (angular)
@@ -168,8 +175,6 @@ def _box(taught: list[Taught], limits: dict[str, Any] | None) -> tuple[FloatArra
     if limits is not None:
         ws = limits["workspace"]
         return np.asarray(ws["min"], float), np.asarray(ws["max"], float)
-    from .outcome import WORKSPACE_MARGIN_M
-
     pts = np.vstack([t.smoothed.position for t in taught])
     return pts.min(axis=0) - WORKSPACE_MARGIN_M, pts.max(axis=0) + WORKSPACE_MARGIN_M
 

@@ -25,7 +25,7 @@ import numpy as np
 from ..compiled import FloatArray
 from .demonstration import Demonstration, DemonstrationError
 from .filters import moving_average
-from .smoothing import Smoothed, smooth
+from .smoothing import STILL_SPEED, Smoothed, smooth
 
 __all__ = ["Episode", "Segmentation", "segment"]
 
@@ -35,8 +35,7 @@ MIN_ON_N = 0.2  # the contact threshold is never below this [N]
 PEAK_FRACTION = 0.1  # ... nor below this fraction of the peak filtered force
 NOISE_SIGMAS = 8.0  # ... nor below the free-motion noise floor plus this many σ
 RAMP_S = 0.5  # a contact's force ramp is looked for this far from its threshold crossing [s]
-STILL_SPEED = 1e-3  # the tool counts as still below this speed [m/s] (trimming P1 and P3)
-STILL_TURN_RATE = 1e-2  # ... and this turn rate [rad/s]
+STILL_TURN_RATE = 1e-2  # the tool counts as still below this turn rate [rad/s]
 REST_SEARCH_S = 1.0  # P2 ends at its least motion within this of the contact's end [s]
 REST_SLACK = 0.01  # ... the latest sample within this of the least activity ...
 EASE_SHARE = 0.5  # ... while the force is still at least this share of the contact's median
@@ -183,7 +182,7 @@ def segment(
             merged.append((on, off))
     contacts = merged
     sm = smoothed if smoothed is not None else smooth(demo)
-    still_speed = max(STILL_SPEED, 3.0 * sm.speed_noise)
+    still_speed = sm.still_speed
     moving = (sm.speed > still_speed) | (sm.turn_rate > STILL_TURN_RATE)
     activity = _activity(sm, still_speed)
     episodes: list[Episode] = []

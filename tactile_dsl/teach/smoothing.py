@@ -27,9 +27,10 @@ from ..geometry import quat_conj, quat_mul, quat_sign_continuous
 from .demonstration import Demonstration, DemonstrationError
 from .filters import noise_gain, noise_sigma, savitzky_golay
 
-__all__ = ["DEFAULT_WINDOW_S", "Smoothed", "smooth"]
+__all__ = ["DEFAULT_WINDOW_S", "STILL_SPEED", "Smoothed", "smooth"]
 
 DEFAULT_WINDOW_S = 0.1  # [s] (see the module docstring)
+STILL_SPEED = 1e-3  # the tool counts as still below this speed [m/s] (at least)
 MAX_WINDOW_S = 2.0  # [s]: a longer window would smooth away the motion itself
 
 
@@ -49,6 +50,12 @@ class Smoothed:
     def speed(self) -> FloatArray:
         out: FloatArray = np.linalg.norm(self.velocity, axis=1)
         return out
+
+    @property
+    def still_speed(self) -> float:
+        """Below this speed the tool is at rest [m/s]: STILL_SPEED, or three times what the
+        position's noise alone leaves, if more."""
+        return max(STILL_SPEED, 3.0 * self.speed_noise)
 
     @property
     def turn_rate(self) -> FloatArray:

@@ -98,7 +98,7 @@ def _moving_at_end(t: Taught, end: int) -> FloatArray | None:
     """The velocity (3,) at sample ``end`` − 1 if the tool is still moving there, else None."""
     sm = t.smoothed
     i = end - 1
-    if sm.speed[i] <= max(1e-3, 3.0 * sm.speed_noise):
+    if sm.speed[i] <= sm.still_speed:
         return None
     out: FloatArray = sm.velocity[i]
     return out
