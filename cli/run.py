@@ -15,6 +15,7 @@ from rich.table import Table
 from tactile_dsl.errors import TskillError
 
 from .errors import EXIT_FAILED, EXIT_WARNED, guarded
+from .franka_options import FrankaWrench, wrench_sign
 from .recording import PlotFormat
 
 if TYPE_CHECKING:  # the run package loads MuJoCo: imported when a command runs
@@ -41,11 +42,6 @@ class Baseline(enum.StrEnum):
 class PlantChoice(enum.StrEnum):
     ideal = "ideal"
     realistic = "realistic"
-
-
-class FrankaWrench(enum.StrEnum):
-    exerted = "exerted"
-    on_robot = "on-robot"
 
 
 RunSetOption = Annotated[
@@ -184,7 +180,7 @@ def run(
             robot_ip,
             task_pose=parse_task_pose(task_pose) if task_pose is not None else None,
             dynamics="libfranka" if dynamics is DynamicsChoice.libfranka else "pinocchio",
-            wrench_sign=-1.0 if franka_wrench is FrankaWrench.on_robot else 1.0,
+            wrench_sign=wrench_sign(franka_wrench),
         )
     elif dry_run or any(v is not None for v in (robot_ip, task_pose, dynamics, franka_wrench)):
         raise TskillError(

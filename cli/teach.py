@@ -15,6 +15,7 @@ from tactile_dsl.scene_catalog import SCENE_NAMES
 from tactile_dsl.teach.smoothing import DEFAULT_WINDOW_S
 
 from .errors import guarded, warn
+from .franka_options import FrankaWrench, wrench_sign
 
 __all__ = ["register"]
 
@@ -137,6 +138,31 @@ def teach(
             help="ROS 2 bag: geometry_msgs/msg/WrenchStamped topic (default /tskill/tool_wrench).",
         ),
     ] = None,
+    state_topic: Annotated[
+        str | None,
+        typer.Option(
+            "--state-topic",
+            help="ROS 2 bag of franka_ros2: its franka_msgs/msg/FrankaRobotState topic (default: "
+            "the one the bag has).",
+        ),
+    ] = None,
+    task_pose: Annotated[
+        str | None,
+        typer.Option(
+            "--task-pose",
+            metavar="x,y,z,qw,qx,qy,qz",
+            help="ROS 2 bag of franka_ros2: the workpiece's task frame in the robot's base frame "
+            "[m, unit quaternion], as `tskill run --backend franka` is given it.",
+        ),
+    ] = None,
+    franka_wrench: Annotated[
+        FrankaWrench | None,
+        typer.Option(
+            "--franka-wrench",
+            help="ROS 2 bag of franka_ros2: what its O_F_ext_hat_K is, the wrench the robot "
+            "exerts (default, as robots report it) or the one applied to it (on-robot).",
+        ),
+    ] = None,
     report: Annotated[
         Path | None, typer.Option("--report", help="Write the fit's report into this directory.")
     ] = None,
@@ -156,7 +182,9 @@ def teach(
     when a skill could be taught from the rest. Exit 1, nothing written, when nothing usable can
     be read (an unusable header, a pose or wrench column missing, no usable row) or what was
     read cannot be taught from (a gap where rows were skipped, values that are not finite)."""
+    from tactile_dsl.run.options import parse_task_pose
     from tactile_dsl.teach.report import write_report
+    from tactile_dsl.teach.sources import ReadOptions
     from tactile_dsl.teach.taught_file import teach_to_file
     from tactile_dsl.writing import check_directory
 
@@ -170,10 +198,15 @@ def teach(
         tool=tool,
         episode=None if episode is None else episode - 1,
         smooth_s=smooth_s,
-        pose_topic=pose_topic,
-        wrench_topic=wrench_topic,
+        read=ReadOptions(
+            pose_topic=pose_topic,
+            wrench_topic=wrench_topic,
+            warn=warn,
+            state_topic=state_topic,
+            task_pose=parse_task_pose(task_pose) if task_pose is not None else None,
+            franka_wrench_sign=wrench_sign(franka_wrench),
+        ),
         force=force,
-        warn=warn,
     )
     if report is not None:
         try:

@@ -33,6 +33,7 @@ names the bag.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import cast
@@ -55,8 +56,15 @@ __all__ = [
     "DEFAULT_WRENCH_TOPIC",
     "POSE_TYPE",
     "WRENCH_TYPE",
+    "RowReader",
+    "Series",
+    "bag_topics",
+    "interp_rows",
     "read_bag",
+    "read_messages",
+    "timed_series",
     "typestore",
+    "unit_continuous",
 ]
 
 DEFAULT_POSE_TOPIC = "/tskill/tool_pose"
@@ -81,7 +89,7 @@ def typestore() -> Typestore:
 
 
 @dataclass(frozen=True)
-class _Series:
+class Series:
     """One topic's samples, sorted by time, one per stamp."""
 
     stamp_ns: IntArray  # (n,) [ns], strictly increasing
@@ -134,71 +142,98 @@ def _check_topics(
             )
 
 
-def _read_raw(
-    src: Path, bag: Path, pose_topic: str, wrench_topic: str
-) -> tuple[list[tuple[int, object]], list[tuple[int, object]]]:
-    """(log time [ns], deserialised message) of each topic, in log order."""
-    pose: list[tuple[int, object]] = []
-    wrench: list[tuple[int, object]] = []
+def bag_topics(path: Path) -> dict[str, set[str]]:
+    """The topics of a bag and their message types (a DemonstrationError if it is no bag, or
+    cannot be opened)."""
+    bag = _bag_path(path)
     try:
         with AnyReader([bag], default_typestore=typestore()) as reader:
             topics: dict[str, set[str]] = {}
             for conn in reader.connections:
                 topics.setdefault(conn.topic, set()).add(conn.msgtype)
-            _check_topics(
-                src,
-                topics,
-                (
-                    (pose_topic, POSE_TYPE, "the tool-tip pose"),
-                    (wrench_topic, WRENCH_TYPE, "the wrench of the tool on the workpiece"),
-                ),
-            )
-            wanted = [c for c in reader.connections if c.topic in (pose_topic, wrench_topic)]
-            for conn, log_ns, raw in reader.messages(connections=wanted):
-                msg = reader.deserialize(raw, conn.msgtype)
-                (pose if conn.topic == pose_topic else wrench).append((log_ns, msg))
+    except Exception as err:  # rosbags' own errors, and its parsers' on a corrupt file
+        detail = str(err) or type(err).__name__
+        raise DemonstrationError(
+            f"{path}: cannot read the bag (corrupt or unreadable): {detail}"
+        ) from None
+    return topics
+
+
+def read_messages(
+    src: Path,
+    wanted: tuple[tuple[str, str, str], ...],
+    store: Typestore | None = None,
+) -> dict[str, list[tuple[int, object]]]:
+    """(log time [ns], deserialised message) of each ``wanted`` topic, in log order, from the
+    bag at ``src``. ``wanted``: (topic, expected type, what it is) each; ``store``: the
+    definitions of a bag that carries none (default: ROS 2 Humble's)."""
+    bag = _bag_path(src)
+    out: dict[str, list[tuple[int, object]]] = {topic: [] for topic, _, _ in wanted}
+    try:
+        with AnyReader([bag], default_typestore=store or typestore()) as reader:
+            topics: dict[str, set[str]] = {}
+            for conn in reader.connections:
+                topics.setdefault(conn.topic, set()).add(conn.msgtype)
+            _check_topics(src, topics, wanted)
+            conns = [c for c in reader.connections if c.topic in out]
+            for conn, log_ns, raw in reader.messages(connections=conns):
+                out[conn.topic].append((log_ns, reader.deserialize(raw, conn.msgtype)))
     except DemonstrationError:
         raise
     except Exception as err:
         # rosbags raises its own ReaderError/AnyReaderError for what it recognises as broken, and
         # whatever its parsers hit otherwise (OverflowError, struct.error, sqlite3 errors, ...) on
-        # a corrupt file: the block above does nothing but read the bag.
+        # a corrupt file, or on a message that does not decode as its definition: the block above
+        # does nothing but read the bag.
         detail = str(err) or type(err).__name__
         raise DemonstrationError(
             f"{src}: cannot read the bag (corrupt or unreadable): {detail}"
         ) from None
-    return pose, wrench
+    return out
 
 
 def _stamp_ns(header: Header) -> int:
     return int(header.stamp.sec) * NS + int(header.stamp.nanosec)
 
 
-def _series(
-    src: Path, topic: str, what: str, items: list[tuple[int, object]], pose: bool
-) -> _Series:
+def _pose_rows(items: list[tuple[int, object]]) -> tuple[list[int], list[tuple[float, ...]]]:
+    stamps: list[int] = []
+    rows: list[tuple[float, ...]] = []
+    for _, m in items:
+        p = cast(PoseStamped, m)
+        pos, ori = p.pose.position, p.pose.orientation
+        stamps.append(_stamp_ns(p.header))
+        rows.append((pos.x, pos.y, pos.z, ori.w, ori.x, ori.y, ori.z))
+    return stamps, rows
+
+
+def _wrench_rows(items: list[tuple[int, object]]) -> tuple[list[int], list[tuple[float, ...]]]:
+    stamps: list[int] = []
+    rows: list[tuple[float, ...]] = []
+    for _, m in items:
+        w = cast(WrenchStamped, m)
+        f, tq = w.wrench.force, w.wrench.torque
+        stamps.append(_stamp_ns(w.header))
+        rows.append((f.x, f.y, f.z, tq.x, tq.y, tq.z))
+    return stamps, rows
+
+
+RowReader = Callable[[list[tuple[int, object]]], tuple[list[int], list[tuple[float, ...]]]]
+"""A topic's messages -> (their header stamps [ns], one row of values each)."""
+
+
+def timed_series(
+    src: Path, topic: str, what: str, items: list[tuple[int, object]], rows_of: RowReader
+) -> Series:
     """The samples of one topic: times (header stamps, or log times when the stamps are all zero)
-    and values (x, y, z, qw, qx, qy, qz for a pose; fx, fy, fz, mx, my, mz for a wrench)."""
+    and the values ``rows_of`` takes from each message, sorted, a repeated stamp kept once."""
     count = len(items)
     if count < 2:
         raise DemonstrationError(
             f"{src}: the topic '{topic}' ({what}) has {count} message(s); at least 2 are needed"
         )
-    rows: list[tuple[float, ...]] = []
-    stamps: list[int] = []
     try:
-        if pose:
-            for _, m in items:
-                p = cast(PoseStamped, m)
-                pos, ori = p.pose.position, p.pose.orientation
-                stamps.append(_stamp_ns(p.header))
-                rows.append((pos.x, pos.y, pos.z, ori.w, ori.x, ori.y, ori.z))
-        else:
-            for _, m in items:
-                w = cast(WrenchStamped, m)
-                f, tq = w.wrench.force, w.wrench.torque
-                stamps.append(_stamp_ns(w.header))
-                rows.append((f.x, f.y, f.z, tq.x, tq.y, tq.z))
+        stamps, rows = rows_of(items)
         frame_id = str(cast(PoseStamped | WrenchStamped, items[0][1]).header.frame_id)
     except AttributeError as err:  # a bag's own definition of the type, without the field
         raise DemonstrationError(
@@ -229,23 +264,24 @@ def _series(
             f"are {typical / NS:.4f} s apart elsewhere; {int(holes.sum())} gap(s) in all): the "
             "demonstration is incomplete"
         )
-    return _Series(stamp_ns, values, frame_id, count)
+    return Series(stamp_ns, values, frame_id, count)
 
 
-def _unit_continuous(src: Path, topic: str, q: FloatArray, t: FloatArray) -> FloatArray:
-    """Quaternions normalised, each sign chosen to follow the previous one."""
+def unit_continuous(src: Path, what: str, q: FloatArray, t: FloatArray) -> FloatArray:
+    """Quaternions normalised, each sign chosen to follow the previous one; ``what`` names them
+    in the error when one is no rotation ("the orientation on '/topic'")."""
     norm = np.linalg.norm(q, axis=1)
     bad = ~(norm >= MIN_QUATERNION_NORM)  # also NaN
     if bad.any():
         i = int(np.argmax(bad))
         raise DemonstrationError(
-            f"{src}: the orientation on '{topic}' at t = {t[i]:.3f} s is not a rotation "
+            f"{src}: {what} at t = {t[i]:.3f} s is not a rotation "
             f"(quaternion norm {norm[i]:.3g}), {int(bad.sum())} message(s) in all"
         )
     return quat_sign_continuous(q)
 
 
-def _interp_rows(x: FloatArray, xp: FloatArray, fp: FloatArray) -> FloatArray:
+def interp_rows(x: FloatArray, xp: FloatArray, fp: FloatArray) -> FloatArray:
     """Linear interpolation of each column of ``fp`` (sampled at ``xp``) at ``x``."""
     out: FloatArray = np.column_stack([np.interp(x, xp, fp[:, k]) for k in range(fp.shape[1])])
     return out
@@ -266,18 +302,23 @@ def read_bag(
     src = Path(path)
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise DemonstrationError(f"{src}: the resampling rate must be positive, not {rate_hz} Hz")
-    bag = _bag_path(src)
-    raw_pose, raw_wrench = _read_raw(src, bag, pose_topic, wrench_topic)
-    pose = _series(src, pose_topic, "the tool-tip pose", raw_pose, pose=True)
-    wrench = _series(src, wrench_topic, "the wrench", raw_wrench, pose=False)
-    del raw_pose, raw_wrench
+    raw = read_messages(
+        src,
+        (
+            (pose_topic, POSE_TYPE, "the tool-tip pose"),
+            (wrench_topic, WRENCH_TYPE, "the wrench of the tool on the workpiece"),
+        ),
+    )
+    pose = timed_series(src, pose_topic, "the tool-tip pose", raw[pose_topic], _pose_rows)
+    wrench = timed_series(src, wrench_topic, "the wrench", raw[wrench_topic], _wrench_rows)
+    del raw
 
     start = max(int(pose.stamp_ns[0]), int(wrench.stamp_ns[0]))
     stop = min(int(pose.stamp_ns[-1]), int(wrench.stamp_ns[-1]))
     if stop <= start:
         origin = min(int(pose.stamp_ns[0]), int(wrench.stamp_ns[0]))
 
-        def span(s: _Series) -> str:
+        def span(s: Series) -> str:
             return f"{(s.stamp_ns[0] - origin) / NS:.3f}–{(s.stamp_ns[-1] - origin) / NS:.3f} s"
 
         raise DemonstrationError(
@@ -289,13 +330,15 @@ def read_bag(
     # times relative to the start of the overlap: differences of int64 ns, exact as floats
     xp_pose: FloatArray = (pose.stamp_ns - start).astype(np.float64) / NS
     xp_wrench: FloatArray = (wrench.stamp_ns - start).astype(np.float64) / NS
-    quat = _unit_continuous(src, pose_topic, pose.values[:, 3:7], xp_pose - xp_pose[0])
+    quat = unit_continuous(
+        src, f"the orientation on '{pose_topic}'", pose.values[:, 3:7], xp_pose - xp_pose[0]
+    )
     return Demonstration(
         source=f"{path} (pose {pose_topic}, wrench {wrench_topic})",
         t=t,
-        position=_interp_rows(t, xp_pose, pose.values[:, 0:3]),
+        position=interp_rows(t, xp_pose, pose.values[:, 0:3]),
         quaternion=quat_slerp(t, xp_pose, quat),
-        wrench=_interp_rows(t, xp_wrench, wrench.values),
+        wrench=interp_rows(t, xp_wrench, wrench.values),
         scene=None,
         tool=None,
         meta={
@@ -304,6 +347,3 @@ def read_bag(
             "wrench_messages": wrench.count,
         },
     )
-
-
-# --- writing -----------------------------------------------------------------------------------

@@ -5,7 +5,10 @@ in :data:`FORMATS`:
   recording file itself;
 - the CSV of ``tskill export`` (its columns ``t,x,y,z,qw,qx,qy,qz,fx,fy,fz,mx,my,mz``, any more
   ignored);
-- a ROS 2 bag directory (sqlite3 or MCAP), through :mod:`tactile_dsl.teach.rosbag`.
+- a ROS 2 bag directory (sqlite3 or MCAP) of franka_ros2's robot state, through
+  :mod:`tactile_dsl.teach.franka_bag` (the task frame's pose in the robot's base frame given);
+- any other ROS 2 bag: its PoseStamped and WrenchStamped topics, through
+  :mod:`tactile_dsl.teach.rosbag`.
 
 Each is checked (:func:`~tactile_dsl.teach.demonstration.check_demonstration`), made
 sign-continuous and brought onto a uniform time base.
@@ -113,12 +116,20 @@ def _ignore(message: str) -> None:
 
 @dataclass(frozen=True)
 class ReadOptions:
-    """What a reader may need besides the path: a bag's topics (None: the defaults), and where
-    a warning goes (a damage read around, one line)."""
+    """What a reader may need besides the path: a bag's topics (None: the defaults), where a
+    warning goes (a damage read around, one line), and for a robot's own frames (franka_ros2)
+    the task frame in its base frame (x, y, z [m], qw, qx, qy, qz), the tool tip in its flange
+    frame ([m]; None: its end effector is the tip) and the sign of its wrench (+1: the wrench
+    it exerts)."""
 
     pose_topic: str | None = None
     wrench_topic: str | None = None
     warn: Callable[[str], None] = _ignore
+    state_topic: str | None = None
+    task_pose: tuple[float, ...] | None = None
+    tip_position: tuple[float, float, float] | None = None
+    tip_orientation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    franka_wrench_sign: float = 1.0
 
 
 class InputFormat(ABC):
@@ -127,8 +138,8 @@ class InputFormat(ABC):
     name: ClassVar[str]
 
     @abstractmethod
-    def claims(self, path: Path) -> bool:
-        """Whether ``path`` (which exists) is of this format."""
+    def claims(self, path: Path, options: ReadOptions) -> bool:
+        """Whether ``path`` (which exists) is of this format, read with ``options``."""
 
     @abstractmethod
     def read(self, path: Path, options: ReadOptions) -> Demonstration:
@@ -140,11 +151,64 @@ class RunDirectoryFormat(InputFormat):
 
     name = "run directory"
 
-    def claims(self, path: Path) -> bool:
+    def claims(self, path: Path, options: ReadOptions) -> bool:
         return path.is_dir() and (path / RECORDING_NAME).exists()
 
     def read(self, path: Path, options: ReadOptions) -> Demonstration:
         return _from_recording(path / RECORDING_NAME, options.warn)
+
+
+def _is_bag(path: Path) -> bool:
+    return (path.is_dir() and (path / "metadata.yaml").exists()) or path.suffix in (".mcap", ".db3")
+
+
+class FrankaStateBagFormat(InputFormat):
+    """A ROS 2 bag with franka_ros2's robot state (:mod:`tactile_dsl.teach.franka_bag`): a bag
+    with a ``franka_msgs/msg/FrankaRobotState`` topic, or the one named, when no pose or wrench
+    topic is."""
+
+    name = "franka_ros2 bag"
+
+    def claims(self, path: Path, options: ReadOptions) -> bool:
+        if not _is_bag(path) or options.pose_topic or options.wrench_topic:
+            return False
+        if options.state_topic is not None:
+            return True
+        # rosbags is loaded only for a bag: importing it takes a noticeable part of a second
+        from .franka_bag import state_topics
+        from .rosbag import bag_topics
+
+        try:
+            return bool(state_topics(bag_topics(path)))
+        except DemonstrationError:
+            return False  # the bag reader says what is wrong with it
+
+    def read(self, path: Path, options: ReadOptions) -> Demonstration:
+        from .franka_bag import FrankaFrames, read_franka_bag, state_topics
+        from .rosbag import bag_topics
+
+        topic = options.state_topic
+        if topic is None:
+            found = state_topics(bag_topics(path))
+            if len(found) > 1:
+                raise DemonstrationError(
+                    f"{path}: {len(found)} topics carry franka_ros2's robot state "
+                    f"({', '.join(found)}); name one with --state-topic"
+                )
+            topic = found[0]
+        if options.task_pose is None:
+            raise DemonstrationError(
+                f"{path}: franka_ros2's robot state is in the robot's base frame: give the task "
+                "frame's pose in it, --task-pose x,y,z,qw,qx,qy,qz (as `tskill run --backend "
+                "franka` is given it)"
+            )
+        frames = FrankaFrames(
+            options.task_pose,
+            options.tip_position,
+            options.tip_orientation,
+            options.franka_wrench_sign,
+        )
+        return read_franka_bag(path, frames, state_topic=topic, warn=options.warn)
 
 
 class RosBagFormat(InputFormat):
@@ -153,11 +217,8 @@ class RosBagFormat(InputFormat):
 
     name = "ROS 2 bag"
 
-    def claims(self, path: Path) -> bool:
-        return (path.is_dir() and (path / "metadata.yaml").exists()) or path.suffix in (
-            ".mcap",
-            ".db3",
-        )
+    def claims(self, path: Path, options: ReadOptions) -> bool:
+        return _is_bag(path)
 
     def read(self, path: Path, options: ReadOptions) -> Demonstration:
         # rosbags is loaded only for a bag: importing it takes a noticeable part of a second
@@ -175,7 +236,7 @@ class CsvFormat(InputFormat):
 
     name = "CSV"
 
-    def claims(self, path: Path) -> bool:
+    def claims(self, path: Path, options: ReadOptions) -> bool:
         return path.is_file() and path.suffix == ".csv"
 
     def read(self, path: Path, options: ReadOptions) -> Demonstration:
@@ -188,7 +249,7 @@ class RecordingFileFormat(InputFormat):
 
     name = "recording"
 
-    def claims(self, path: Path) -> bool:
+    def claims(self, path: Path, options: ReadOptions) -> bool:
         return path.is_file()
 
     def read(self, path: Path, options: ReadOptions) -> Demonstration:
@@ -197,6 +258,7 @@ class RecordingFileFormat(InputFormat):
 
 FORMATS: tuple[InputFormat, ...] = (
     RunDirectoryFormat(),
+    FrankaStateBagFormat(),
     RosBagFormat(),
     CsvFormat(),
     RecordingFileFormat(),
@@ -205,27 +267,20 @@ FORMATS: tuple[InputFormat, ...] = (
 reads it): a new format is a class here and its place in this tuple."""
 
 
-def load_demonstration(
-    path: str | Path,
-    *,
-    pose_topic: str | None = None,
-    wrench_topic: str | None = None,
-    warn: Callable[[str], None] | None = None,
-) -> Demonstration:
+def load_demonstration(path: str | Path, options: ReadOptions | None = None) -> Demonstration:
     """Read and check a demonstration from a run/record directory, a ``.tsrec`` file, an
     exported CSV or a ROS 2 bag directory (see the module docstring); what was found damaged
-    and read around goes to ``warn``, one line each, as it is found."""
+    and read around goes to ``options.warn``, one line each, as it is found."""
     p = Path(path)
+    opts = options or ReadOptions()
     if not p.exists():
         raise DemonstrationError(f"{p}: no such file or directory")
-    reader = next((f for f in FORMATS if f.claims(p)), None)
+    reader = next((f for f in FORMATS if f.claims(p, opts)), None)
     if reader is None:
         raise DemonstrationError(
             f"{p}: neither a run directory (no {RECORDING_NAME}) nor a ROS 2 bag (no metadata.yaml)"
         )
-    demo = check_demonstration(
-        reader.read(p, ReadOptions(pose_topic, wrench_topic, warn or _ignore))
-    )
+    demo = check_demonstration(reader.read(p, opts))
     return _uniform(
         Demonstration(
             demo.source,

@@ -10,7 +10,7 @@ disk leaves neither a torn skill nor a half-replaced one with ``--force``).
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import TskillError
@@ -18,6 +18,7 @@ from ..language.compiler import check_document
 from ..language.source import parse_source_text
 from ..writing import check_directory, write_whole
 from .smoothing import DEFAULT_WINDOW_S
+from .sources import ReadOptions
 from .teach import TeachResult, teach
 
 __all__ = ["skill_name_for", "teach_to_file"]
@@ -39,14 +40,12 @@ def teach_to_file(
     tool: Path | None = None,
     episode: int | None = None,
     smooth_s: float = DEFAULT_WINDOW_S,
-    pose_topic: str | None = None,
-    wrench_topic: str | None = None,
+    read: ReadOptions | None = None,
     force: bool = False,
-    warn: Callable[[str], None] | None = None,
 ) -> TeachResult:
-    """Teach from ``recording`` (one or several; ``episode`` counted from 0, None: all) and
-    write the skill to ``output`` (refused if it exists, unless ``force``); ``warn`` receives
-    what of a recording was found damaged and read around, one line each."""
+    """Teach from ``recording`` (one or several; ``episode`` counted from 0, None: all; ``read``:
+    how they are read, see :func:`~tactile_dsl.teach.teach.teach`) and write the skill to
+    ``output`` (refused if it exists, unless ``force``)."""
     if output.is_dir():
         raise TskillError(f"{output}: is a directory; give the skill file to write")
     if output.exists() and not force:
@@ -59,9 +58,7 @@ def teach_to_file(
         tool=tool,
         episode=episode,
         smooth_s=smooth_s,
-        pose_topic=pose_topic,
-        wrench_topic=wrench_topic,
-        warn=warn,
+        read=read,
     )
     check = check_document(parse_source_text(result.text, str(output)))
     if not check.ok:

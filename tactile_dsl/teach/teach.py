@@ -27,8 +27,8 @@ is refused with what was wrong and what to try.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +49,7 @@ from .quality import check_fits
 from .segment import FILTER_S, Episode, Segmentation, segment
 from .skill_file import build_skill
 from .smoothing import DEFAULT_WINDOW_S, smooth
-from .sources import load_demonstration
+from .sources import ReadOptions, load_demonstration
 from .structure import Group, Structure, Taught, group_structure
 from .template import check_template, compliance, p1_threshold_of
 
@@ -200,6 +200,32 @@ def _fit_group(
     return fits, guard
 
 
+def _tip_of(
+    tool: Any, source: str
+) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """A ``tool:`` section's tip (x, y, z) [m] and tip orientation (w, x, y, z) in the flange
+    frame, for a reader of a robot's own frames."""
+
+    def numbers(key: str, n: int, default: tuple[float, ...] | None) -> tuple[float, ...]:
+        value = tool.get(key, default) if isinstance(tool, dict) else None
+        out: tuple[float, ...] = ()
+        if isinstance(value, list | tuple) and len(value) == n:
+            try:
+                out = tuple(float(v) for v in value)
+            except (TypeError, ValueError):
+                out = ()
+        if not out or not all(np.isfinite(out)):
+            raise TskillError(f"{source}: tool.{key} must be {n} numbers, not {value!r}")
+        return out
+
+    tip = numbers("tip", 3, None)
+    q = np.array(numbers("tip_orientation", 4, (1.0, 0.0, 0.0, 0.0)))
+    if not np.isclose(np.linalg.norm(q), 1.0, atol=1e-3):
+        raise TskillError(f"{source}: tool.tip_orientation must be a unit quaternion [w, x, y, z]")
+    w, x, y, z = (float(v) for v in q / np.linalg.norm(q))
+    return (tip[0], tip[1], tip[2]), (w, x, y, z)
+
+
 def teach(
     recordings: str | Path | Sequence[str | Path],
     *,
@@ -208,24 +234,16 @@ def teach(
     tool: str | Path | None = None,
     episode: int | None = None,
     smooth_s: float = DEFAULT_WINDOW_S,
-    pose_topic: str | None = None,
-    wrench_topic: str | None = None,
-    warn: Callable[[str], None] | None = None,
+    read: ReadOptions | None = None,
 ) -> TeachResult:
     """Teach a skill from ``recordings``; the result's ``text`` is the skill file. ``episode``
-    (from 0) teaches from that one contact episode (of a single recording) alone. ``warn``
-    receives what of a recording was found damaged and read around, one line each."""
+    (from 0) teaches from that one contact episode (of a single recording) alone. ``read``: how
+    the recordings are read (a bag's topics, a robot's frames; its ``warn`` receives what of a
+    recording was found damaged and read around, one line each); a reader that needs the tool
+    tip gets the template's or ``tool``'s, unless ``read`` names one."""
     paths = [recordings] if isinstance(recordings, str | Path) else list(recordings)
     if not paths:
         raise TskillError("teach needs a recording")
-    demos = [
-        load_demonstration(p, pose_topic=pose_topic, wrench_topic=wrench_topic, warn=warn)
-        for p in paths
-    ]
-    taught = []
-    for demo in demos:
-        sm = smooth(demo, smooth_s)
-        taught.append(Taught(demo, sm, segment(demo, smoothed=sm)))
     setup = _setup_file(Path(tool)) if tool is not None else {}
     template_data: dict[str, Any] | None = None
     if template is not None:
@@ -233,6 +251,22 @@ def teach(
 
         load_skill(template)  # the template itself must be a valid skill
         template_data = yaml.safe_load(Path(template).read_text(encoding="utf-8"))
+    opts = read or ReadOptions()
+    tool_section = (template_data or setup).get("tool")
+    if opts.tip_position is None and tool_section is not None:
+        tip, tip_q = _tip_of(tool_section, str(template if template_data else tool))
+        opts = replace(opts, tip_position=tip, tip_orientation=tip_q)
+    demos = [load_demonstration(p, opts) for p in paths]
+    if opts.task_pose is not None and not any("task_pose" in d.meta for d in demos):
+        raise TskillError(
+            "--task-pose is the task frame of a robot's own recording (franka_ros2's robot "
+            "state); none of the recordings is one"
+        )
+    taught = []
+    for demo in demos:
+        sm = smooth(demo, smooth_s)
+        taught.append(Taught(demo, sm, segment(demo, smoothed=sm)))
+    if template_data is not None:
         for t in taught:
             check_template(template_data, str(template), t.demo)
     if episode is not None:

@@ -24,7 +24,7 @@ from tactile_dsl.teach.demonstration import Demonstration
 from tactile_dsl.teach.press import held_force
 from tactile_dsl.teach.record import record
 from tactile_dsl.teach.segment import segment
-from tactile_dsl.teach.sources import load_demonstration
+from tactile_dsl.teach.sources import ReadOptions, load_demonstration
 from tactile_dsl.teach.teach import TeachResult, teach
 
 from ..conftest import ROOT
@@ -186,8 +186,7 @@ def test_the_same_round_trip_through_a_ros2_bag(unscrew_demo: Path, tmp_path: Pa
     from_bag = teach(
         bag,
         template=SKILLS / "unscrew.yaml",
-        pose_topic="/panda/tcp_pose",
-        wrench_topic="/panda/tcp_wrench",
+        read=ReadOptions(pose_topic="/panda/tcp_pose", wrench_topic="/panda/tcp_wrench"),
     )
     from_rec = _taught(unscrew_demo, "unscrew")
     # the skill the recording gives, which the round trip above runs to success: the bag's
