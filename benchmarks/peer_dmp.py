@@ -17,6 +17,11 @@ This is a benchmark, not a test: nothing in tactile_dsl imports it, and movement
 only needed here (``pip install -e ".[peers]"``).
 
     python benchmarks/peer_dmp.py [--json] [--recording RUN] [--basis 25] [--repeats 20]
+                                  [--part both|window|taught] [--seed 1]
+
+``--part taught`` (in ``both``, the default) measures what ``tskill teach`` fits instead:
+whole taught segments, goal changes, the settle after λ and noisy input, against the peer on
+the same segments (see benchmarks/peer_taught.py).
 """
 
 from __future__ import annotations
@@ -699,15 +704,31 @@ def main(argv: list[str] | None = None) -> int:
         default="matched",
         help="our rollout's integrator; matched = the peer's (RK4 position, Euler orientation)",
     )
+    ap.add_argument(
+        "--part",
+        choices=("both", "window", "taught"),
+        default="both",
+        help="window: one recorded window, fitted by both; taught: what `tskill teach` fits "
+        "from each shipped demonstration, against the peer on the same segments "
+        "(benchmarks/peer_taught.py)",
+    )
+    ap.add_argument("--seed", type=int, default=1, help="the taught part's noise seed")
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
     args = ap.parse_args(argv)
     if args.basis < 2 or args.repeats < 1:
         ap.error("--basis must be at least 2 and --repeats at least 1")
-    res = run(args)
+    res: dict[str, Any] = run(args) if args.part != "taught" else {}
+    if args.part != "window":
+        from peer_taught import print_taught, run_taught
+
+        res["taught"] = run_taught(seed=args.seed)
     if args.json:
         print(json.dumps(res, indent=2))
     else:
-        print_table(res)
+        if args.part != "taught":
+            print_table(res)
+        if "taught" in res:
+            print_taught(res["taught"])
     return 0
 
 
