@@ -3,7 +3,9 @@
 # steers the impedance-controlled Panda with a haptic device used as a velocity joystick.
 # Velocities are in the task frame (origin on the lid's hinge axis, x from the hinge towards the
 # lid's front edge, z out of the housing) [m/s, rad/s]. The hook starts 30 mm in front of the gap
-# under the lid's front edge, at its height, pointing down and in at 45°.
+# under the lid's front edge, at its height, pointing down and in at 45°. Like the first
+# demonstration it goes in with its nose 6.5 mm under the lid, clear of a perceived frame's
+# error, and rises until the lid stops it.
 #
 #   tskill record --scene lever --operator demos/lever-2.operator.yaml --out runs/demo-lever-2
 #
@@ -31,9 +33,9 @@ simulation:
 max_contact_force: 18.0           # the skill's limits.max_contact_force [N]
 
 commands:
-  - {duration: 3.0, linear: [-0.01, 0, 0],
-     note: in towards the housing until the nose is in the gap under the lid (30 mm)}
-  - {linear: [0, 0, 0.002], until: {force_above: 1.5}, max_duration: 4.0,
+  - {duration: 3.0, linear: [-0.01, 0, -0.002],
+     note: "in towards the housing (30 mm) and 6 mm down, the nose well clear under the lid"}
+  - {linear: [0, 0, 0.002], until: {force_above: 1.5}, max_duration: 8.0,
      note: up until the nose presses on the lid's underside with 1.5 N}
   # P2: lift along the arc about the hinge (radius 62 mm), in three strokes of about 15°; the
   # snap fit gives early in the first one

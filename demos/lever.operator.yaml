@@ -2,7 +2,10 @@
 # steers the impedance-controlled Panda with a haptic device used as a velocity joystick.
 # Velocities are in the task frame (origin on the lid's hinge axis, x from the hinge towards the
 # lid's front edge, z out of the housing) [m/s, rad/s]. The hook starts 30 mm in front of the gap
-# under the lid's front edge, at its height, pointing down and in at 45°.
+# under the lid's front edge, at its height, pointing down and in at 45°. It goes in 6 mm lower
+# (its nose 6.5 mm under the lid) and rises until the lid's underside stops it: a skill taught
+# from this runs in a task frame a camera perceives a few mm and degrees off, and a hook taught
+# to pass 0.5 mm under the edge would run into it.
 #
 #   tskill record --scene lever --operator demos/lever.operator.yaml --out runs/demo-lever
 #
@@ -30,9 +33,9 @@ simulation:
 max_contact_force: 18.0           # the skill's limits.max_contact_force [N]
 
 commands:
-  - {duration: 3.0, linear: [-0.01, 0, 0],
-     note: in towards the housing until the nose is in the gap under the lid (30 mm)}
-  - {linear: [0, 0, 0.003], until: {force_above: 1.0}, max_duration: 3.0,
+  - {duration: 3.0, linear: [-0.01, 0, -0.002],
+     note: "in towards the housing (30 mm) and 6 mm down, the nose well clear under the lid"}
+  - {linear: [0, 0, 0.003], until: {force_above: 1.0}, max_duration: 6.0,
      note: up until the nose presses on the lid's underside with 1 N}
   # P2: lift along the arc about the hinge (radius 62 mm), in three strokes of about 15°; the
   # snap fit gives early in the first one

@@ -52,6 +52,7 @@ from ..policy.contact_switch import HYSTERESIS_N
 from ..scene_catalog import SCENES, resolve_settings
 from .filters import moving_average
 from .fit import PrimitiveFit, significant
+from .perception import PERCEPTION_ANGLE_DEG
 from .press import THRESHOLD_FLOOR_N
 from .segment import FILTER_S
 from .structure import Structure, Taught
@@ -78,7 +79,6 @@ SPAN_MIN_M = 0.02
 SPAN_MARGIN_M = 0.008
 BIN_M = 0.001
 SENSE_TOLERANCE_M = 1.5e-4
-PERCEPTION_ANGLE_DEG = 2.0  # the realistic plant's perception_angle_deg (FoundationPose: 2.1°)
 FORCE_MARGIN_N = 5.0
 REFLEX_MARGIN_N = 2.0
 WORKSPACE_MARGIN_M = 0.02

@@ -22,10 +22,11 @@ contact, P2 applies the force profile along the normal, the motion does the rest
   force loop on it would chase the bias; the excess is harmless, eq. (16)'s ρ_frc fading it
   once the tool runs δ_frc ahead of its motion.
 - P1 aims :data:`DEPTH_FACTOR` × threshold / k_n past the contact point along n (k_n the
-  translational stiffness along n): at rest there, the impedance alone presses with that many
-  times the threshold, so the threshold is met quasi-statically even by a surface up to
-  (1 − 1/DEPTH_FACTOR) of that depth further away than demonstrated (a workpiece perceived a
-  few mm off).
+  translational stiffness along n), plus the perception's margin at the contact point
+  (:func:`~tactile_dsl.teach.perception.perception_margin`): at rest there, the impedance alone
+  presses with that many times the threshold, so the threshold is met quasi-statically even by
+  a surface the perceived task frame puts as far off as a camera's estimate may be, and then
+  (1 − 1/DEPTH_FACTOR) of the impedance's depth further still.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import numpy as np
 from ..compiled import FloatArray
 from .demonstration import Demonstration
 from .filters import moving_average
+from .perception import perception_margin
 
 __all__ = [
     "DEPTH_FACTOR",
@@ -100,12 +102,13 @@ def p1_threshold(held_along_normal: float) -> float:
     return max(THRESHOLD_FLOOR_N, THRESHOLD_SHARE * abs(held_along_normal))
 
 
-def p1_depth(threshold: float, stiffness_along_normal: float) -> float:
+def p1_depth(threshold: float, stiffness_along_normal: float, reach_m: float = 0.0) -> float:
     """How far past the contact point P1 aims [m]: DEPTH_FACTOR thresholds over the stiffness
-    along the normal [N/m]."""
+    along the normal [N/m], plus the perception's margin at a contact point ``reach_m`` [m] from
+    the task frame's origin."""
     if not (math.isfinite(stiffness_along_normal) and stiffness_along_normal > 0):
         raise ValueError("the stiffness along the normal must be positive")
-    return DEPTH_FACTOR * threshold / stiffness_along_normal
+    return DEPTH_FACTOR * threshold / stiffness_along_normal + perception_margin(reach_m)
 
 
 def commanded_force(held_along_normal: float) -> float:

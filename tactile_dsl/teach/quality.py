@@ -119,14 +119,31 @@ def rotate_goal(q: FloatArray, axis: FloatArray, angle: float) -> FloatArray:
 @dataclass(frozen=True)
 class GoalShift:
     """One moved goal's rollout, judged. ``excess``: how much more the peak (angular)
-    acceleration is than the unmoved goal's, as a share of SMOOTH_FACTOR times what the
-    transformation system alone adds for the move, α_z β_z |Δg| / λ² (≤ 1: smooth, the shape
-    is not blown up by eq. 6's scale)."""
+    acceleration is than the unmoved goal's as eq. (6) scales it (its forcing term scaled by
+    the new g − x0 over the old, on each axis it scales; the largest ratio), as a share of
+    SMOOTH_FACTOR times what the transformation system alone adds for the move,
+    α_z β_z |Δg| / λ² (≤ 1: smooth, the shape is not blown up)."""
 
     label: str
     excess: float
     hold_m: float  # the largest distance from the moved goal after λ [m]
     hold_rad: float  # ... and angle [rad]
+
+
+def _eq6_ratio(scale: FloatArray, span: FloatArray, moved: FloatArray) -> float:
+    """The largest |moved| / |span| over the axes eq. (6) scales (NaN in ``scale``), at least
+    1: how much a moved goal scales the forcing term's shape."""
+    ratios = [
+        abs(float(m)) / abs(float(s))
+        for c, s, m in zip(scale, span, moved, strict=True)
+        if math.isnan(float(c)) and abs(float(s)) > 0.0
+    ]
+    return max([1.0, *ratios])
+
+
+def _rotation_span(q0: FloatArray, g: FloatArray) -> FloatArray:
+    out: FloatArray = 2.0 * quat_log(quat_mul(g, quat_conj(q0)))
+    return out
 
 
 def goal_shifts(fit: PrimitiveFit) -> tuple[Rollout, list[GoalShift]]:
@@ -137,6 +154,8 @@ def goal_shifts(fit: PrimitiveFit) -> tuple[Rollout, list[GoalShift]]:
     base = rollout(fit, x0, q0, fit.goal_position, fit.goal_quaternion)
     k = DmpConstants(n_basis=fit.n_basis)
     spring = k.alpha_z * k.beta_z / fit.duration**2
+    span_x = fit.goal_position - x0
+    span_r = _rotation_span(q0, fit.goal_quaternion)
     out = []
     for j in range(3):
         axis = np.zeros(3)
@@ -144,9 +163,8 @@ def goal_shifts(fit: PrimitiveFit) -> tuple[Rollout, list[GoalShift]]:
         for sign in (1.0, -1.0):
             g = fit.goal_position + sign * GOAL_SHIFT_M * axis
             r = rollout(fit, x0, q0, g, fit.goal_quaternion)
-            excess = (r.peak_acceleration - base.peak_acceleration) / (
-                SMOOTH_FACTOR * spring * GOAL_SHIFT_M
-            )
+            scaled = base.peak_acceleration * _eq6_ratio(fit.scale_position, span_x, g - x0)
+            excess = (r.peak_acceleration - scaled) / (SMOOTH_FACTOR * spring * GOAL_SHIFT_M)
             out.append(
                 GoalShift(
                     f"goal {sign * GOAL_SHIFT_M * 1e3:+g} mm along {'xyz'[j]}",
@@ -157,7 +175,9 @@ def goal_shifts(fit: PrimitiveFit) -> tuple[Rollout, list[GoalShift]]:
             )
             q = rotate_goal(fit.goal_quaternion, axis, sign * GOAL_TURN_RAD)
             r = rollout(fit, x0, q0, fit.goal_position, q)
-            excess = (r.peak_angular_acceleration - base.peak_angular_acceleration) / (
+            ratio = _eq6_ratio(fit.scale_orientation, span_r, _rotation_span(q0, q))
+            scaled = base.peak_angular_acceleration * ratio
+            excess = (r.peak_angular_acceleration - scaled) / (
                 SMOOTH_FACTOR * spring * GOAL_TURN_RAD
             )
             out.append(

@@ -159,7 +159,13 @@ def _press_of(
     if threshold is None:
         threshold = p1_threshold(held_n)
     k_n = 1.0 / float(n @ k_inv @ n)  # the translational stiffness along n [N/m]
-    return Press(n, held_n, threshold, p1_depth(threshold, k_n))
+    # the contact points' furthest distance from the task frame's origin (a perceived frame's
+    # turn moves a point by its distance times the angle's sine)
+    reach = max(
+        float(np.linalg.norm(taught[d].demo.position[taught[d].segmentation.episodes[e].p2[0]]))
+        for d, e in members
+    )
+    return Press(n, held_n, threshold, p1_depth(threshold, k_n, reach))
 
 
 def _fit_group(

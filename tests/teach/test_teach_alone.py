@@ -34,12 +34,6 @@ DEMOS = ROOT / "demos"
 SCENES = ("unscrew", "lever", "cut")
 HOLD_M = 5e-4  # a taught primitive stays within this of its (moved) goal after λ [m] ...
 HOLD_RAD = math.radians(2.0)  # ... and this [rad]
-LEVER_REALISTIC = (
-    "the lever's demonstrated approach passes 0.5 mm under the lid's edge: a task frame "
-    "perceived 3 mm off (the realistic plant) runs the hook into the edge in 4 of 10 seeds, "
-    "which then slides up it pressing, and the sensed criterion cannot tell; a skill taught "
-    "from this demonstration cannot find the gap by touch as the shipped lever does"
-)
 
 
 @pytest.fixture(scope="module")
@@ -139,14 +133,7 @@ def _realistic(skill: Path, out: Path) -> list[dict]:
     return [json.loads(line)["summary"] for line in (out / "runs.jsonl").read_text().splitlines()]
 
 
-@pytest.mark.parametrize(
-    "scene",
-    [
-        "unscrew",
-        pytest.param("lever", marks=pytest.mark.xfail(strict=True, reason=LEVER_REALISTIC)),
-        "cut",
-    ],
-)
+@pytest.mark.parametrize("scene", SCENES)
 def test_taught_skill_under_the_realistic_plant(scene: str, taught: dict, tmp_path: Path) -> None:
     """Seeds 1-10: at least 9 runs succeed with the ground truth agreeing (the unscrew's taking
     the screw out)."""
