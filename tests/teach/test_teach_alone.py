@@ -95,13 +95,16 @@ def test_taught_without_a_template_succeeds(scene: str, taught: dict, ran: dict)
     assert s["contact_force_n"]["max"] <= doc["limits"]["max_contact_force"]
 
 
-@pytest.mark.parametrize("scene", SCENES)
-def test_taught_primitives_are_bounded_smooth_and_hold_their_goal(scene: str, taught: dict) -> None:
-    """Every taught primitive: no weight above MAX_WEIGHT, its fit within 1 mm; rolled out with
-    its goal moved ±5 mm along and turned ±10° about each task axis, no more acceleration than
-    the transformation system itself adds for the move (×1.5), and after λ within HOLD_M and
-    HOLD_RAD of its goal."""
-    result, _ = taught[scene]
+@pytest.mark.parametrize("demo", [n for s in SCENES for n in (s, f"{s}-2")])
+def test_taught_primitives_are_bounded_smooth_and_hold_their_goal(
+    demo: str, taught: dict, recordings: dict[str, Path]
+) -> None:
+    """Every taught primitive of every shipped demonstration: no weight above MAX_WEIGHT, its fit
+    within 1 mm; rolled out with its goal moved ±5 mm along and turned ±10° about each task
+    axis, no more acceleration than eq. (6) scales the shape to plus what the transformation
+    system itself adds for the move (×1.5), and after λ within HOLD_M and HOLD_RAD of its
+    goal."""
+    result = taught[demo][0] if demo in taught else teach(recordings[demo])
     for fit in result.primitives:
         assert fit.max_weight <= MAX_WEIGHT, (fit.id, fit.max_weight)
         assert fit.rmse_position_m <= 1e-3, (fit.id, fit.rmse_position_m)
