@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from .errors import guarded
 
@@ -30,6 +31,7 @@ def bench(
         typer.echo(json.dumps(result.as_dict(), indent=2))
         return
     console = Console(highlight=False)
+    console.print(f"machine: {escape(result.machine.describe())}")
     console.print(
         f"bare mj_step (Panda pressing a table, {result.contact_force_n:.2f} N): "
         f"{result.mj_step_us:.2f} µs"

@@ -30,6 +30,7 @@ import numpy as np
 from .control.impedance import ControllerInput, ImpedanceController
 from .geometry import quat_from_matrix
 from .language.compiler import compile_skill
+from .machine import Machine, this_machine
 from .panda_limits import CONTROL_PERIOD_S
 from .policy.primitive import PrimitivePolicy
 from .robot.panda import build_pinocchio
@@ -79,8 +80,9 @@ class BenchResult:
     franka_path_cycle_p999_us: float
     repeats: int
     steps_per_repeat: int
+    machine: Machine  # what it ran on: ratios differ between CPUs
 
-    def as_dict(self) -> dict[str, float | int]:
+    def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
@@ -248,4 +250,5 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
         franka_path_cycle_p999_us=franka[3],
         repeats=repeats,
         steps_per_repeat=steps,
+        machine=this_machine(),
     )

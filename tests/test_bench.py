@@ -37,4 +37,9 @@ def test_bench_measures_a_panda_pressing_a_table() -> None:
 def test_bench_json_keys_are_stable() -> None:
     result = CliRunner().invoke(app, ["bench", "--json", "--repeats", "1", "--steps", "200"])
     assert result.exit_code == 0, result.output
-    assert set(json.loads(result.stdout)) >= KEYS
+    report = json.loads(result.stdout)
+    assert set(report) >= KEYS
+    # what it ran on, beside the ratios
+    assert report["machine"]["cpu_model"] and report["machine"]["usable_cores"] >= 1
+    text = CliRunner().invoke(app, ["bench", "--repeats", "1", "--steps", "200"])
+    assert text.exit_code == 0 and "machine: " in text.output
