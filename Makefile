@@ -1,19 +1,25 @@
 # The two set-up commands of the README: `make demo` and `make test`. Each creates the virtual
-# environment in .venv when it is missing (or older than pyproject.toml) and installs the project.
+# environment in .venv when it is missing (or older than pyproject.toml) and installs the project:
+# `make demo` what a run needs, `make test` that and the test tools (the dev extras).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.tskill-installed
+DEV_STAMP := $(VENV)/.tskill-dev-installed
 
 .PHONY: demo test lint install clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e .
 	touch $(STAMP)
 
-install: $(STAMP)
+$(DEV_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(DEV_STAMP)
+
+install: $(DEV_STAMP)
 
 ## The main job: run the unscrew skill on the simulated Panda, headless; the run record
 ## (summary.json, plot.png, recording.tsrec) lands in runs/unscrew/.
@@ -21,7 +27,7 @@ demo: $(STAMP)
 	$(BIN)/tskill validate skills/*.yaml
 	$(BIN)/tskill run skills/unscrew.yaml --out runs/unscrew
 
-lint: $(STAMP)
+lint: $(DEV_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy

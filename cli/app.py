@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from tactile_dsl import __version__
+import tactile_dsl
 
 from . import bench, compare, language, recording, run, sweep, teach, tune
 from .errors import EXIT_FAILED, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_WARNED
@@ -41,7 +41,7 @@ app = typer.Typer(
 
 def _version_callback(value: bool) -> None:
     if value:
-        typer.echo(f"tskill {__version__}")
+        typer.echo(f"tskill {tactile_dsl.__version__}")
         raise typer.Exit()
 
 

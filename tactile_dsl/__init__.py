@@ -19,7 +19,6 @@ package (the command line's first step) costs next to nothing.
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -27,11 +26,7 @@ if TYPE_CHECKING:
     from .errors import Problem, SkillFileError, TskillError
     from .language.compiler import CheckResult, check_skill, compile_skill, load_skill
 
-try:
-    __version__ = version("tskill")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0+unknown"
-
+    __version__: str
 _LAZY = {
     "CheckResult": ".language.compiler",
     "check_skill": ".language.compiler",
@@ -58,7 +53,21 @@ __all__ = [
 ]
 
 
+def _version() -> str:
+    # importlib.metadata takes a noticeable share of the command line's start: read on first use
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tskill")
+    except PackageNotFoundError:  # running from a source tree that is not installed
+        return "0+unknown"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        value = _version()
+        globals()["__version__"] = value
+        return value
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name], __name__), name)
     raise AttributeError(f"module 'tactile_dsl' has no attribute {name!r}")
