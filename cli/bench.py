@@ -21,12 +21,21 @@ def bench(
         int, typer.Option(min=1, max=1000, help="Timed repeats (medians are reported).")
     ] = 7,
     steps: Annotated[int, typer.Option(min=100, max=1_000_000, help="Steps per repeat.")] = 2000,
+    startup: Annotated[
+        bool,
+        typer.Option(
+            "--startup/--no-startup",
+            help="Also time the start-up: `tskill validate` of one file, and a run's first "
+            "control step after its process started (3 fresh processes each).",
+        ),
+    ] = True,
 ) -> None:
     """Time one control step (policy look-up + control law) against one bare mj_step of a
-    Panda pressing a table, in one run, and print both with their ratio."""
+    Panda pressing a table, in one run, and print both with their ratio, the machine it ran on
+    and the start-up (a validate, and a run's way to its first control step)."""
     from tactile_dsl.bench import run_bench  # MuJoCo and pinocchio load only when needed
 
-    result = run_bench(repeats=repeats, steps=steps)
+    result = run_bench(repeats=repeats, steps=steps, startup=startup)
     if json_:
         typer.echo(json.dumps(result.as_dict(), indent=2))
         return
@@ -49,6 +58,13 @@ def bench(
         f"closed loop (sensing + policy + control + mj_step): {result.closed_loop_step_us:.2f} µs, "
         f"ratio to mj_step {result.closed_loop_to_mj_step_ratio:.2f}"
     )
+    if result.validate_s is not None:
+        first = result.start_to_first_step_s
+        console.print(
+            f"start-up: tskill validate {result.validate_s:.2f} s; a run's first control step "
+            + (f"{first:.2f} s" if first is not None else "(not known on this OS)")
+            + " after its process started (medians of 3 fresh processes)"
+        )
 
 
 def register(app: typer.Typer) -> None:

@@ -19,15 +19,21 @@ from one run, not absolute numbers between runs.
 from __future__ import annotations
 
 import gc
+import json
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
 from .control.impedance import ControllerInput, ImpedanceController
+from .errors import TskillError
 from .geometry import quat_from_matrix
 from .language.compiler import compile_skill
 from .machine import Machine, this_machine
@@ -36,7 +42,7 @@ from .policy.primitive import PrimitivePolicy
 from .robot.panda import build_pinocchio
 from .sim.table import table_scene
 
-__all__ = ["BenchResult", "run_bench"]
+__all__ = ["STARTUP_REPEATS", "BenchResult", "measure_startup", "run_bench"]
 
 _PRESS_SKILL = """
 skill: bench_press
@@ -81,6 +87,10 @@ class BenchResult:
     repeats: int
     steps_per_repeat: int
     machine: Machine  # what it ran on: ratios differ between CPUs
+    # start-up, each the median of STARTUP_REPEATS fresh processes (None: not measured): the
+    # wall time of `tskill validate` of one file, and the process's age when a run's loop began
+    validate_s: float | None = None
+    start_to_first_step_s: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -135,8 +145,50 @@ def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
     )
 
 
-def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> BenchResult:
-    """Run the benchmark (a few seconds)."""
+STARTUP_REPEATS = 3
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """``tskill ARGS`` in a fresh process (this interpreter's)."""
+    return subprocess.run(
+        [sys.executable, "-m", "tactile_dsl.cli", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+
+
+def measure_startup(repeats: int = STARTUP_REPEATS) -> tuple[float, float | None]:
+    """(the median wall time [s] of ``tskill validate`` of the bench's skill, the median age [s]
+    of a ``tskill run`` process of it when its loop began; None where the OS does not say), each
+    over ``repeats`` fresh processes, the run in the ``surface`` scene."""
+    with tempfile.TemporaryDirectory(prefix="tskill-bench-") as tmp:
+        skill = Path(tmp) / "bench_press.yaml"
+        skill.write_text(_PRESS_SKILL + "simulation: {scene: surface}\n", encoding="utf-8")
+        validate: list[float] = []
+        ages: list[float] = []
+        for i in range(repeats):
+            start = time.perf_counter()
+            done = _cli("validate", str(skill))
+            validate.append(time.perf_counter() - start)
+            if done.returncode != 0:
+                raise TskillError(f"bench: tskill validate failed: {done.stdout}{done.stderr}")
+            done = _cli("run", str(skill), "--out", str(Path(tmp) / f"run{i}"), "--json")
+            if done.returncode not in (0, 3, 4):  # ran (its outcome is not what is measured)
+                raise TskillError(f"bench: tskill run failed: {done.stderr.strip()[-400:]}")
+            age = json.loads(done.stdout)["timing"].get("start_to_loop_s")
+            if age is not None:
+                ages.append(float(age))
+    return (
+        round(statistics.median(validate), 3),
+        round(statistics.median(ages), 3) if ages else None,
+    )
+
+
+def run_bench(
+    repeats: int = 7, steps: int = 2000, settle_s: float = 1.0, startup: bool = False
+) -> BenchResult:
+    """Run the benchmark (a few seconds; with ``startup``, a few fresh processes more)."""
     skill = compile_skill(_PRESS_SKILL, "<bench>")
     turn = skill.primitive("press")
     scene = table_scene(skill.tool, gap=0.0005)
@@ -229,6 +281,7 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
         if was_enabled:
             gc.enable()
     franka = _franka_path(skill, repeats * steps)
+    started = measure_startup() if startup else None
     mj = statistics.median(mj_means)
     cs = statistics.median(ctl_means)
     cl = statistics.median(loop_means)
@@ -251,4 +304,6 @@ def run_bench(repeats: int = 7, steps: int = 2000, settle_s: float = 1.0) -> Ben
         repeats=repeats,
         steps_per_repeat=steps,
         machine=this_machine(),
+        validate_s=started[0] if started is not None else None,
+        start_to_first_step_s=started[1] if started is not None else None,
     )

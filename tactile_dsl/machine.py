@@ -11,9 +11,11 @@ from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-__all__ = ["Machine", "cpu_of_cpuinfo", "this_machine"]
+__all__ = ["Machine", "cpu_of_cpuinfo", "process_age_s", "this_machine"]
 
 CPUINFO = Path("/proc/cpuinfo")
+PROC_STAT = Path("/proc/self/stat")
+PROC_UPTIME = Path("/proc/uptime")
 DISTRIBUTIONS = (("numpy", "numpy"), ("mujoco", "mujoco"), ("pinocchio", "pin"))
 
 
@@ -86,3 +88,18 @@ def this_machine() -> Machine:
         python=platform.python_version(),
         libraries={name: _version(dist) for name, dist in DISTRIBUTIONS},
     )
+
+
+def process_age_s() -> float | None:
+    """How long this process has run [s], to the OS's clock tick (10 ms on Linux): the system's
+    uptime less the process's start (/proc); None where the OS does not say."""
+    try:
+        stat = PROC_STAT.read_text(encoding="ascii")
+        uptime = float(PROC_UPTIME.read_text(encoding="ascii").split()[0])
+        # the fields after the command's name in parentheses (which may hold spaces); the
+        # start time is field 22 of the whole line, the 20th after the name
+        start_ticks = int(stat.rsplit(")", 1)[1].split()[19])
+        ticks = os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+    return max(0.0, uptime - start_ticks / ticks)

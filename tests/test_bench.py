@@ -41,5 +41,8 @@ def test_bench_json_keys_are_stable() -> None:
     assert set(report) >= KEYS
     # what it ran on, beside the ratios
     assert report["machine"]["cpu_model"] and report["machine"]["usable_cores"] >= 1
-    text = CliRunner().invoke(app, ["bench", "--repeats", "1", "--steps", "200"])
+    assert report["validate_s"] > 0  # start-up measured by default
+    assert report["start_to_first_step_s"] is None or report["start_to_first_step_s"] > 0
+    text = CliRunner().invoke(app, ["bench", "--repeats", "1", "--steps", "200", "--no-startup"])
     assert text.exit_code == 0 and "machine: " in text.output
+    assert "start-up" not in text.output

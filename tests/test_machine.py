@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from tactile_dsl.machine import cpu_of_cpuinfo, this_machine
+from tactile_dsl.machine import cpu_of_cpuinfo, process_age_s, this_machine
 
 CPUINFO = """processor\t: 0
 vendor_id\t: GenuineIntel
@@ -32,3 +32,9 @@ def test_this_machine_names_its_cpu_cores_and_versions() -> None:
     assert all(v != "missing" for v in m.libraries.values())  # the project's own dependencies
     line = m.describe()
     assert m.cpu_model in line and f"{m.usable_cores} of {m.logical_cores}" in line
+
+
+def test_this_process_has_an_age() -> None:
+    """On Linux, to the OS's tick; the test process has run for at least the imports."""
+    age = process_age_s()
+    assert age is None or 0.0 < age < 86400.0

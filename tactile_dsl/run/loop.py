@@ -42,6 +42,7 @@ from ..compiled import FloatArray
 from ..control.impedance import ControllerInput, ImpedanceController
 from ..errors import TskillError
 from ..geometry import quat_to_matrix
+from ..machine import process_age_s
 from ..panda_limits import CONTROL_PERIOD_S as DT
 from ..panda_limits import CONTROL_RATE_HZ as RATE_HZ
 from ..policy.blending import CONTACT_FORCE_N
@@ -303,6 +304,7 @@ class RunLoop:
             dry_run = self.dry_run
             progress = self.progress
             perf = time.perf_counter_ns
+            started_s = process_age_s()  # the start-up a user waits through, before the loop
             wall0 = time.perf_counter()
             steps = 0
         except BaseException as exc:
@@ -463,7 +465,7 @@ class RunLoop:
                 max_torque_ratio=round(c.max_torque_ratio, 4),
                 nonfinite_steps=c.nonfinite_steps,
             ),
-            timing=loop_timing(compute_ns[: max(steps, 1)]),
+            timing=loop_timing(compute_ns[: max(steps, 1)], started_s),
             motion=MotionEnvelope(
                 q_min_rad=[round(v, 5) for v in q_lo.tolist()],
                 q_max_rad=[round(v, 5) for v in q_hi.tolist()],
@@ -479,8 +481,9 @@ class RunLoop:
         )
 
 
-def loop_timing(ns: np.ndarray) -> LoopTiming:
-    """The compute times per cycle ``ns`` [ns] as the summary reports them [µs]."""
+def loop_timing(ns: np.ndarray, start_to_loop_s: float | None = None) -> LoopTiming:
+    """The compute times per cycle ``ns`` [ns] as the summary reports them [µs], with the
+    process's age when the loop began [s]."""
     us = ns / 1e3
     return LoopTiming(
         compute_p50_us=round(float(np.percentile(us, 50)), 2),
@@ -489,4 +492,5 @@ def loop_timing(ns: np.ndarray) -> LoopTiming:
         compute_max_us=round(float(us.max()), 2),
         cycles_over_1ms=int((us > 1000.0).sum()),
         cycles=len(us),
+        start_to_loop_s=None if start_to_loop_s is None else round(start_to_loop_s, 3),
     )

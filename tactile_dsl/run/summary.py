@@ -76,7 +76,8 @@ class LimitCounts:
 
 @dataclass(frozen=True)
 class LoopTiming:
-    """The loop's compute time per cycle (state read -> command sent) [µs]."""
+    """The loop's compute time per cycle (state read -> command sent) [µs], and how long the
+    process took to reach it."""
 
     compute_p50_us: float
     compute_p99_us: float
@@ -84,6 +85,8 @@ class LoopTiming:
     compute_max_us: float
     cycles_over_1ms: int
     cycles: int
+    start_to_loop_s: float | None = None  # the process's age when the loop began [s]
+    # (to the OS's 10 ms tick; None where the OS does not say, and in older summaries)
 
 
 @dataclass(frozen=True)
