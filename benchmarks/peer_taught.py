@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from peer_dmp import CONJ, qangle, qmul, sign_continuous
 
 from tactile_dsl.motion.basis import DmpConstants
 from tactile_dsl.teach.filters import savitzky_golay
@@ -57,38 +58,6 @@ GOAL_SHIFT_M = 0.005
 GOAL_TURN_RAD = math.radians(10.0)
 SMOOTH_FACTOR = 1.5
 NOISE_M = 2e-4  # the acceptance's position noise [m]
-CONJ = np.array([1.0, -1.0, -1.0, -1.0])
-
-
-def qmul(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Hamilton product of (..., 4) arrays (w, x, y, z), the benchmark's own."""
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        (
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ),
-        axis=-1,
-    )
-
-
-def qangle(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Angles [rad] between unit quaternions, row by row (either sign)."""
-    r = qmul(a, b * CONJ)
-    return np.asarray(
-        2.0 * np.arctan2(np.linalg.norm(r[..., 1:], axis=-1), np.abs(r[..., 0])), float
-    )
-
-
-def sign_continuous(q: FloatArray) -> FloatArray:
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    flips = np.cumprod(np.where(np.sum(q[1:] * q[:-1], axis=1) < 0.0, -1.0, 1.0))
-    out = q.copy()
-    out[1:] *= flips[:, None]
-    return out
 
 
 # --------------------------------------------------------------------------- the segments
