@@ -1,5 +1,6 @@
 # The two set-up commands of the README: `make demo` and `make test`. Each creates the virtual
-# environment in .venv when it is missing (or older than pyproject.toml) and installs the project:
+# environment in .venv when it is missing (or older than pyproject.toml or the compiled step's
+# sources) and installs the project:
 # `make demo` what a run needs, `make test` that and the test tools (the dev extras).
 PYTHON ?= python3
 VENV := .venv
@@ -9,7 +10,10 @@ DEV_STAMP := $(VENV)/.tskill-dev-installed
 
 .PHONY: demo test lint install clean
 
-$(STAMP): pyproject.toml
+# the compiled control step is built by the install: reinstall when its sources change
+NATIVE := CMakeLists.txt tactile_dsl/control/native_law.cpp
+
+$(STAMP): pyproject.toml $(NATIVE)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e .

@@ -47,9 +47,18 @@ def _tskill(
     checkout: Path, args: list[str], env: dict[str, str]
 ) -> subprocess.CompletedProcess[str]:
     """``tskill ARGS`` with ``checkout``'s package first on the path."""
-    # the entry point: tactile_dsl.cli.main, or tactile_dsl.cli.app.main in older trees
+    # the entry point: tactile_dsl.cli.main, or tactile_dsl.cli.app.main in older trees; the
+    # editable install's import hook (scikit-build-core's, ahead of sys.path) is dropped for
+    # another checkout, whose sources then come from PYTHONPATH (older trees have no compiled
+    # part; a newer base would need its own install)
+    unhook = (
+        "sys.meta_path[:] = [f for f in sys.meta_path "
+        "if type(f).__name__ != 'ScikitBuildRedirectingFinder']; "
+        if checkout.resolve() != ROOT
+        else ""
+    )
     code = (
-        "import sys, importlib; import tactile_dsl.cli as c; sys.argv[0] = 'tskill'; "
+        f"import sys, importlib; {unhook}import tactile_dsl.cli as c; sys.argv[0] = 'tskill'; "
         "m = getattr(c, 'main', None) or importlib.import_module('tactile_dsl.cli.app').main; m()"
     )
     env = {**env, "PYTHONPATH": str(checkout)}
@@ -74,7 +83,11 @@ def _read_recording(path: Path) -> tuple[dict[str, Any], np.ndarray]:
     return header, data
 
 
-def _diff_dicts(a: Any, b: Any, path: str, ignore: set[str], out: list[str]) -> None:
+def _diff_dicts(
+    a: Any, b: Any, path: str, ignore: set[str], out: list[str], rtol: float = 0.0
+) -> None:
+    """What differs between ``a`` and ``b``: numbers beyond ``rtol`` of the larger one (0:
+    exactly equal), everything else exactly."""
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
             if k in ignore:
@@ -82,7 +95,19 @@ def _diff_dicts(a: Any, b: Any, path: str, ignore: set[str], out: list[str]) -> 
             if k not in a or k not in b:
                 out.append(f"{path}{k}: only in {'new' if k in b else 'base'}")
                 continue
-            _diff_dicts(a[k], b[k], f"{path}{k}.", ignore, out)
+            _diff_dicts(a[k], b[k], f"{path}{k}.", ignore, out, rtol)
+    elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _diff_dicts(x, y, f"{path}{i}.", ignore, out, rtol)
+    elif (
+        rtol > 0.0
+        and isinstance(a, int | float)
+        and isinstance(b, int | float)
+        and not isinstance(a, bool)
+        and not isinstance(b, bool)
+    ):
+        if abs(a - b) > rtol * max(abs(a), abs(b)):
+            out.append(f"{path.rstrip('.')}: base {a!r} new {b!r}")
     elif a != b:
         out.append(f"{path.rstrip('.')}: base {a!r} new {b!r}")
 
@@ -105,7 +130,7 @@ def _compare_recordings(base: Path, new: Path, out: list[str]) -> dict[str, floa
     return diffs
 
 
-def _behaviour(base: Path, only: str, ignore: set[str]) -> bool:
+def _behaviour(base: Path, only: str, ignore: set[str], rtol: float = 0.0) -> bool:
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     jobs: list[tuple[str, list[str]]] = []
     if only in ("all", "run"):
@@ -128,7 +153,9 @@ def _behaviour(base: Path, only: str, ignore: set[str]) -> bool:
                     return False
                 results[side] = (json.loads(p.stdout), out_dir)
             problems: list[str] = []
-            _diff_dicts(results["base"][0], results["new"][0], "", WALL_CLOCK | ignore, problems)
+            _diff_dicts(
+                results["base"][0], results["new"][0], "", WALL_CLOCK | ignore, problems, rtol
+            )
             diffs = _compare_recordings(
                 results["base"][1] / "recording.tsrec",
                 results["new"][1] / "recording.tsrec",
@@ -136,7 +163,11 @@ def _behaviour(base: Path, only: str, ignore: set[str]) -> bool:
             )
             s = results["new"][0]
             what = s.get("reason") or ("success" if s.get("success") else "")
-            print(f"{label}: {'summary equal' if not problems else 'DIFFERENT'} ({what})")
+            equal = "summary equal" + (f" to {rtol:g}" if rtol > 0.0 else "")
+            print(f"{label}: {equal if not problems else 'DIFFERENT'} ({what})")
+            rtf = [results[side][0].get("real_time_factor") for side in ("base", "new")]
+            if None not in rtf:
+                print(f"    real-time factor: base {rtf[0]} new {rtf[1]} (× {rtf[1] / rtf[0]:.2f})")
             for line in problems:
                 print(f"    {line}")
             if diffs:
@@ -147,7 +178,8 @@ def _behaviour(base: Path, only: str, ignore: set[str]) -> bool:
                 )
             else:
                 print("    recording identical")
-            same = same and not problems and not diffs
+            # with a tolerance the recordings' differences are reported, the summaries decide
+            same = same and not problems and (rtol > 0.0 or not diffs)
     return same
 
 
@@ -177,6 +209,12 @@ def main() -> int:
     ap.add_argument("--base", default="HEAD", help="git revision to compare against")
     ap.add_argument("--only", choices=("all", "run", "record", "none"), default="all")
     ap.add_argument("--ignore", action="append", default=[], help="summary key to leave out")
+    ap.add_argument(
+        "--rtol",
+        type=float,
+        default=0.0,
+        help="numbers in the summaries equal to this relative tolerance (default: exactly)",
+    )
     ap.add_argument("--bench", type=int, default=0, metavar="N", help="time tskill bench N times")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -189,7 +227,11 @@ def main() -> int:
             link = base / "tactile_dsl" / "cli"
             if not link.exists():
                 link.symlink_to(base / "cli")
-            same = True if args.only == "none" else _behaviour(base, args.only, set(args.ignore))
+            same = (
+                True
+                if args.only == "none"
+                else _behaviour(base, args.only, set(args.ignore), args.rtol)
+            )
             if args.bench:
                 _bench(base, args.bench)
         finally:

@@ -51,7 +51,7 @@ def _fk(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def test_impedance_torque_is_the_gradient_of_the_spring_potential() -> None:
     """Jᵀ K x̃ = −∂V/∂q for V = ½ x̃ᵀ K x̃ (translation), by central differences in q."""
-    ctl = _controller(nullspace_stiffness=1e-9)
+    ctl = _controller(nullspace_stiffness=0.0)
     q = READY_POSE + np.array([0.1, 0.05, -0.1, 0.1, 0.05, -0.05, 0.2])
     x, rot = _fk(q)
     inp = ControllerInput()
@@ -59,7 +59,6 @@ def test_impedance_torque_is_the_gradient_of_the_spring_potential() -> None:
     inp.q_posture[:] = q
     inp.x_d[:] = x + np.array([0.004, -0.003, 0.005])
     inp.R_d[:] = rot
-    ctl._k_ns = 0.0
     tau = ctl.step(inp).copy() - pin.computeGeneralizedGravity(ROBOT.model, ROBOT.data, q)
     k = np.asarray(GAINS.stiffness[:3])
 
@@ -105,7 +104,8 @@ def test_jacobian_and_its_time_derivative_match_finite_differences() -> None:
         )
 
     jdot_dq = (jac(q + h * dq) - jac(q - h * dq)) / (2 * h) @ dq
-    np.testing.assert_allclose(ctl._Jdqd, jdot_dq, atol=2e-3)  # O(dt) from the backward step
+    # O(dt) from the backward step
+    np.testing.assert_allclose(ctl.terms.jdot_dq, jdot_dq, atol=2e-3)
 
 
 def test_singular_configuration_gives_finite_torques() -> None:
@@ -214,13 +214,13 @@ def test_integral_is_clamped_and_frozen_while_fading() -> None:
     inp.f_d[2] = -5.0
     for _ in range(200):  # 5 N missing for 0.2 s: k_i ∫ = 100 N without the clamp
         ctl.step(inp)
-    assert ctl._integral == pytest.approx(2.0)
+    assert ctl.memory().integral == pytest.approx(2.0)
     x, _ = _fk(READY_POSE)
     inp.x_d[:] = x + [0, 0, 0.009]  # far beyond x_d: ρ < ½, the integral must not move
     ctl.reset_force_integral()
     for _ in range(50):
         ctl.step(inp)
-    assert ctl.state.rho < 0.5 and ctl._integral == 0.0
+    assert ctl.state.rho < 0.5 and ctl.memory().integral == 0.0
 
 
 def test_force_derivative_damps_a_rising_measurement_without_a_kick() -> None:
@@ -229,20 +229,20 @@ def test_force_derivative_damps_a_rising_measurement_without_a_kick() -> None:
     inp.f_ext[2] = -5.0
     first = ctl.step(inp).copy()
     assert np.all(np.isfinite(first))
-    base = ctl._f.copy()
-    np.testing.assert_allclose(base[2], ctl._f[2])
+    base = ctl.terms.wrench.copy()
+    np.testing.assert_allclose(base[2], ctl.terms.wrench[2])
     # f_d on from zero: the first step has no derivative kick (the filter starts at the sample)
     ctl2, inp2 = _at_rest(kd=0.01, kp=0.0, ki=0.0)
     inp2.f_d[2] = -5.0
     ctl2.step(inp2)
-    assert abs(ctl2._f[2] + 5.0 * ctl2.state.rho) < 1.0
+    assert abs(ctl2.terms.wrench[2] + 5.0 * ctl2.state.rho) < 1.0
     # the measured force rising along f_d lowers the command (derivative on the measurement)
     inp2.f_ext[2] = -2.0
     ctl2.step(inp2)
     inp2.f_ext[2] = -4.0
-    f_before = ctl2._f[2]
+    f_before = ctl2.terms.wrench[2]
     ctl2.step(inp2)
-    assert ctl2._f[2] > f_before  # less push down (f along −z grows less negative)
+    assert ctl2.terms.wrench[2] > f_before  # less push down (f along −z grows less negative)
 
 
 def test_gravity_is_left_out_for_hardware() -> None:
@@ -286,7 +286,7 @@ def test_one_bad_sensor_sample_does_not_poison_the_controller() -> None:
     inp.f_ext[2] = 0.0
     for _ in range(20):
         tau = ctl.step(inp)
-    assert np.all(np.isfinite(tau)) and math.isfinite(ctl._integral)
+    assert np.all(np.isfinite(tau)) and math.isfinite(ctl.memory().integral)
     assert ctl.counters.nonfinite_steps == 1 and ctl.consecutive_nonfinite == 0
 
 
@@ -356,8 +356,8 @@ def test_damping_is_critical_along_every_principal_direction_of_lambda() -> None
     inp.q[:] = inp.q_posture[:] = tilted
     inp.x_d[:], inp.R_d[:] = _fk(tilted)
     ctl.step(inp)
-    lam = ctl._G_lam.copy()
-    damping = ctl._G_Dblock.copy()
+    lam = ctl.terms.lam.copy()
+    damping = ctl.terms.damping.copy()
     np.testing.assert_allclose(damping, damping.T, atol=1e-9)
     lam_eig = np.linalg.eigvalsh(lam)
     rates = np.sort(np.linalg.eigvals(damping @ np.linalg.inv(lam)).real)
