@@ -1,6 +1,7 @@
-# The compiled part of tskill: the force/impedance law's control step (tactile_dsl.control.native_law),
-# a nanobind extension on Eigen (header-only, from the cmeel-eigen build requirement). Built by
-# scikit-build-core when the project is installed (pip install ., pip install -e .).
+# The compiled part of tskill: the force/impedance law's control step with the arm's dynamics
+# (tactile_dsl.control.native_law), a nanobind extension on Eigen and pinocchio's headers (both
+# header-only here; from the cmeel-eigen, libpinocchio and cmeel-boost build requirements).
+# Built by scikit-build-core when the project is installed (pip install ., pip install -e .).
 cmake_minimum_required(VERSION 3.18...3.31)
 project(tskill_native LANGUAGES CXX)
 
@@ -15,15 +16,30 @@ execute_process(
   COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT COMMAND_ERROR_IS_FATAL ANY)
 find_package(nanobind CONFIG REQUIRED)
-# Eigen's headers as the cmeel-eigen wheel installs them, wherever the build's Python has it
-execute_process(
-  COMMAND "${Python_EXECUTABLE}" -c
-    "import importlib.metadata as m; print(m.distribution('cmeel-eigen').locate_file('cmeel.prefix/include/eigen3'))"
-  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE EIGEN3_INCLUDE_DIR COMMAND_ERROR_IS_FATAL ANY)
-if(NOT EXISTS "${EIGEN3_INCLUDE_DIR}/Eigen/Core")
-  message(FATAL_ERROR "Eigen's headers were not found at ${EIGEN3_INCLUDE_DIR}")
-endif()
+# the headers as the cmeel wheels install them, wherever the build's Python has them
+function(cmeel_include dist subdir out)
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -c
+      "import importlib.metadata as m; print(m.distribution('${dist}').locate_file('cmeel.prefix/include/${subdir}'))"
+    OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE dir COMMAND_ERROR_IS_FATAL ANY)
+  set(${out} "${dir}" PARENT_SCOPE)
+endfunction()
+cmeel_include(cmeel-eigen eigen3 EIGEN3_INCLUDE_DIR)
+cmeel_include(libpinocchio "" PINOCCHIO_INCLUDE_DIR)
+cmeel_include(cmeel-boost "" BOOST_INCLUDE_DIR)
+foreach(header "${EIGEN3_INCLUDE_DIR}/Eigen/Core" "${PINOCCHIO_INCLUDE_DIR}/pinocchio/multibody.hpp"
+               "${BOOST_INCLUDE_DIR}/boost/variant.hpp")
+  if(NOT EXISTS "${header}")
+    message(FATAL_ERROR "${header} was not found")
+  endif()
+endforeach()
 
-nanobind_add_module(native_law NOMINSIZE tactile_dsl/control/native_law.cpp)
-target_include_directories(native_law SYSTEM PRIVATE "${EIGEN3_INCLUDE_DIR}")
+nanobind_add_module(native_law NOMINSIZE
+  tactile_dsl/control/native_law.cpp tactile_dsl/control/native_chain.cpp)
+target_include_directories(native_law SYSTEM PRIVATE
+  "${EIGEN3_INCLUDE_DIR}" "${PINOCCHIO_INCLUDE_DIR}" "${BOOST_INCLUDE_DIR}")
+# what pinocchio's own CMake configuration asks of its users (its joint variant's size)
+target_compile_definitions(native_law PRIVATE
+  BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30 BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
+  BOOST_FUSION_INVOKE_MAX_ARITY=12)
 install(TARGETS native_law LIBRARY DESTINATION tactile_dsl/control)

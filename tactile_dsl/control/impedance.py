@@ -32,8 +32,10 @@
   exp(K_rot⁻¹ m_d) to first order, and exactly the desired moment from the spring. The
   measured force still gives f̃ for the transitions (``completed``); it enters no torque.
 - M, C q̇ (+ τ_g), the tip's pose and J from a :class:`~tactile_dsl.robot.dynamics.Dynamics`:
-  pinocchio by default, libfranka's model on request on a robot (which compensates gravity
-  itself: ``compensate_gravity=False``, the bias without τ_g).
+  pinocchio's algorithms compiled into the step by default
+  (:class:`~tactile_dsl.control.chain_dynamics.ChainDynamics`), libfranka's model on request
+  on a robot (which compensates gravity itself: ``compensate_gravity=False``, the bias
+  without τ_g).
 - a null-space posture term for the 7th degree of freedom, through the dynamically consistent
   null-space projector I − Jᵀ J̄ᵀ, J̄ = M⁻¹ Jᵀ Λ.
 
@@ -45,8 +47,9 @@ touches no state (the caller aborts after a few in a row).
 The step is compiled (:mod:`tactile_dsl.control.native_law`, C++ on Eigen, ``native_law.cpp``):
 on arrays this small numpy's per-call cost outweighs the arithmetic several times over. This
 module keeps the law's parameters, memory and outputs in three float64 arrays at the offsets the
-extension exports, so that a step passes arrays and copies nothing; the model terms (M, the
-bias, J, the tip's pose) still come from the :class:`~tactile_dsl.robot.dynamics.Dynamics`. The
+extension exports, so that a step passes arrays and copies nothing; with the compiled dynamics
+the model terms are evaluated in the same call, with any other
+:class:`~tactile_dsl.robot.dynamics.Dynamics` (libfranka's model) before it. The
 tests check the compiled step against a plain numpy transcription of the equations
 (``tests/control/reference_law.py``) to 1e-9 on random states.
 """
@@ -65,6 +68,7 @@ from ..panda_limits import CONTROL_PERIOD_S, MAX_TORQUE_RATE_NM_S, TAU_MAX_NM
 from ..robot.dynamics import Dynamics, PinocchioDynamics
 from ..robot.panda import PinocchioPanda
 from . import native_law as law
+from .chain_dynamics import ChainDynamics, chain_supported
 
 __all__ = [
     "CONTROL_MODES",
@@ -139,6 +143,15 @@ class ControllerInput:
     )  # measured wrench on the workpiece
     q_posture: FloatArray = field(default_factory=lambda: np.zeros(7))  # null-space target [rad]
     feedforward: bool = True  # include f_d itself in f_frc (the seed's Fig. 5 drops it)
+
+
+def _default_dynamics(robot: PinocchioPanda | Dynamics, gravity: bool) -> Dynamics:
+    """``robot``'s dynamics: the compiled ones for a pinocchio chain they take."""
+    if not isinstance(robot, PinocchioPanda):
+        return robot
+    if chain_supported(robot.model):
+        return ChainDynamics(robot, gravity)
+    return PinocchioDynamics(robot, gravity)
 
 
 class ControllerState:
@@ -226,11 +239,7 @@ class ImpedanceController:
         # on hardware (gravity left to the robot) the first command is limited against zero;
         # in simulation the caller sets the starting command with reset(τ_hold)
         self._mem[law.MEM_HAVE_PREV] = 0.0 if compensate_gravity else 1.0
-        self.use_dynamics(
-            PinocchioDynamics(robot, compensate_gravity)
-            if isinstance(robot, PinocchioPanda)
-            else robot
-        )
+        self.use_dynamics(_default_dynamics(robot, compensate_gravity))
         self.set_gains(gains)
 
     @property
@@ -262,6 +271,8 @@ class ImpedanceController:
             wants = "compensates it" if self.compensate_gravity else "leaves it to the robot"
             raise TskillError(f"the {dynamics.name} dynamics {has} gravity; the controller {wants}")
         self.dynamics = dynamics
+        # the compiled dynamics are evaluated inside the compiled step (one call per step)
+        self._chain = dynamics.chain if isinstance(dynamics, ChainDynamics) else None
         # references to its arrays, which every update overwrites in place
         self.state.x = dynamics.x
         self.state.R = dynamics.R
@@ -358,6 +369,25 @@ class ImpedanceController:
     def step(self, inp: ControllerInput) -> FloatArray:
         """Compute and limit the joint torque command [Nm]. The returned array belongs to the
         controller and is overwritten by the next step."""
+        chain = self._chain
+        if chain is not None:
+            law.step_chain(
+                chain,
+                self._par,
+                self._mem,
+                inp.q,
+                inp.dq,
+                inp.x_d,
+                inp.R_d,
+                inp.v_d,
+                inp.a_d,
+                inp.f_d,
+                inp.f_ext,
+                inp.q_posture,
+                inp.feedforward,
+                self._out,
+            )
+            return self.state.tau
         dyn = self.dynamics
         dyn.update(inp.q, inp.dq)
         law.step(

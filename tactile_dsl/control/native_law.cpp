@@ -26,6 +26,8 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include "native_chain.hpp"
+
 namespace nb = nanobind;
 
 namespace {
@@ -249,19 +251,12 @@ void limit(const double* par, double* mem, double* out, const Vector7& tau_in) {
   mem[MEM_HAVE_PREV] = 1.0;
 }
 
-// One step: the model terms (M, bias, J, x, R) evaluated at q, dq by the caller.
-void step(Buf par_a, Buf mem_a, const Mat& M_a, const Vec& bias_a, const Mat& J_a,
-          const Vec& x_a, const Mat& R_a, const Vec& q_a, const Vec& dq_a, const Vec& xd_a,
-          const Mat& Rd_a, const Vec& vd_a, const Vec& ad_a, const Vec& fd_a, const Vec& fext_a,
-          const Vec& qp_a, bool feedforward, Buf out_a) {
-  const double* par = buf(par_a, PAR_SIZE);
-  double* mem = buf(mem_a, MEM_SIZE);
-  double* out = buf(out_a, OUT_SIZE);
-  const Matrix7 M = mat<7, 7>(M_a);
-  const Vector7 bias = vec<7>(bias_a);
-  const Matrix67 J = mat<6, 7>(J_a);
-  const Vector7 q = vec<7>(q_a), dq = vec<7>(dq_a);
-  const Vector6 fd = vec<6>(fd_a);
+// The law, given the model terms (M, bias, J, x, R) at q, dq.
+void law(const double* par, double* mem, const Matrix7& M, const Vector7& bias, const Matrix67& J,
+         const Vector3& x, const Matrix3& R, const Vector7& q, const Vector7& dq,
+         const Vector3& x_d, const Matrix3& R_d, const Vector6& v_d, const Vector6& a_d,
+         const Vector6& fd, const Vector6& fext, const Vector7& q_posture, bool feedforward,
+         double* out) {
   const double dt = par[PAR_DT];
 
   const Vector6 twist = J * dq;
@@ -290,9 +285,9 @@ void step(Buf par_a, Buf mem_a, const Mat& M_a, const Vec& bias_a, const Mat& J_
 
   // x~ (eq. 12) and its rate, world axes
   Vector6 err;
-  err.head<3>() = vec<3>(xd_a) - vec<3>(x_a);
-  err.tail<3>() = log3(mat<3, 3>(Rd_a) * mat<3, 3>(R_a).transpose());
-  const Vector6 derr = vec<6>(vd_a) - twist;
+  err.head<3>() = x_d - x;
+  err.tail<3>() = log3(R_d * R.transpose());
+  const Vector6 derr = v_d - twist;
   // D_C = 2 zeta K^1/4 Lambda^1/2 K^1/4, or the fixed diagonal
   Matrix6 D;
   if (par[PAR_FIXED_DAMPING] != 0.0) {
@@ -303,8 +298,8 @@ void step(Buf par_a, Buf mem_a, const Mat& M_a, const Vec& bias_a, const Mat& J_
   }
   Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(out + OUT_DAMPING) = D;
   // null-space posture torque; its task-space part Lambda J M^-1 tau_ns is removed through u
-  const Vector7 tau_ns = (vec<7>(qp_a) - q) * par[PAR_K_NS] - dq * par[PAR_D_NS];
-  Vector6 u = vec<6>(ad_a) - jd;
+  const Vector7 tau_ns = (q_posture - q) * par[PAR_K_NS] - dq * par[PAR_D_NS];
+  Vector6 u = a_d - jd;
   if (fade < 1.0) u *= fade;
   u -= minv_jt.transpose() * tau_ns;
 
@@ -312,7 +307,6 @@ void step(Buf par_a, Buf mem_a, const Mat& M_a, const Vec& bias_a, const Mat& J_
   const Eigen::Map<const Vector6> K(par + PAR_K);
   const double fx = fd[0], fy = fd[1], fz = fd[2];
   const double fmag = std::sqrt(fx * fx + fy * fy + fz * fz);
-  const Vector6 fext = vec<6>(fext_a);
   Vector6 c = Vector6::Zero();
   if (par[PAR_IMPLICIT] != 0.0) {
     // the Fig. 5 baseline: the set point carries f_d (x~ + K^-1 f_d), no force law
@@ -365,10 +359,67 @@ void step(Buf par_a, Buf mem_a, const Mat& M_a, const Vec& bias_a, const Mat& J_
   limit(par, mem, out, tau);
 }
 
+// One step: the model terms (M, bias, J, x, R) evaluated at q, dq by the caller.
+void step(Buf par_a, Buf mem_a, const Mat& M_a, const Vec& bias_a, const Mat& J_a,
+          const Vec& x_a, const Mat& R_a, const Vec& q_a, const Vec& dq_a, const Vec& xd_a,
+          const Mat& Rd_a, const Vec& vd_a, const Vec& ad_a, const Vec& fd_a, const Vec& fext_a,
+          const Vec& qp_a, bool feedforward, Buf out_a) {
+  law(buf(par_a, PAR_SIZE), buf(mem_a, MEM_SIZE), mat<7, 7>(M_a), vec<7>(bias_a), mat<6, 7>(J_a),
+      vec<3>(x_a), mat<3, 3>(R_a), vec<7>(q_a), vec<7>(dq_a), vec<3>(xd_a), mat<3, 3>(Rd_a),
+      vec<6>(vd_a), vec<6>(ad_a), vec<6>(fd_a), vec<6>(fext_a), vec<7>(qp_a), feedforward,
+      buf(out_a, OUT_SIZE));
+}
+
+// One step with the model terms from `chain`, evaluated here at q, dq (its arrays updated).
+void step_chain(tskill::Chain& chain, Buf par_a, Buf mem_a, const Vec& q_a, const Vec& dq_a,
+                const Vec& xd_a, const Mat& Rd_a, const Vec& vd_a, const Vec& ad_a,
+                const Vec& fd_a, const Vec& fext_a, const Vec& qp_a, bool feedforward,
+                Buf out_a) {
+  const Vector7 q = vec<7>(q_a), dq = vec<7>(dq_a);
+  chain.update(q.data(), dq.data());
+  using RowMatrix7 = Eigen::Matrix<double, 7, 7, Eigen::RowMajor>;
+  using RowMatrix67 = Eigen::Matrix<double, 6, 7, Eigen::RowMajor>;
+  using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+  law(buf(par_a, PAR_SIZE), buf(mem_a, MEM_SIZE), Eigen::Map<const RowMatrix7>(chain.M),
+      Eigen::Map<const Vector7>(chain.bias), Eigen::Map<const RowMatrix67>(chain.J),
+      Eigen::Map<const Vector3>(chain.x), Eigen::Map<const RowMatrix3>(chain.R), q, dq,
+      vec<3>(xd_a), mat<3, 3>(Rd_a), vec<6>(vd_a), vec<6>(ad_a), vec<6>(fd_a), vec<6>(fext_a),
+      vec<7>(qp_a), feedforward, buf(out_a, OUT_SIZE));
+}
+
+// A numpy view of one of the chain's buffers, kept alive by the chain's Python object.
+nb::ndarray<nb::numpy, double> chain_view(nb::handle owner, double* data, std::initializer_list<size_t> shape) {
+  return nb::ndarray<nb::numpy, double>(data, shape, owner);
+}
+
 }  // namespace
 
 NB_MODULE(native_law, m) {
   m.doc() = "The force/impedance law of eqs. (10)-(16), one control step (see native_law.cpp).";
+  nb::class_<tskill::Chain>(m, "Chain",
+                            "A serial chain's dynamics by pinocchio's algorithms (native_chain.cpp)")
+      .def(nb::init<Vec, Vec, Vec, Vec, Vec, Vec>(), nb::arg("parents"), nb::arg("axes"),
+           nb::arg("placements"), nb::arg("inertias"), nb::arg("tip"), nb::arg("gravity"))
+      .def("update",
+           [](tskill::Chain& c, const Vec& q, const Vec& dq) {
+             const Vector7 qv = vec<7>(q), dqv = vec<7>(dq);
+             c.update(qv.data(), dqv.data());
+           },
+           nb::arg("q"), nb::arg("dq"))
+      .def_prop_ro("M", [](nb::handle self) {
+         return chain_view(self, nb::cast<tskill::Chain&>(self).M, {7, 7}); })
+      .def_prop_ro("bias", [](nb::handle self) {
+         return chain_view(self, nb::cast<tskill::Chain&>(self).bias, {7}); })
+      .def_prop_ro("J", [](nb::handle self) {
+         return chain_view(self, nb::cast<tskill::Chain&>(self).J, {6, 7}); })
+      .def_prop_ro("x", [](nb::handle self) {
+         return chain_view(self, nb::cast<tskill::Chain&>(self).x, {3}); })
+      .def_prop_ro("R", [](nb::handle self) {
+         return chain_view(self, nb::cast<tskill::Chain&>(self).R, {3, 3}); });
+  m.def("step_chain", &step_chain, nb::arg("chain"), nb::arg("par"), nb::arg("mem"),
+        nb::arg("q"), nb::arg("dq"), nb::arg("x_d"), nb::arg("R_d"), nb::arg("v_d"),
+        nb::arg("a_d"), nb::arg("f_d"), nb::arg("f_ext"), nb::arg("q_posture"),
+        nb::arg("feedforward"), nb::arg("out"));
   m.def("step", &step, nb::arg("par"), nb::arg("mem"), nb::arg("M"), nb::arg("bias"),
         nb::arg("J"), nb::arg("x"), nb::arg("R"), nb::arg("q"), nb::arg("dq"), nb::arg("x_d"),
         nb::arg("R_d"), nb::arg("v_d"), nb::arg("a_d"), nb::arg("f_d"), nb::arg("f_ext"),

@@ -6,6 +6,40 @@ from numpy.typing import NDArray
 
 _A = NDArray[np.float64]
 
+class Chain:
+    """A serial chain's dynamics (native_chain.hpp): M, the bias, J, the tip's pose."""
+
+    def __init__(
+        self, parents: _A, axes: _A, placements: _A, inertias: _A, tip: _A, gravity: _A
+    ) -> None: ...
+    def update(self, q: _A, dq: _A) -> None: ...
+    @property
+    def M(self) -> _A: ...
+    @property
+    def bias(self) -> _A: ...
+    @property
+    def J(self) -> _A: ...
+    @property
+    def x(self) -> _A: ...
+    @property
+    def R(self) -> _A: ...
+
+def step_chain(
+    chain: Chain,
+    par: _A,
+    mem: _A,
+    q: _A,
+    dq: _A,
+    x_d: _A,
+    R_d: _A,
+    v_d: _A,
+    a_d: _A,
+    f_d: _A,
+    f_ext: _A,
+    q_posture: _A,
+    feedforward: bool,
+    out: _A,
+) -> None: ...
 def step(
     par: _A,
     mem: _A,
