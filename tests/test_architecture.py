@@ -115,12 +115,18 @@ def test_no_private_name_is_imported_from_another_module() -> None:
 
 
 def test_every_package_is_installed() -> None:
-    """A package missing from pyproject.toml's list works in an editable install only."""
-    listed = set(
-        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
-    )
-    found = {m for m, p in _modules().items() if _is_package(p)}
-    assert found == listed, f"not listed: {sorted(found - listed)}; gone: {sorted(listed - found)}"
+    """The wheel copies the two source trees whole (scikit-build-core's ``wheel.packages``):
+    tactile_dsl/ as tactile_dsl and cli/ as tactile_dsl.cli, so every package under them is
+    installed, and a directory of modules without an ``__init__.py`` would be a namespace
+    package that mypy and the architecture's checks do not see."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["scikit-build"]
+    assert config["wheel"]["packages"] == {"tactile_dsl": "tactile_dsl", "tactile_dsl/cli": "cli"}
+    for base in (PACKAGE, CLI):
+        folders = {p.parent for p in base.rglob("*.py") if "__pycache__" not in p.parts}
+        missing = sorted(str(f) for f in folders if not (f / "__init__.py").exists())
+        assert not missing, f"no __init__.py: {missing}"
+    # the compiled step is built into the package it belongs to
+    assert "DESTINATION tactile_dsl/control" in (ROOT / "CMakeLists.txt").read_text()
 
 
 def test_modules_stay_small() -> None:
