@@ -129,6 +129,7 @@ def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
             tau = ctl.step(inp)
             t1 = perf()
             backend.write(tau)
+            policy.prefetch()  # as the run loop does, between the command and the next state
             state = backend.read()
             samples[i] = t1 - t0
             cycles[i] = perf() - t0

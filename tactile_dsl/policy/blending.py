@@ -366,6 +366,12 @@ class Blender:
         self.reason = f"the repeated block ran {r.max_count} times and {self._not_held()}"
         return Target("fail")
 
+    def prefetch(self) -> None:
+        """Between cycles: the active primitive's next table rows (see
+        :meth:`~tactile_dsl.policy.primitive.PrimitivePolicy.prefetch`)."""
+        if self.status == "running":
+            self.policies[self.index].prefetch()
+
     def fail(self, t: float, reason: str) -> None:
         """End the skill from outside (a limit, the skill's timeout)."""
         if self.phases:

@@ -37,6 +37,7 @@ class PrimitivePolicy:
         self.force = PrimitiveForce(primitive.force, switched_by_contact=switched_by_contact)
         self.guard = GuardedTime(primitive.approach, dt) if primitive.approach is not None else None
         self._x_r = measured_position
+        self._k = 0  # the table row the last command used
 
     @property
     def duration(self) -> float:
@@ -67,6 +68,7 @@ class PrimitivePolicy:
         self.force.activate(task_position, task_quaternion, first_contact)
         if self.guard is not None:
             self.guard.reset()
+        self._k = 0
 
     def command(
         self, t: float, tool_rotation: FloatArray, in_contact: bool, inp: ControllerInput
@@ -89,4 +91,12 @@ class PrimitivePolicy:
             inp.x_d, inp.v_d, inp.a_d = guard.pos, guard.vel, guard.acc
         x = inp.x_d if self._x_r is None else self._x_r
         self.force.evaluate(x, tool_rotation, in_contact, inp.f_d)
+        self._k = k
         return k
+
+    def prefetch(self) -> None:
+        """Fill the table rows the next commands will read (a row per command at most, in
+        guarded time less), so that ``command`` finds them filled: called once the command is
+        sent and before the next state is read, the tables' fills stay out of the time from a
+        state to its command."""
+        self.motion.advance(self._k + 2)

@@ -108,6 +108,11 @@ class Commander(Protocol):
         """Write this cycle's command into ``inp``; ``force`` the contact force [N]. False: it
         has ended (its own verdict is kept by the commander)."""
 
+    def prefetch(self) -> None:
+        """Once the command is sent and before the next state is read (a robot's idle part of
+        the cycle): work the next cycles need done ahead (the motion tables' next rows), out
+        of the time from a state to its command."""
+
     def fail(self, t: float, reason: str) -> None:
         """End from outside (a guard, the timeout, an interruption) at ``t`` [s]."""
 
@@ -394,6 +399,7 @@ class RunLoop:
                 try:
                     backend.write(zero if dry_run else tau)
                     steps += 1
+                    cmd.prefetch()
                     state = backend.read()
                 except BackendError as exc:
                     cmd.fail(t, str(exc))

@@ -96,6 +96,9 @@ class SkillCommander:
             t, state.ee_position, quat, state.ee_rotation, inp.q, state.wrench, inp
         )
 
+    def prefetch(self) -> None:
+        self.blender.prefetch()
+
     def fail(self, t: float, reason: str) -> None:
         self.blender.fail(t, reason)
 

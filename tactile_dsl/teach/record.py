@@ -341,6 +341,9 @@ class TeleopCommander:
         inp.q_posture[6] = self._q7 + self._turn
         return True
 
+    def prefetch(self) -> None:
+        """Nothing: a joystick's command has no tables."""
+
     def fail(self, t: float, reason: str) -> None:
         self.reason = reason
 

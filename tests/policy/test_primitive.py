@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tactile_dsl.control.impedance import ControllerInput
 from tactile_dsl.geometry import quat_to_matrix
 from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.policy.primitive import PrimitivePolicy
 
-from ..conftest import TURNING
+from ..conftest import ROOT, TURNING
 
 
 def test_command_fills_the_controller_input() -> None:
@@ -26,6 +27,31 @@ def test_command_fills_the_controller_input() -> None:
     np.testing.assert_allclose(inp.f_d, [0, 0, -5.0, 0, 0, 0])
     policy.command(1.0, np.eye(3), False, inp)  # eq. 9: no contact, no force
     np.testing.assert_array_equal(inp.f_d, 0.0)
+
+
+@pytest.mark.parametrize("skill", ["turning", "press"])
+def test_prefetched_rows_leave_the_commands_nothing_to_fill(skill: str) -> None:
+    """With ``prefetch`` after every command (as the run loop calls it, between a command and
+    the next state), ``command`` finds its rows filled: the tables' fills happen outside the
+    time from a state to its command; and the rows are those an unprefetched policy reads."""
+    path = TURNING if skill == "turning" else ROOT / "skills" / "press.yaml"
+    primitive = load_skill(path).primitives[1]
+    eager, lazy = PrimitivePolicy(primitive), PrimitivePolicy(primitive)
+    x0, q0 = np.array([0.45, 0.0, 0.3]), np.array([0.0, 1.0, 0.0, 0.0])
+    for p in (eager, lazy):
+        p.activate(x0, q0, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    a, b = ControllerInput(), ControllerInput()
+    fills = 0
+    for k in range(int(primitive.motion.duration * 1000) + 50):
+        before = eager.motion.filled
+        eager.command(k / 1000, np.eye(3), True, a)
+        assert eager.motion.filled == before or k == 0, k  # nothing filled by the command
+        eager.prefetch()
+        fills += eager.motion.filled > before
+        lazy.command(k / 1000, np.eye(3), True, b)
+        for name in ("x_d", "R_d", "v_d", "a_d", "f_d"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-12)
+    assert fills > 10
 
 
 def test_the_baselines_force_is_not_switched_by_contact() -> None:

@@ -78,6 +78,7 @@ class HoldCommander:
     def __init__(self, cycles: int = 10**9, nan_from: int | None = None) -> None:
         self.cycles, self.nan_from = cycles, nan_from
         self.steps = 0
+        self.prefetched = 0  # prefetch calls: one per command sent
         self.failed: tuple[float, str] | None = None
 
     index = 0
@@ -105,6 +106,9 @@ class HoldCommander:
         self.steps += 1
         return self.steps <= self.cycles
 
+    def prefetch(self) -> None:
+        self.prefetched += 1
+
     def fail(self, t: float, reason: str) -> None:
         self.failed = (t, reason)
 
@@ -126,6 +130,7 @@ def test_a_commander_that_ends_is_run_and_recorded_cycle_by_cycle(tmp_path: Path
     backend, cmd = ScriptedBackend(), HoldCommander(cycles=25)
     stats = _loop(backend, cmd, tmp_path, header=lambda: {"skill": "hold"}).run()
     assert cmd.failed is None and stats.steps == 25 and len(backend.sent) == 25
+    assert cmd.prefetched == 25  # once per command sent, before the next state is read
     assert stats.sim_time_s == pytest.approx(0.025, abs=1e-12)
     assert stats.timing.cycles == 25 and backend.stopped == 1
     rec = read_recording(tmp_path)
