@@ -42,7 +42,14 @@ from .policy.primitive import PrimitivePolicy
 from .robot.panda import build_pinocchio
 from .sim.table import table_scene
 
-__all__ = ["STARTUP_REPEATS", "BenchResult", "measure_startup", "run_bench"]
+__all__ = [
+    "ACCEPTANCE",
+    "FRANKA_CYCLES",
+    "STARTUP_REPEATS",
+    "BenchResult",
+    "measure_startup",
+    "run_bench",
+]
 
 _PRESS_SKILL = """
 skill: bench_press
@@ -81,9 +88,12 @@ class BenchResult:
     franka_path_control_step_p50_us: float
     franka_path_control_step_p999_us: float
     franka_path_control_step_max_us: float
-    # the whole cycle, the backend's state mapping and command and the stand-in's simulated
-    # robot (an mj_step and its sensing) included: an upper bound of our share [µs]
+    # the whole cycle, the backend's state mapping and command and the tables' prefetch
+    # included, the stand-in's own time (its simulated robot: physics, sensing, state) left out
+    # [µs]
     franka_path_cycle_p999_us: float
+    franka_path_cycles: int  # cycles timed on the Franka path (1 ms of robot time each)
+    franka_path_cycles_over_1ms: int  # of them, cycles whose share (as above) exceeded 1 ms
     repeats: int
     steps_per_repeat: int
     machine: Machine  # what it ran on: ratios differ between CPUs
@@ -96,7 +106,7 @@ class BenchResult:
         return asdict(self)
 
 
-def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
+def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float, int]:
     """Cycles of the Franka backend's loop through the stand-in (the arm turning its bit in free
     space above the screw): per cycle, the time from the mapped state to the command, the
     policy look-up and the control law included (the garbage collector off, as in a run)."""
@@ -118,6 +128,7 @@ def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
     ctl.reset(np.zeros(7))
     samples = np.zeros(steps, dtype=np.int64)
     cycles = np.zeros(steps, dtype=np.int64)
+    robot = backend.robot  # the stand-in's Robot: its own time is left out of each cycle
     perf = time.perf_counter_ns
     dt = CONTROL_PERIOD_S  # a local: read inside the timed loop
     was_enabled = gc.isenabled()
@@ -125,6 +136,7 @@ def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
     try:
         for i in range(steps):
             t0 = perf()
+            simulated = robot.simulated_ns
             policy.command(i * dt, ctl.state.R, False, inp)
             tau = ctl.step(inp)
             t1 = perf()
@@ -132,7 +144,7 @@ def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
             policy.prefetch()  # as the run loop does, between the command and the next state
             state = backend.read()
             samples[i] = t1 - t0
-            cycles[i] = perf() - t0
+            cycles[i] = perf() - t0 - (robot.simulated_ns - simulated)
     finally:
         if was_enabled:
             gc.enable()
@@ -143,10 +155,24 @@ def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float]:
         round(float(np.percentile(us, 99.9)), 3),
         round(float(us.max()), 3),
         round(float(np.percentile(cyc, 99.9)), 3),
+        int((cyc > 1000.0).sum()),
     )
 
 
 STARTUP_REPEATS = 3
+FRANKA_CYCLES = 60_000  # the Franka path's length: 60 s of robot time
+
+ACCEPTANCE: tuple[tuple[str, str, float], ...] = (
+    ("control_to_mj_step_ratio", "control step / mj_step", 1.5),
+    ("closed_loop_to_mj_step_ratio", "closed loop / mj_step", 2.5),
+    ("franka_path_control_step_p999_us", "Franka path: control step p99.9 [µs]", 100.0),
+    ("franka_path_cycle_p999_us", "Franka path: cycle p99.9, stand-in left out [µs]", 300.0),
+    ("franka_path_cycles_over_1ms", "Franka path: cycles over 1 ms", 0.0),
+    ("validate_s", "tskill validate of one file [s]", 0.3),
+    ("start_to_first_step_s", "a run's first control step after start [s]", 1.5),
+)
+"""The loop's targets (issue 17's acceptance lines): (field of :class:`BenchResult`, label,
+upper limit)."""
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess[str]:
@@ -187,9 +213,14 @@ def measure_startup(repeats: int = STARTUP_REPEATS) -> tuple[float, float | None
 
 
 def run_bench(
-    repeats: int = 7, steps: int = 2000, settle_s: float = 1.0, startup: bool = False
+    repeats: int = 7,
+    steps: int = 2000,
+    settle_s: float = 1.0,
+    startup: bool = False,
+    franka_cycles: int = FRANKA_CYCLES,
 ) -> BenchResult:
-    """Run the benchmark (a few seconds; with ``startup``, a few fresh processes more)."""
+    """Run the benchmark (a few seconds, the Franka path's ``franka_cycles`` cycles about 10 s
+    more; with ``startup``, a few fresh processes more)."""
     skill = compile_skill(_PRESS_SKILL, "<bench>")
     turn = skill.primitive("press")
     scene = table_scene(skill.tool, gap=0.0005)
@@ -281,7 +312,7 @@ def run_bench(
     finally:
         if was_enabled:
             gc.enable()
-    franka = _franka_path(skill, repeats * steps)
+    franka = _franka_path(skill, franka_cycles)
     started = measure_startup() if startup else None
     mj = statistics.median(mj_means)
     cs = statistics.median(ctl_means)
@@ -302,6 +333,8 @@ def run_bench(
         franka_path_control_step_p999_us=franka[1],
         franka_path_control_step_max_us=franka[2],
         franka_path_cycle_p999_us=franka[3],
+        franka_path_cycles=franka_cycles,
+        franka_path_cycles_over_1ms=franka[4],
         repeats=repeats,
         steps_per_repeat=steps,
         machine=this_machine(),

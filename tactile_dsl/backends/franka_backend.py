@@ -156,6 +156,11 @@ class FrankaBackend(Backend):
         self._pose_t = self._pose[12:15]
         self._pose_r = self._pose.reshape(4, 4, order="F")[:3, :3]
 
+    @property
+    def robot(self) -> Any:
+        """The connected ``franka.Robot`` (None before ``connect`` and after ``stop``)."""
+        return self._robot
+
     def metric_functions(self) -> dict[str, Callable[[], float]]:
         return dict(self._metrics)
 

@@ -20,6 +20,7 @@ Register a simulated robot for an address with :func:`serve`.
 from __future__ import annotations
 
 import enum
+import time
 from collections.abc import Sequence
 from typing import Annotated, Any
 
@@ -139,20 +140,26 @@ class ActiveControlBase:
 
     def readOnce(self) -> tuple[RobotState, Duration]:  # noqa: N802 (libfranka's name)
         r = self._robot
+        start = time.perf_counter_ns()
         r._fill_state()
+        r.simulated_ns += time.perf_counter_ns() - start
         return r._state, Duration(r._dt)
 
     def writeOnce(self, arg0: Torques) -> None:  # noqa: N802
         r = self._robot
-        if self._finished:
-            raise CommandException("libfranka: the motion has finished")
-        tau = np.asarray(arg0.tau_J, float)
-        if np.abs(tau - self._last).max() > MAX_TORQUE_RATE_NM_S * r._dt * 1.0001:
-            r._abort("controller_torque_discontinuity")
-        self._last[:] = tau
-        r._step(tau)
-        if arg0.motion_finished:
-            self._finished = True
+        start = time.perf_counter_ns()
+        try:
+            if self._finished:
+                raise CommandException("libfranka: the motion has finished")
+            tau = np.asarray(arg0.tau_J, float)
+            if np.abs(tau - self._last).max() > MAX_TORQUE_RATE_NM_S * r._dt * 1.0001:
+                r._abort("controller_torque_discontinuity")
+            self._last[:] = tau
+            r._step(tau)
+            if arg0.motion_finished:
+                self._finished = True
+        finally:
+            r.simulated_ns += time.perf_counter_ns() - start
 
 
 class Model:
@@ -222,6 +229,9 @@ class Robot:
         self._wrench = np.zeros(6)
         self._rot9 = np.zeros(9)
         self._t = 0.0
+        # the time this stand-in has spent being the robot (its physics and state, in readOnce
+        # and writeOnce) [ns], so that a benchmark can leave it out of the cycle it times
+        self.simulated_ns = 0
 
     # -- the robot's own state and physics
     def _fill_state(self) -> None:
