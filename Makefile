@@ -10,8 +10,9 @@ DEV_STAMP := $(VENV)/.tskill-dev-installed
 
 .PHONY: demo test lint install clean
 
-# the compiled control step is built by the install: reinstall when its sources change
-NATIVE := CMakeLists.txt tactile_dsl/control/native_law.cpp
+# the compiled control step is built by the install (about 2 minutes): reinstall when its
+# sources change; the dev install builds once and covers the runtime install too
+NATIVE := CMakeLists.txt $(wildcard tactile_dsl/control/native_*.cpp tactile_dsl/control/native_*.hpp)
 
 $(STAMP): pyproject.toml $(NATIVE)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,9 +20,11 @@ $(STAMP): pyproject.toml $(NATIVE)
 	$(BIN)/python -m pip install --quiet -e .
 	touch $(STAMP)
 
-$(DEV_STAMP): $(STAMP)
+$(DEV_STAMP): pyproject.toml $(NATIVE)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
-	touch $(DEV_STAMP)
+	touch $(STAMP) $(DEV_STAMP)
 
 install: $(DEV_STAMP)
 
