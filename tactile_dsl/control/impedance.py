@@ -223,6 +223,7 @@ class ImpedanceController:
         self._par = np.zeros(law.PAR_SIZE)
         self._mem = np.zeros(law.MEM_SIZE)
         self._out = np.zeros(law.OUT_SIZE)
+        self._law = law.Law(self._par, self._mem, self._out)  # the arrays bound once
         p = self._par
         p[law.PAR_DT] = dt
         p[law.PAR_ALPHA_D] = dt / (dt + DERIVATIVE_FILTER_S)
@@ -272,7 +273,8 @@ class ImpedanceController:
             raise TskillError(f"the {dynamics.name} dynamics {has} gravity; the controller {wants}")
         self.dynamics = dynamics
         # the compiled dynamics are evaluated inside the compiled step (one call per step)
-        self._chain = dynamics.chain if isinstance(dynamics, ChainDynamics) else None
+        self._chained = isinstance(dynamics, ChainDynamics)
+        self._law.use_chain(dynamics.chain if isinstance(dynamics, ChainDynamics) else None)
         # references to its arrays, which every update overwrites in place
         self.state.x = dynamics.x
         self.state.R = dynamics.R
@@ -369,12 +371,8 @@ class ImpedanceController:
     def step(self, inp: ControllerInput) -> FloatArray:
         """Compute and limit the joint torque command [Nm]. The returned array belongs to the
         controller and is overwritten by the next step."""
-        chain = self._chain
-        if chain is not None:
-            law.step_chain(
-                chain,
-                self._par,
-                self._mem,
+        if self._chained:
+            self._law.step(
                 inp.q,
                 inp.dq,
                 inp.x_d,
@@ -385,14 +383,11 @@ class ImpedanceController:
                 inp.f_ext,
                 inp.q_posture,
                 inp.feedforward,
-                self._out,
             )
             return self.state.tau
         dyn = self.dynamics
         dyn.update(inp.q, inp.dq)
-        law.step(
-            self._par,
-            self._mem,
+        self._law.step_with(
             dyn.M,
             dyn.bias,
             dyn.J,
@@ -408,6 +403,5 @@ class ImpedanceController:
             inp.f_ext,
             inp.q_posture,
             inp.feedforward,
-            self._out,
         )
         return self.state.tau

@@ -359,33 +359,51 @@ void law(const double* par, double* mem, const Matrix7& M, const Vector7& bias, 
   limit(par, mem, out, tau);
 }
 
-// One step: the model terms (M, bias, J, x, R) evaluated at q, dq by the caller.
-void step(Buf par_a, Buf mem_a, const Mat& M_a, const Vec& bias_a, const Mat& J_a,
-          const Vec& x_a, const Mat& R_a, const Vec& q_a, const Vec& dq_a, const Vec& xd_a,
-          const Mat& Rd_a, const Vec& vd_a, const Vec& ad_a, const Vec& fd_a, const Vec& fext_a,
-          const Vec& qp_a, bool feedforward, Buf out_a) {
-  law(buf(par_a, PAR_SIZE), buf(mem_a, MEM_SIZE), mat<7, 7>(M_a), vec<7>(bias_a), mat<6, 7>(J_a),
-      vec<3>(x_a), mat<3, 3>(R_a), vec<7>(q_a), vec<7>(dq_a), vec<3>(xd_a), mat<3, 3>(Rd_a),
-      vec<6>(vd_a), vec<6>(ad_a), vec<6>(fd_a), vec<6>(fext_a), vec<7>(qp_a), feedforward,
-      buf(out_a, OUT_SIZE));
-}
+// The law with its own parameter, memory and output arrays (bound once, kept alive), and the
+// chain whose dynamics it evaluates, if any: a step passes only the inputs.
+class Law {
+ public:
+  Law(Buf par, Buf mem, Buf out) : par_(par), mem_(mem), out_(out) {
+    buf(par_, PAR_SIZE);
+    buf(mem_, MEM_SIZE);
+    buf(out_, OUT_SIZE);
+  }
+  void use_chain(nb::object chain) {
+    chain_ = chain.is_none() ? nullptr : &nb::cast<tskill::Chain&>(chain);
+    chain_object_ = chain;  // keeps it alive
+  }
+  // one step with the chain's dynamics
+  void step(const Vec& q_a, const Vec& dq_a, const Vec& xd_a, const Mat& Rd_a, const Vec& vd_a,
+            const Vec& ad_a, const Vec& fd_a, const Vec& fext_a, const Vec& qp_a,
+            bool feedforward) {
+    if (chain_ == nullptr) throw nb::value_error("native law: no chain to take the dynamics from");
+    const Vector7 q = vec<7>(q_a), dq = vec<7>(dq_a);
+    chain_->update(q.data(), dq.data());
+    using RowMatrix7 = Eigen::Matrix<double, 7, 7, Eigen::RowMajor>;
+    using RowMatrix67 = Eigen::Matrix<double, 6, 7, Eigen::RowMajor>;
+    using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+    const tskill::Chain& c = *chain_;
+    law(par_.data(), mem_.data(), Eigen::Map<const RowMatrix7>(c.M),
+        Eigen::Map<const Vector7>(c.bias), Eigen::Map<const RowMatrix67>(c.J),
+        Eigen::Map<const Vector3>(c.x), Eigen::Map<const RowMatrix3>(c.R), q, dq, vec<3>(xd_a),
+        mat<3, 3>(Rd_a), vec<6>(vd_a), vec<6>(ad_a), vec<6>(fd_a), vec<6>(fext_a), vec<7>(qp_a),
+        feedforward, out_.data());
+  }
+  // one step with the model terms given (another dynamics source)
+  void step_with(const Mat& M_a, const Vec& bias_a, const Mat& J_a, const Vec& x_a,
+                 const Mat& R_a, const Vec& q_a, const Vec& dq_a, const Vec& xd_a,
+                 const Mat& Rd_a, const Vec& vd_a, const Vec& ad_a, const Vec& fd_a,
+                 const Vec& fext_a, const Vec& qp_a, bool feedforward) {
+    law(par_.data(), mem_.data(), mat<7, 7>(M_a), vec<7>(bias_a), mat<6, 7>(J_a), vec<3>(x_a),
+        mat<3, 3>(R_a), vec<7>(q_a), vec<7>(dq_a), vec<3>(xd_a), mat<3, 3>(Rd_a), vec<6>(vd_a),
+        vec<6>(ad_a), vec<6>(fd_a), vec<6>(fext_a), vec<7>(qp_a), feedforward, out_.data());
+  }
 
-// One step with the model terms from `chain`, evaluated here at q, dq (its arrays updated).
-void step_chain(tskill::Chain& chain, Buf par_a, Buf mem_a, const Vec& q_a, const Vec& dq_a,
-                const Vec& xd_a, const Mat& Rd_a, const Vec& vd_a, const Vec& ad_a,
-                const Vec& fd_a, const Vec& fext_a, const Vec& qp_a, bool feedforward,
-                Buf out_a) {
-  const Vector7 q = vec<7>(q_a), dq = vec<7>(dq_a);
-  chain.update(q.data(), dq.data());
-  using RowMatrix7 = Eigen::Matrix<double, 7, 7, Eigen::RowMajor>;
-  using RowMatrix67 = Eigen::Matrix<double, 6, 7, Eigen::RowMajor>;
-  using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-  law(buf(par_a, PAR_SIZE), buf(mem_a, MEM_SIZE), Eigen::Map<const RowMatrix7>(chain.M),
-      Eigen::Map<const Vector7>(chain.bias), Eigen::Map<const RowMatrix67>(chain.J),
-      Eigen::Map<const Vector3>(chain.x), Eigen::Map<const RowMatrix3>(chain.R), q, dq,
-      vec<3>(xd_a), mat<3, 3>(Rd_a), vec<6>(vd_a), vec<6>(ad_a), vec<6>(fd_a), vec<6>(fext_a),
-      vec<7>(qp_a), feedforward, buf(out_a, OUT_SIZE));
-}
+ private:
+  Buf par_, mem_, out_;
+  tskill::Chain* chain_ = nullptr;
+  nb::object chain_object_;
+};
 
 // A numpy view of one of the chain's buffers, kept alive by the chain's Python object.
 nb::ndarray<nb::numpy, double> chain_view(nb::handle owner, double* data, std::initializer_list<size_t> shape) {
@@ -416,14 +434,16 @@ NB_MODULE(native_law, m) {
          return chain_view(self, nb::cast<tskill::Chain&>(self).x, {3}); })
       .def_prop_ro("R", [](nb::handle self) {
          return chain_view(self, nb::cast<tskill::Chain&>(self).R, {3, 3}); });
-  m.def("step_chain", &step_chain, nb::arg("chain"), nb::arg("par"), nb::arg("mem"),
-        nb::arg("q"), nb::arg("dq"), nb::arg("x_d"), nb::arg("R_d"), nb::arg("v_d"),
-        nb::arg("a_d"), nb::arg("f_d"), nb::arg("f_ext"), nb::arg("q_posture"),
-        nb::arg("feedforward"), nb::arg("out"));
-  m.def("step", &step, nb::arg("par"), nb::arg("mem"), nb::arg("M"), nb::arg("bias"),
-        nb::arg("J"), nb::arg("x"), nb::arg("R"), nb::arg("q"), nb::arg("dq"), nb::arg("x_d"),
-        nb::arg("R_d"), nb::arg("v_d"), nb::arg("a_d"), nb::arg("f_d"), nb::arg("f_ext"),
-        nb::arg("q_posture"), nb::arg("feedforward"), nb::arg("out"));
+  nb::class_<Law>(m, "Law", "The law bound to its parameter, memory and output arrays")
+      .def(nb::init<Buf, Buf, Buf>(), nb::arg("par"), nb::arg("mem"), nb::arg("out"))
+      .def("use_chain", &Law::use_chain, nb::arg("chain").none())
+      .def("step", &Law::step, nb::arg("q"), nb::arg("dq"), nb::arg("x_d"), nb::arg("R_d"),
+           nb::arg("v_d"), nb::arg("a_d"), nb::arg("f_d"), nb::arg("f_ext"),
+           nb::arg("q_posture"), nb::arg("feedforward"))
+      .def("step_with", &Law::step_with, nb::arg("M"), nb::arg("bias"), nb::arg("J"),
+           nb::arg("x"), nb::arg("R"), nb::arg("q"), nb::arg("dq"), nb::arg("x_d"),
+           nb::arg("R_d"), nb::arg("v_d"), nb::arg("a_d"), nb::arg("f_d"), nb::arg("f_ext"),
+           nb::arg("q_posture"), nb::arg("feedforward"));
 #define TSKILL_EXPORT(name) m.attr(#name) = static_cast<int>(name)
   TSKILL_EXPORT(PAR_DT);
   TSKILL_EXPORT(PAR_ALPHA_D);

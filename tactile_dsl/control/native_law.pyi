@@ -1,5 +1,5 @@
 """Type stubs of the compiled control step (native_law.cpp): the offsets of its parameter
-(PAR_*), memory (MEM_*) and output (OUT_*) arrays, and the step."""
+(PAR_*), memory (MEM_*) and output (OUT_*) arrays, the chain's dynamics and the law."""
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,42 +24,42 @@ class Chain:
     @property
     def R(self) -> _A: ...
 
-def step_chain(
-    chain: Chain,
-    par: _A,
-    mem: _A,
-    q: _A,
-    dq: _A,
-    x_d: _A,
-    R_d: _A,
-    v_d: _A,
-    a_d: _A,
-    f_d: _A,
-    f_ext: _A,
-    q_posture: _A,
-    feedforward: bool,
-    out: _A,
-) -> None: ...
-def step(
-    par: _A,
-    mem: _A,
-    M: _A,
-    bias: _A,
-    J: _A,
-    x: _A,
-    R: _A,
-    q: _A,
-    dq: _A,
-    x_d: _A,
-    R_d: _A,
-    v_d: _A,
-    a_d: _A,
-    f_d: _A,
-    f_ext: _A,
-    q_posture: _A,
-    feedforward: bool,
-    out: _A,
-) -> None: ...
+class Law:
+    """The law bound to its parameter, memory and output arrays."""
+
+    def __init__(self, par: _A, mem: _A, out: _A) -> None: ...
+    def use_chain(self, chain: Chain | None) -> None: ...
+    def step(
+        self,
+        q: _A,
+        dq: _A,
+        x_d: _A,
+        R_d: _A,
+        v_d: _A,
+        a_d: _A,
+        f_d: _A,
+        f_ext: _A,
+        q_posture: _A,
+        feedforward: bool,
+    ) -> None: ...
+    def step_with(
+        self,
+        M: _A,
+        bias: _A,
+        J: _A,
+        x: _A,
+        R: _A,
+        q: _A,
+        dq: _A,
+        x_d: _A,
+        R_d: _A,
+        v_d: _A,
+        a_d: _A,
+        f_d: _A,
+        f_ext: _A,
+        q_posture: _A,
+        feedforward: bool,
+    ) -> None: ...
 
 PAR_DT: int
 PAR_ALPHA_D: int
