@@ -8,8 +8,10 @@
   Jacobi) are written out; the rest follows ``native_law.cpp`` line by line, on the same
   parameter, memory and output arrays (the offsets the extension exports).
 
-For each: the time of one control step (pinocchio's passes for M, the bias and J included, as
-the controller runs them), interleaved over ``--repeats`` batches, medians; the numba
+For each: the time of one control step, the model terms (M, the bias, J, the tip's pose)
+included as the controller's dynamics give them (the compiled chain of
+:mod:`tactile_dsl.control.chain_dynamics`: inside the C++ step, a call before the numba one),
+interleaved over ``--repeats`` batches, medians; the numba
 candidate's warm-up (its first call in a fresh process: a compile, or a cache load) and the
 import of numba itself, each in a fresh process; and the agreement of the two on random
 states (the largest relative difference of τ).
@@ -324,13 +326,13 @@ def numba_step(  # pragma: no cover - compiled
 
 
 def _controller() -> Any:
-    from tactile_dsl.bench import _PRESS_SKILL
+    from tactile_dsl.bench import PRESS_SKILL
     from tactile_dsl.control.impedance import ControllerInput, ImpedanceController
     from tactile_dsl.language.compiler import compile_skill
     from tactile_dsl.robot.panda import build_pinocchio
     from tactile_dsl.sim.table import READY_POSE
 
-    skill = compile_skill(_PRESS_SKILL, "<bench>")
+    skill = compile_skill(PRESS_SKILL, "<bench>")
     gains = skill.primitive("press").gains
     ctl = ImpedanceController(build_pinocchio(skill.tool), gains)
     inp = ControllerInput()
@@ -434,7 +436,7 @@ def main() -> int:
         ctl.dynamics.update(inp.q, inp.dq)
     model = (perf() - s) / args.steps / 1e3
     print(f"numba {numba.__version__}; medians of {args.repeats} × {args.steps} steps")
-    print(f"pinocchio's passes alone:        {model:7.2f} µs")
+    print(f"the dynamics' update alone:      {model:7.2f} µs")
     print(f"control step, C++ (nanobind):    {statistics.median(cpp):7.2f} µs")
     print(f"control step, numba:             {statistics.median(nb):7.2f} µs")
     print(f"import numba (fresh process):    {t_import:7.3f} s")

@@ -31,48 +31,15 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def _ours() -> Any:
-    """A callable running one control step at the bench's frozen press state."""
-    import mujoco
+    """A callable running one control step at the bench's settled press (its frozen state)."""
+    from tactile_dsl.bench import settled_press
 
-    from tactile_dsl.bench import _PRESS_SKILL
-    from tactile_dsl.control.impedance import ControllerInput, ImpedanceController
-    from tactile_dsl.geometry import quat_from_matrix
-    from tactile_dsl.language.compiler import compile_skill
-    from tactile_dsl.policy.primitive import PrimitivePolicy
-    from tactile_dsl.robot.panda import build_pinocchio
-    from tactile_dsl.sim.table import table_scene
-
-    skill = compile_skill(_PRESS_SKILL, "<bench>")
-    turn = skill.primitive("press")
-    scene = table_scene(skill.tool, gap=0.0005)
-    m, d = scene.model, scene.data
-    ctl = ImpedanceController(build_pinocchio(skill.tool), turn.gains)
-    policy = PrimitivePolicy(turn)
-    inp = ControllerInput()
-    inp.q_posture[:] = d.qpos[:7]
-    tip = scene.tip_site
-    policy.activate(
-        d.site_xpos[tip].copy(),
-        quat_from_matrix(d.site_xmat[tip]),
-        np.zeros(3),
-        np.array([1.0, 0.0, 0.0, 0.0]),
-    )
-    for k in range(1000):  # settle in contact
-        inp.q[:] = d.qpos[:7]
-        inp.dq[:] = d.qvel[:7]
-        scene.sensor.read(d, inp.f_ext)
-        policy.command(k * 1e-3, ctl.state.R, True, inp)
-        d.ctrl[:] = ctl.step(inp)
-        mujoco.mj_step(m, d)
-    inp.q[:] = d.qpos[:7]
-    inp.dq[:] = d.qvel[:7]
-    scene.sensor.read(d, inp.f_ext)
+    press = settled_press()
+    policy, ctl, inp = press.policy, press.ctl, press.inp
 
     def step() -> None:
         policy.command(1.0, ctl.state.R, True, inp)

@@ -45,13 +45,16 @@ from .sim.table import table_scene
 __all__ = [
     "ACCEPTANCE",
     "FRANKA_CYCLES",
+    "PRESS_SKILL",
     "STARTUP_REPEATS",
     "BenchResult",
+    "SettledPress",
     "measure_startup",
     "run_bench",
+    "settled_press",
 ]
 
-_PRESS_SKILL = """
+PRESS_SKILL = """
 skill: bench_press
 version: 1
 tool: {name: screwdriver, tip: [0.0, 0.0, 0.16], mass: 0.35}
@@ -159,6 +162,48 @@ def _franka_path(skill: Any, steps: int) -> tuple[float, float, float, float, in
     )
 
 
+@dataclass(frozen=True)
+class SettledPress:
+    """The bench's scene after it settled in contact: the skill, the table scene, the
+    controller and P2's policy, and the controller's input at the settled state (its q, q̇ and
+    f_ext read from the simulation)."""
+
+    skill: Any
+    scene: Any
+    ctl: ImpedanceController
+    policy: PrimitivePolicy
+    inp: ControllerInput
+
+
+def settled_press(settle_s: float = 1.0) -> SettledPress:
+    """The Panda pressing the table under P2's policy for ``settle_s`` [s] (also what
+    ``benchmarks/peer_osc.py`` times our control step at)."""
+    skill = compile_skill(PRESS_SKILL, "<bench>")
+    turn = skill.primitive("press")
+    scene = table_scene(skill.tool, gap=0.0005)
+    m, d = scene.model, scene.data
+    ctl = ImpedanceController(build_pinocchio(skill.tool), turn.gains)
+    policy = PrimitivePolicy(turn)
+    inp = ControllerInput()
+    inp.q_posture[:] = d.qpos[:7]
+    tip = scene.tip_site
+    x0 = d.site_xpos[tip].copy()
+    q0 = quat_from_matrix(d.site_xmat[tip])
+    policy.activate(x0, q0, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    n_settle = int(settle_s / m.opt.timestep)
+    for k in range(n_settle):
+        inp.q[:] = d.qpos[:7]
+        inp.dq[:] = d.qvel[:7]
+        scene.sensor.read(d, inp.f_ext)
+        policy.command(k * m.opt.timestep, ctl.state.R, True, inp)
+        d.ctrl[:] = ctl.step(inp)
+        mujoco.mj_step(m, d)
+    inp.q[:] = d.qpos[:7]
+    inp.dq[:] = d.qvel[:7]
+    scene.sensor.read(d, inp.f_ext)
+    return SettledPress(skill, scene, ctl, policy, inp)
+
+
 STARTUP_REPEATS = 3
 FRANKA_CYCLES = 60_000  # the Franka path's length: 60 s of robot time
 
@@ -191,7 +236,7 @@ def measure_startup(repeats: int = STARTUP_REPEATS) -> tuple[float, float | None
     over ``repeats`` fresh processes, the run in the ``surface`` scene."""
     with tempfile.TemporaryDirectory(prefix="tskill-bench-") as tmp:
         skill = Path(tmp) / "bench_press.yaml"
-        skill.write_text(_PRESS_SKILL + "simulation: {scene: surface}\n", encoding="utf-8")
+        skill.write_text(PRESS_SKILL + "simulation: {scene: surface}\n", encoding="utf-8")
         validate: list[float] = []
         ages: list[float] = []
         for i in range(repeats):
@@ -221,29 +266,9 @@ def run_bench(
 ) -> BenchResult:
     """Run the benchmark (a few seconds, the Franka path's ``franka_cycles`` cycles about 10 s
     more; with ``startup``, a few fresh processes more)."""
-    skill = compile_skill(_PRESS_SKILL, "<bench>")
-    turn = skill.primitive("press")
-    scene = table_scene(skill.tool, gap=0.0005)
+    press = settled_press(settle_s)
+    skill, scene, ctl, policy, inp = press.skill, press.scene, press.ctl, press.policy, press.inp
     m, d = scene.model, scene.data
-    ctl = ImpedanceController(build_pinocchio(skill.tool), turn.gains)
-    policy = PrimitivePolicy(turn)
-    inp = ControllerInput()
-    inp.q_posture[:] = d.qpos[:7]
-    tip = scene.tip_site
-    x0 = d.site_xpos[tip].copy()
-    q0 = quat_from_matrix(d.site_xmat[tip])
-    policy.activate(x0, q0, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
-    n_settle = int(settle_s / m.opt.timestep)
-    for k in range(n_settle):
-        inp.q[:] = d.qpos[:7]
-        inp.dq[:] = d.qvel[:7]
-        scene.sensor.read(d, inp.f_ext)
-        policy.command(k * m.opt.timestep, ctl.state.R, True, inp)
-        d.ctrl[:] = ctl.step(inp)
-        mujoco.mj_step(m, d)
-    inp.q[:] = d.qpos[:7]
-    inp.dq[:] = d.qvel[:7]
-    scene.sensor.read(d, inp.f_ext)
     force = float(np.linalg.norm(inp.f_ext[:3]))
     frozen_q, frozen_dq, frozen_f = inp.q.copy(), inp.dq.copy(), inp.f_ext.copy()
     kind = mujoco.mjtState.mjSTATE_INTEGRATION
