@@ -278,18 +278,9 @@ class RunLoop:
             lo0, lo1, lo2 = (-math.inf,) * 3 if box is None else (float(v) for v in box[0])
             hi0, hi1, hi2 = (math.inf,) * 3 if box is None else (float(v) for v in box[1])
             dx, local = np.zeros(3), np.zeros(3)
+            metrics, q_task = [*self.metric_fns.values()], backend.task_quaternion
             rows = (
-                None
-                if writer is None
-                else RowWriter(
-                    writer,
-                    tp,
-                    backend.task_quaternion,
-                    ctl,
-                    inp,
-                    wrench,
-                    [*self.metric_fns.values()],
-                )
+                None if writer is None else RowWriter(writer, tp, q_task, ctl, inp, wrench, metrics)
             )
             compute_ns = np.zeros(max(n_max, 1), dtype=np.int64)  # read returned -> command sent
             q_lo, q_hi = state.q.copy(), state.q.copy()
