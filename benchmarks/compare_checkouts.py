@@ -73,14 +73,11 @@ def _tskill(
 
 
 def _read_recording(path: Path) -> tuple[dict[str, Any], np.ndarray]:
-    raw = path.read_bytes()
-    end = raw.index(b"\n")
-    header = json.loads(raw[:end])
-    n = len(header["columns"])
-    body = raw[end + 1 :]
-    rows = len(body) // (8 * n)
-    data = np.frombuffer(body[: rows * 8 * n], dtype="<f8").reshape(rows, n)
-    return header, data
+    """A recording of either checkout, read by this one's reader (which reads every format)."""
+    from tactile_dsl.recording_reader import read_recording
+
+    rec = read_recording(path)
+    return rec.header, rec.data
 
 
 def _diff_dicts(
@@ -118,7 +115,8 @@ def _compare_recordings(base: Path, new: Path, out: list[str]) -> dict[str, floa
     if hb["columns"] != hn["columns"]:
         out.append(f"recording columns differ: {hb['columns']} / {hn['columns']}")
         return {}
-    _diff_dicts(hb, hn, "header.", {"skill_file", "operator"}, out)
+    # the format and its storage types may differ: the rows are compared, as read
+    _diff_dicts(hb, hn, "header.", {"skill_file", "operator", "format", "storage"}, out)
     if len(db) != len(dn):
         out.append(f"recording rows: base {len(db)} new {len(dn)}")
     n = min(len(db), len(dn))

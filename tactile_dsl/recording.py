@@ -1,10 +1,13 @@
 """The run recording: every control step, streamed to disk so that nothing is lost.
 
-Format (``recording.tsrec``): one line of JSON (the header: columns, units, the skill, the task
-frame, primitive ids), then rows of little-endian float64, one per control step, appended in
-chunks and flushed at least every ``flush_every`` steps (100 ms of a 1 kHz run). A process killed
-mid-run leaves a file whose complete rows all read back. The reader, which checks a file's
-header and rows and reads around what is damaged, is :mod:`tactile_dsl.recording_reader`.
+Format 2 (``recording.tsrec``): one line of JSON (the header: columns, units, each column's
+storage type, the skill, the task frame, primitive ids), then chunks of rows, one row per
+control step (:mod:`tactile_dsl.recording_codec`: what ``tskill export`` writes exact, the rest
+in float32, a third of float64's size in all), written by a process of their own
+(:mod:`tactile_dsl.recording_writer`) at least every :data:`FLUSH_EVERY` rows. A run killed
+mid-run leaves a file whose complete chunks all read back; format 1 (float64 rows, no chunks)
+still reads. The reader, which checks a file's header and rows and reads around what is
+damaged, is :mod:`tactile_dsl.recording_reader`.
 
 Poses, twists and wrenches are in the task frame (the skill's frame), quaternions (w, x, y, z).
 """
@@ -16,6 +19,8 @@ import errno
 import io
 import json
 import os
+import signal
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,22 +30,32 @@ import numpy as np
 
 from .compiled import FloatArray
 from .errors import TskillError
+from .recording_codec import ChunkCodec
+from .recording_writer import Ring, Slot, Status, start_writer
 from .writing import os_reason, write_whole
 
 __all__ = [
     "BASE_COLUMNS",
     "CSV_COLUMNS",
     "FORMAT",
+    "FORMATS",
     "RECORDING_NAME",
     "Damage",
     "Recording",
     "RecordingWriteError",
     "RecordingWriter",
+    "column_storage",
     "write_csv",
 ]
 
-FORMAT = "tskill-recording/1"
+FORMAT = "tskill-recording/2"
+FORMATS = ("tskill-recording/1", FORMAT)  # what the reader reads: 1 is float64 rows, unchunked
 RECORDING_NAME = "recording.tsrec"
+FLUSH_EVERY = 50  # [rows] a chunk: 50 ms of a 1 kHz run
+RING_ROWS = 16384  # [rows] the ring: 16 s of a 1 kHz run
+CHECK_EVERY = 1024  # [rows] how often a commit looks at the writer (alive, room)
+STALL_S = 5.0  # [s] how long a commit waits for room in a full ring
+CLOSE_TIMEOUT_S = 60.0  # [s] how long close waits for the writer to finish
 
 BASE_COLUMNS: tuple[str, ...] = (
     "t",
@@ -74,96 +89,189 @@ class RecordingWriteError(TskillError):
         self.path, self.reason = path, reason
 
 
-class RecordingWriter:
-    """Appends rows; ``row`` is a preallocated buffer the caller fills, then ``commit``s.
+def column_storage(name: str) -> str:
+    """A column's storage type: ``f8`` (exact) for what ``tskill export`` writes (and teaching
+    reads), ``f4`` for the rest (twists, torques, the desired pose and moments)."""
+    return "f8" if name in CSV_COLUMNS or name.startswith("task.") else "f4"
 
-    Written through an unbuffered file: what the file holds is exactly what the writes
-    returned, so that after a failed write its complete rows are known (:attr:`rows_kept`) and
-    read back. The first failure (an ``OSError``, or the file found unlinked at a flush: its
-    directory removed) closes the file and raises :class:`RecordingWriteError`; nothing is
-    written after it.
+
+class RecordingWriter:
+    """Streams rows to a recording: ``row`` is a preallocated buffer the caller fills, then
+    ``commit``s; a writer process (:mod:`tactile_dsl.recording_writer`, whose docstring has the
+    kill-safety) encodes and writes them.
+
+    The header is written here, before the writer starts: a file that cannot be created or take
+    its header raises :class:`RecordingWriteError` at once. A later failure (a full disk, the
+    file removed) is raised by the first ``commit`` after the writer reports it, or by
+    ``close``; once only, and nothing is written after it. :attr:`rows_kept` is then the
+    complete rows on disk (valid once closed). ``commit`` copies the row into the shared ring
+    and publishes its count; when the ring is full (the writer ``ring_rows`` rows behind: a
+    stalled disk) it waits for room, at most :data:`STALL_S`, and then fails.
     """
 
     def __init__(
-        self, path: Path, header: dict[str, Any], columns: Sequence[str], flush_every: int = 100
+        self,
+        path: Path,
+        header: dict[str, Any],
+        columns: Sequence[str],
+        flush_every: int = FLUSH_EVERY,
+        ring_rows: int = RING_ROWS,
     ) -> None:
         self.path = path
         self.columns = tuple(columns)
         self.row = np.zeros(len(self.columns))
-        self._buf = np.zeros((flush_every, len(self.columns)), dtype="<f8")  # the file's layout
-        self._n = 0
-        self.rows_written = 0
-        self.rows_kept = 0  # complete rows on disk once closed (fewer than written on a failure)
+        self.rows_kept = 0  # complete rows on disk, once closed
         self.error: RecordingWriteError | None = None
+        storage = [column_storage(c) for c in self.columns]
         head = {
             "format": FORMAT,
             "columns": list(self.columns),
             "units": {c: UNITS.get(c, "") for c in self.columns},
+            "storage": storage,
             **header,
         }
         line = json.dumps(head).encode("utf-8") + b"\n"
-        self._head_bytes = len(line)
-        self._file: IO[bytes] | None = None
         try:
-            self._file = open(path, "wb", buffering=0)  # noqa: SIM115 (closed in close())
+            f = open(path, "wb", buffering=0)  # noqa: SIM115 (handed to the writer below)
         except OSError as exc:
             raise RecordingWriteError(path, os_reason(exc)) from None
-        self._write(line)
+        with f:  # the writer has its own descriptor of it
+            try:
+                _write_all(f, line)
+            except OSError as exc:
+                raise RecordingWriteError(path, os_reason(exc)) from None
+            ring = Ring(ring_rows, len(self.columns))
+            try:
+                self._pid, wake_w = start_writer(ring, f.fileno(), ChunkCodec(storage), flush_every)
+            except OSError as exc:  # no process to be had (a process limit, no memory)
+                ring.close()
+                raise RecordingWriteError(
+                    path, f"cannot start its writer: {os_reason(exc)}"
+                ) from None
+        self._exit: int | None = None  # the writer's wait status, once it has ended
+        self._ring, self._wake = ring, wake_w
+        self._ctl, self._rows, self._cap = ring.ctl, ring.data, ring_rows
+        self._n = 0  # rows committed
+        self._slot = 0  # the ring slot of the next row
+        self._every = max(min(CHECK_EVERY, ring_rows // 2), 1)  # rows between looks at the writer
+        self._check_at = self._every  # the next commit that looks at the writer
+        self._failed = False
+        self._closed = False
 
-    def _write(self, data: bytes | memoryview) -> None:
-        f = self._file
-        assert f is not None
-        view = memoryview(data).cast("B")
-        try:
-            while view:  # a write may take part of it (a file size limit, a nearly full disk)
-                n = f.write(view) or 0
-                if n == 0:
-                    raise OSError(errno.EIO, "the file took no more bytes")
-                view = view[n:]
-            removed = os.fstat(f.fileno()).st_nlink == 0
-        except OSError as exc:
-            self._fail(os_reason(exc))
-        if removed:
-            self._fail("the file was removed while the run wrote it (its directory deleted?)")
+    @property
+    def rows_committed(self) -> int:
+        return self._n
 
-    def _fail(self, reason: str) -> NoReturn:
-        self.error = RecordingWriteError(self.path, reason)
-        self._n = 0
-        self._close_file()
-        raise self.error
+    @property
+    def rows_written(self) -> int:
+        """Rows the writer has taken out of the ring and written (or is writing)."""
+        return int(self._ctl[Slot.WRITTEN]) if not self._closed else self._written_at_close
 
-    def _close_file(self) -> None:
-        f, self._file = self._file, None
-        if f is None:
-            return
-        with contextlib.suppress(OSError):
-            st = os.fstat(f.fileno())
-            kept = st.st_size - self._head_bytes if st.st_nlink else 0
-            self.rows_kept = max(kept, 0) // self._buf.itemsize // len(self.columns)
-        with contextlib.suppress(OSError):
-            f.close()
+    @property
+    def pid(self) -> int:
+        """The writer process's id."""
+        return self._pid
+
+    def _ended(self) -> bool:
+        """Whether the writer has ended (reaped here, once)."""
+        if self._exit is None:
+            pid, status = os.waitpid(self._pid, os.WNOHANG)
+            if pid == 0:
+                return False
+            self._exit = status
+        return True
+
+    def _exit_reason(self) -> str:
+        status = self._exit
+        if status is None:
+            return f"it did not finish within {CLOSE_TIMEOUT_S:g} s"
+        if os.WIFSIGNALED(status):
+            return f"killed by {signal.Signals(os.WTERMSIG(status)).name}"
+        return f"exit status {os.waitstatus_to_exitcode(status)}"
 
     def commit(self) -> None:
-        self._buf[self._n] = self.row
-        self._n += 1
-        if self._n == len(self._buf):
-            self.flush()
+        """Append ``row``; raises :class:`RecordingWriteError` (see the class)."""
+        if self._failed:
+            return
+        n = self._n
+        if n >= self._check_at:
+            self._check_writer()
+        self._rows[self._slot] = self.row
+        n += 1
+        self._n = n
+        self._ctl[0] = n  # Slot.COMMITTED, published after the row
+        self._slot = self._slot + 1 if self._slot + 1 < self._cap else 0
+        if self._ctl[3]:  # Slot.STATUS: the writer has failed
+            self._raise_reported()
+
+    def _check_writer(self) -> None:
+        """Every ``_every`` rows: the writer still alive, and room for the next ``_every``."""
+        if self._ended() and self._ctl[Slot.STATUS] != Status.FAILED:
+            self._fail(f"its writer process ended unexpectedly ({self._exit_reason()})")
+        deadline = None
+        while self._n - int(self._ctl[Slot.WRITTEN]) > self._cap - self._every:
+            if self._ctl[Slot.STATUS] == Status.FAILED:
+                self._raise_reported()
+            if self._ended():
+                self._fail(f"its writer process ended unexpectedly ({self._exit_reason()})")
+            now = time.monotonic()
+            deadline = deadline or now + STALL_S
+            if now > deadline:
+                self._fail(f"its writer fell {self._cap} rows behind for {STALL_S:g} s")
+            time.sleep(0.001)
+        self._check_at = self._n + self._every
+
+    def _raise_reported(self) -> NoReturn:
+        self._fail(self._ring.message())
+
+    def _fail(self, reason: str) -> NoReturn:
+        self._failed = True
+        self.error = RecordingWriteError(self.path, reason)
+        raise self.error
 
     def flush(self) -> None:
-        """Write the rows buffered; raises :class:`RecordingWriteError` (see the class)."""
-        if self._file is None or self._n == 0:
-            return
-        self._write(self._buf[: self._n].data)  # the rows as they lie, no copy
-        self.rows_written += self._n
-        self._n = 0
+        """Nothing to do: the writer takes the rows as they come (kept for callers that mark
+        a point where the rows so far should be on their way)."""
 
     def close(self) -> None:
-        """Flush and close (idempotent); raises :class:`RecordingWriteError` when the last rows
-        cannot be written (the file is closed either way)."""
-        try:
-            self.flush()
-        finally:
-            self._close_file()
+        """Have the writer write what is left, wait for it and close (idempotent); raises
+        :class:`RecordingWriteError` when the last rows cannot be written (the file is closed
+        either way) and the failure was not raised before."""
+        if self._closed:
+            return
+        self._closed = True
+        with contextlib.suppress(OSError):
+            os.write(self._wake, b"x")  # the end: write what is left
+        deadline = time.monotonic() + CLOSE_TIMEOUT_S
+        while not self._ended():
+            if time.monotonic() > deadline:  # a disk that hangs: the rows on it are kept
+                os.kill(self._pid, signal.SIGKILL)
+                os.waitpid(self._pid, 0)
+                break
+            time.sleep(0.001)
+        with contextlib.suppress(OSError):
+            os.close(self._wake)
+        status = int(self._ctl[Slot.STATUS])
+        self.rows_kept = int(self._ctl[Slot.KEPT])
+        self._written_at_close = int(self._ctl[Slot.WRITTEN])
+        message = self._ring.message()
+        del self._ctl, self._rows
+        self._ring.close()
+        if self._failed:
+            return
+        if status == Status.FAILED:
+            self._fail(message)
+        if status != Status.DONE:
+            self._fail(f"its writer process ended unexpectedly ({self._exit_reason()})")
+
+
+def _write_all(f: IO[bytes], data: bytes) -> None:
+    view = memoryview(data)
+    while view:  # a write may take part of it (a file size limit, a nearly full disk)
+        n = f.write(view) or 0
+        if n == 0:
+            raise OSError(errno.EIO, "the file took no more bytes")
+        view = view[n:]
 
 
 @dataclass(frozen=True, slots=True)

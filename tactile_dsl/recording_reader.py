@@ -7,14 +7,18 @@ The rule per kind of damage:
 - **Refused** (:class:`RecordingError`, nothing is read), as nothing after it can be trusted:
   not a regular file (a directory, a FIFO), unreadable, empty, not beginning with a JSON header
   line; the header line truncated (no end of line), not UTF-8, not JSON, not an object;
-  ``format`` not :data:`~tactile_dsl.recording.FORMAT`; ``columns`` not a non-empty list of
-  distinct names (the rows cannot be cut without it); a column the caller needs missing; fewer
-  usable rows than the caller needs (``min_rows``; zero rows is nothing to read).
+  ``format`` not one of :data:`~tactile_dsl.recording.FORMATS`; ``columns`` not a non-empty list
+  of distinct names (the rows cannot be cut without it); in format 2, ``storage`` not a storage
+  type per column (the chunks cannot be decoded without it); a column the caller needs missing;
+  fewer usable rows than the caller needs (``min_rows``; zero rows is nothing to read).
 - **A descriptive header field of the wrong type** (``primitives``, ``kinds``, ``dt``,
   ``units``, ``skill``, ``scene``, ``tool``, ... in :data:`HEADER_FIELDS`): dropped from the
   header, warned; the rows do not depend on it.
-- **A partial last row** (fewer bytes than a row, as from a write cut short): ignored, warned
-  with its byte offset.
+- **A partial last row** (format 1: fewer bytes than a row, as from a write cut short), **a
+  torn last chunk** (format 2): ignored, warned with its byte offset.
+- **A damaged chunk** (format 2: its checksum wrong, or not inflating to its rows): its rows
+  skipped to the next chunk that verifies, warned with the bytes' offset; rows are counted as
+  they read back.
 - **A row skipped** (it cannot be placed or attributed): t not finite; the primitive index not
   an integer in 0..n−1 (n the number of the header's primitives; 2³¹ when it names none;
   checked when the caller needs the column);
@@ -42,7 +46,8 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import TskillError
-from .recording import FORMAT, RECORDING_NAME, Damage, Recording
+from .recording import FORMAT, FORMATS, RECORDING_NAME, Damage, Recording
+from .recording_codec import DTYPES, ChunkCodec, decode_chunks
 
 __all__ = [
     "HEADER_FIELDS",
@@ -125,7 +130,14 @@ def read_recording(run: str | Path, *, needs: Sequence[str] = (), min_rows: int 
     path = resolve_recording_path(run)
     line, body = _read_file(path)
     header, damage = _check_header(path, line, needs)
-    data, keep, row_damage = _check_rows(path, header, body, len(line), needs)
+    if header["format"] == FORMAT:
+        data, body_damage = _decode_chunked(path, header, body, len(line))
+    else:
+        data, body_damage = _decode_rows(path, header, body, len(line))
+    data, keep, row_damage = _check_rows(path, header, data, needs)
+    row_damage = sorted(
+        [*row_damage, *body_damage], key=lambda d: d.row if d.row is not None else -1
+    )
     damage += row_damage
     good = data[keep]
     if len(good) < min_rows:
@@ -198,9 +210,10 @@ def _check_header(
     if not isinstance(head, dict):
         raise refuse("header", f"{_describe(head)}, not a JSON object")
     fmt = head.get("format")
-    if fmt != FORMAT:
+    if fmt not in FORMATS:
         what = "missing" if "format" not in head else f"{_describe(fmt)}"
-        raise refuse("header.format", f"{what}: not the format '{FORMAT}' of a tskill recording")
+        known = " or ".join(f"'{f}'" for f in FORMATS)
+        raise refuse("header.format", f"{what}: not a tskill recording's format ({known})")
     cols = head.get("columns")
     if not isinstance(cols, list) or not cols:
         what = "missing" if "columns" not in head else _describe(cols)
@@ -213,6 +226,19 @@ def _check_header(
         if c in seen:
             raise refuse("header.columns", f"'{c}' appears twice")
         seen.add(c)
+    if fmt == FORMAT:
+        storage = head.get("storage")
+        if (
+            not isinstance(storage, list)
+            or len(storage) != len(cols)
+            or any(d not in DTYPES for d in storage)
+        ):
+            what = "missing" if "storage" not in head else _describe(storage)
+            raise refuse(
+                "header.storage",
+                f"{what}, expected a list of {len(cols)} storage types "
+                f"({' or '.join(DTYPES)}), one per column",
+            )
     missing = [c for c in needs if c not in seen]
     if missing:
         raise refuse(
@@ -254,16 +280,61 @@ def _span(rows: IntArray) -> str:
     return f"{n} rows from {first} to {last} ({runs} runs)"
 
 
-def _check_rows(
-    path: Path, header: dict[str, Any], body: bytes, offset: int, needs: Sequence[str]
-) -> tuple[npt.NDArray[np.float64], BoolArray, list[Damage]]:
-    """The rows of ``body`` (which begins at byte ``offset`` of the file), a mask of those to
-    keep, and the damage found; marked fields are marked in the returned rows."""
-    cols: list[str] = header["columns"]
-    ncol = len(cols)
+def _decode_rows(
+    path: Path, header: dict[str, Any], body: bytes, offset: int
+) -> tuple[npt.NDArray[np.float64], list[Damage]]:
+    """Format 1: the float64 rows of ``body`` (which begins at byte ``offset`` of the file),
+    and a partial last row as damage."""
+    ncol = len(header["columns"])
     width = 8 * ncol  # bytes per row: little-endian float64
     n = len(body) // width
     data = np.frombuffer(body, dtype="<f8", count=n * ncol).reshape(n, ncol).astype(np.float64)
+    found = []
+    tail = len(body) - n * width
+    if tail:
+        found.append(
+            Damage(
+                str(path),
+                f"row {n}",
+                f"the last {tail} bytes (from byte {offset + n * width}) are a partial row "
+                f"(a row is {width} bytes), ignored",
+                n,
+                1,
+            )
+        )
+    return data, found
+
+
+def _decode_chunked(
+    path: Path, header: dict[str, Any], body: bytes, offset: int
+) -> tuple[npt.NDArray[np.float64], list[Damage]]:
+    """Format 2: the rows of the chunks of ``body`` (which begins at byte ``offset`` of the
+    file) that verify, and each span that does not as damage (rows counted as they read)."""
+    data, spans = decode_chunks(ChunkCodec(header["storage"]), body)
+    found = []
+    for s in spans:
+        held = f"its {s.rows} rows" if s.rows else "the rows in it"
+        if s.torn:
+            what = (
+                f"the last {s.length} bytes (from byte {offset + s.start}) are an incomplete "
+                f"chunk ({s.why}), as a write cut short leaves; {held} ignored"
+            )
+        else:
+            what = (
+                f"{s.length} bytes from byte {offset + s.start} are a damaged chunk ({s.why}); "
+                f"{held} skipped"
+            )
+        found.append(Damage(str(path), f"row {s.at_row}", what, s.at_row, s.rows))
+    return data, found
+
+
+def _check_rows(
+    path: Path, header: dict[str, Any], data: npt.NDArray[np.float64], needs: Sequence[str]
+) -> tuple[npt.NDArray[np.float64], BoolArray, list[Damage]]:
+    """A mask of the rows of ``data`` to keep and the damage found; marked fields are marked
+    in ``data`` (its own copy)."""
+    cols: list[str] = header["columns"]
+    n = len(data)
     keep = np.ones(n, dtype=bool)
     found: list[Damage] = []
 
@@ -350,18 +421,6 @@ def _check_rows(
             return value if len(named) == 1 else f"{value} (non-finite: {', '.join(named)})"
 
         report(holes, value_message, "kept as written")
-    tail = len(body) - n * width
-    if tail:
-        found.append(
-            Damage(
-                str(path),
-                f"row {n}",
-                f"the last {tail} bytes (from byte {offset + n * width}) are a partial row "
-                f"(a row is {width} bytes), ignored",
-                n,
-                1,
-            )
-        )
     found.sort(key=lambda d: d.row if d.row is not None else -1)
     return data, keep, found
 

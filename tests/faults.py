@@ -1,9 +1,10 @@
-"""Output faults made in-process, without root: a disk that fills after a budget of bytes.
+"""Output faults made without root: a disk that fills after a budget of bytes.
 
 :class:`FullFile` is a real file whose writes past its room write what fits and then raise
 ``OSError(ENOSPC)``, as the kernel's ``write`` does on a full disk; :func:`fill_disk` puts it
-under the recording writer and, optionally, under every file written whole (the summary, a
-taught skill, a report: :func:`tactile_dsl.writing.write_whole`).
+under the recording's header and, optionally, under every file written whole (the summary, a
+taught skill, a report: :func:`tactile_dsl.writing.write_whole`), and the same budget under the
+recording's writer process (its ``write_all``, which the forked process inherits patched).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from tactile_dsl import recording, writing
+from tactile_dsl import recording, recording_writer, writing
 
 NO_SPACE = os.strerror(errno.ENOSPC)  # 'No space left on device'
 
@@ -48,6 +49,16 @@ def fill_disk(
         return FullFile(os.fspath(path), mode, recording_room)
 
     monkeypatch.setattr(recording, "open", open_recording, raising=False)
+    real_write_all = recording_writer.write_all
+
+    def write_all(fd: int, data: bytes) -> None:  # in the writer process, forked with it
+        left = recording_room - os.fstat(fd).st_size
+        if left < len(data):
+            real_write_all(fd, data[: max(left, 0)])
+            raise OSError(errno.ENOSPC, NO_SPACE)
+        real_write_all(fd, data)
+
+    monkeypatch.setattr(recording_writer, "write_all", write_all)
     if whole_files_room is not None:
         real = os.fdopen
         room = whole_files_room

@@ -42,12 +42,15 @@ def original(tmp_path_factory: pytest.TempPathFactory) -> Original:
     out = tmp_path_factory.mktemp("lever-demo")
     record(DEMO, out)
     path = out / "recording.tsrec"
-    raw = path.read_bytes()
-    end = raw.index(b"\n") + 1
-    header = json.loads(raw[:end])
-    data = np.frombuffer(raw[end:], dtype="<f8").reshape(-1, len(header["columns"])).copy()
+    rec = read_recording(path)
+    assert rec.damage == ()
+    # the damaged copies are made in format 1 (float64 rows, byte for byte), whose rows the
+    # reader checks as it checks format 2's once decoded (chunk damage: tests/test_recording.py)
+    header = {**rec.header, "format": "tskill-recording/1"}
+    del header["storage"]
+    data = rec.data.copy()
     assert len(header["primitives"]) == 7 and len(data) > 10_000
-    return Original(path, raw[:end], header, data)
+    return Original(path, _line(header), header, data)
 
 
 def _line(header: dict[str, Any]) -> bytes:
@@ -216,7 +219,14 @@ CASES: dict[str, Case] = {
         lambda o: b'{"format": tskill}\n' + o.data.tobytes(), 1, ("header: not valid JSON",)
     ),
     "unknown format": Case(
-        _header(format="other/2"), 1, ("header.format", "other/2", "tskill-recording/1")
+        _header(format="other/2"),
+        1,
+        ("header.format", "other/2", "'tskill-recording/1' or 'tskill-recording/2'"),
+    ),
+    "format 2 without storage types": Case(
+        _header(format="tskill-recording/2"),
+        1,
+        ("header.storage", "missing", "storage types (f8 or f4), one per column"),
     ),
     "every row damaged": Case(
         _set("primitive", slice(None), 9),

@@ -62,6 +62,7 @@ def test_the_whole_line_is_cut_to_depth_in_one_pass_from_3_to_10_n(
     assert ft["error_rms_percent"] < 6.5 and ft["rho_mean"] >= 0.975, ft
     assert s["warnings"] == []
     rec = read_recording(tmp_path)
+    assert rec.path.stat().st_size <= rec.data.nbytes / 3  # issue 17: a third of float64 rows
     steady = _steady(s, rec.column("t"))
     z = rec.column("z")
     z_touch = float(z[np.argmax(rec.column("primitive") > 0.5)])  # the draw's start

@@ -36,7 +36,7 @@ from .standin import started_controls
 
 CUT = str(ROOT / "skills" / "cut.yaml")
 UNSCREW = str(ROOT / "skills" / "unscrew.yaml")
-ROOM = 200_000  # [bytes] for the recording: about 0.6 s of rows
+ROOM = 50_000  # [bytes] for the recording: about 0.5 s of rows
 
 
 def _run(out: Path, *args: str) -> Result:

@@ -1,0 +1,207 @@
+"""The recording's writer process, and the shared-memory ring the run fills for it.
+
+The run's process copies each row into a preallocated ring of rows in shared memory and
+publishes its count; this process (forked by :class:`~tactile_dsl.recording.RecordingWriter`,
+:func:`start_writer`) drains the ring into chunks
+(:mod:`tactile_dsl.recording_codec`), so that the 1 kHz loop neither encodes nor makes a
+system call for its recording.
+
+Contracts:
+
+- **Kill-safety.** A chunk is written as soon as ``flush_every`` rows are pending (the ring is
+  looked at every :data:`POLL_S`), so that a SIGKILL of both processes loses fewer than
+  ``flush_every`` rows and two poll periods' rows (50 + 4 of a 1 kHz robot: 54 ms; at a
+  simulation's ten times real time, 50 + 40 rows). The writer runs in a session of its own and
+  ignores SIGINT, SIGTERM and SIGHUP: a Ctrl-C or a signal to the run's process group does not
+  cut it short. When the run's process dies (its end of the wake pipe closes), the writer
+  writes every row the run committed and exits: a SIGKILL of the run alone loses nothing.
+- **Visibility.** During the run, a poll writes only rows counted at the previous poll (at
+  least one poll period old), so that the rows' stores are visible whatever the CPU's memory
+  order; at the end the pipe (a system call each side) orders everything before it.
+- **Errors** (a full disk, the file removed) end the writer: it leaves the message and the
+  rows kept (those of whole chunks on disk) in the ring's control block, which the run reads at
+  its next row, and exits; nothing is written after the failure.
+
+The ring (one shared mapping): a control block of int64 counters (:class:`Slot`), the last
+error's message (UTF-8, :data:`MESSAGE_BYTES` at most), then ``rows`` × ``columns`` float64.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import enum
+import errno
+import gc
+import mmap
+import os
+import select
+import signal
+import traceback
+import warnings
+
+import numpy as np
+import numpy.typing as npt
+
+from .recording_codec import ChunkCodec
+from .writing import os_reason
+
+__all__ = [
+    "MESSAGE_BYTES",
+    "POLL_S",
+    "Ring",
+    "Slot",
+    "Status",
+    "serve",
+    "start_writer",
+    "write_all",
+]
+
+POLL_S = 0.002  # [s] how often the writer looks at the ring
+MESSAGE_BYTES = 1024
+_MESSAGE_AT = 64  # [bytes] the message, after the control block
+_ROWS_AT = 4096  # [bytes] the rows, page-aligned
+MAX_WRITE_ROWS = 4096  # a chunk's rows at most (a writer that fell behind writes several)
+
+
+class Slot(enum.IntEnum):
+    """The control block's int64 counters."""
+
+    COMMITTED = 0  # rows the run has put in the ring (monotonic; written by the run)
+    WRITTEN = 1  # rows the writer has taken out and written (monotonic; by the writer)
+    KEPT = 2  # rows in whole chunks on disk (by the writer)
+    STATUS = 3  # a :class:`Status` (by the writer)
+    MESSAGE_LEN = 4  # the error message's bytes (by the writer)
+
+
+class Status(enum.IntEnum):
+    RUNNING = 0
+    FAILED = 1  # a write failed: the message says why
+    DONE = 2  # every committed row written, the file closed
+
+
+class Ring:
+    """The shared ring of ``rows`` rows of ``columns``: an anonymous shared mapping, which the
+    writer process shares by being forked (no file: a file size limit does not bind it)."""
+
+    def __init__(self, rows: int, columns: int) -> None:
+        self.rows, self.columns = rows, columns
+        self.map = mmap.mmap(-1, _ROWS_AT + 8 * rows * columns)  # MAP_SHARED, zeroed
+        self.ctl: npt.NDArray[np.int64] = np.frombuffer(self.map, np.int64, 8)
+        self.data: npt.NDArray[np.float64] = np.frombuffer(
+            self.map, np.float64, rows * columns, _ROWS_AT
+        ).reshape(rows, columns)
+
+    def message(self) -> str:
+        n = min(int(self.ctl[Slot.MESSAGE_LEN]), MESSAGE_BYTES)
+        return bytes(self.map[_MESSAGE_AT : _MESSAGE_AT + n]).decode("utf-8", "replace")
+
+    def fail(self, message: str) -> None:
+        raw = message.encode("utf-8")[:MESSAGE_BYTES]
+        self.map[_MESSAGE_AT : _MESSAGE_AT + len(raw)] = raw
+        self.ctl[Slot.MESSAGE_LEN] = len(raw)
+        self.ctl[Slot.STATUS] = Status.FAILED
+
+    def take(self, start: int, n: int) -> npt.NDArray[np.float64]:
+        """A copy of the ``n`` rows from row number ``start`` (counted from the first)."""
+        i = start % self.rows
+        if i + n <= self.rows:
+            return self.data[i : i + n].copy()
+        return np.concatenate((self.data[i:], self.data[: n - (self.rows - i)]))
+
+    def close(self) -> None:
+        """Unmap (the views into it are dropped first)."""
+        del self.ctl, self.data
+        with contextlib.suppress(BufferError, ValueError):
+            self.map.close()
+
+
+def start_writer(ring: Ring, out_fd: int, codec: ChunkCodec, flush_every: int) -> tuple[int, int]:
+    """Fork the writer process on ``ring`` and the file ``out_fd``: its process id and the
+    write end of its wake pipe (a byte: close; closed with the run's process: its death).
+
+    Forked, not started afresh, so that it shares the ring without a file. The child runs
+    only :func:`serve` (numpy copies, zlib, ``os.write``: no lock another thread of the parent
+    could hold) with every other descriptor closed, its own session, the collector off, and
+    ends with ``os._exit``: nothing of the parent's (its atexit handlers, its buffers) runs
+    in it."""
+    wake_r, wake_w = os.pipe()
+    with warnings.catch_warnings():  # Python ≥ 3.12 warns of any fork with threads running
+        warnings.simplefilter("ignore", DeprecationWarning)
+        pid = os.fork()
+    if pid == 0:  # the writer
+        code = 0
+        try:
+            gc.disable()
+            os.setsid()
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+                signal.signal(sig, signal.SIG_IGN)  # the run closes us, or its death does
+            null = os.open(os.devnull, os.O_RDWR)
+            for fd in (0, 1, 2):
+                os.dup2(null, fd)
+            keep = sorted({out_fd, wake_r})
+            os.closerange(3, keep[0])
+            os.closerange(keep[0] + 1, keep[-1])
+            os.closerange(keep[-1] + 1, _max_fd())  # wake_w among them
+            serve(ring, out_fd, wake_r, codec, flush_every)
+        except BaseException as exc:  # a bug: reported as the recording's failure
+            with contextlib.suppress(BaseException):
+                where = traceback.extract_tb(exc.__traceback__)[-1]
+                ring.fail(f"its writer failed ({type(exc).__name__}: {exc}, line {where.lineno})")
+            code = 1
+        finally:
+            os._exit(code)
+    os.close(wake_r)
+    return pid, wake_w
+
+
+def _max_fd() -> int:
+    try:
+        return min(os.sysconf("SC_OPEN_MAX"), 1 << 20)
+    except (ValueError, OSError):
+        return 1 << 16
+
+
+def write_all(fd: int, data: bytes) -> None:
+    """Write all of ``data`` to ``fd`` (a write may take part of it: a file size limit, a
+    nearly full disk); raises ``OSError``."""
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        if n == 0:
+            raise OSError(errno.EIO, "the file took no more bytes")
+        view = view[n:]
+
+
+def serve(ring: Ring, out_fd: int, wake_fd: int, codec: ChunkCodec, flush_every: int) -> None:
+    """Drain ``ring`` into ``out_fd`` until the run closes the recording (a byte on
+    ``wake_fd``) or dies (its end closed), then write what is left and return; on a failure,
+    report it in the ring and return (the module docstring has the contracts)."""
+    drained, seen, final = 0, 0, False
+    while True:
+        ready, _, _ = select.select([wake_fd], [], [], POLL_S)
+        if ready:
+            with contextlib.suppress(OSError):
+                os.read(wake_fd, 64)
+            final = True  # a byte (the run closes) or end of file (the run's process is gone)
+        committed = int(ring.ctl[Slot.COMMITTED])
+        upto = committed if final else seen
+        seen = committed
+        while upto - drained >= flush_every or (final and upto > drained):
+            n = min(upto - drained, MAX_WRITE_ROWS, ring.rows)
+            chunk = codec.encode(ring.take(drained, n))
+            ring.ctl[Slot.WRITTEN] = drained + n  # its slots are free: the rows are copied
+            try:
+                write_all(out_fd, chunk)
+                removed = os.fstat(out_fd).st_nlink == 0
+            except OSError as exc:
+                ring.fail(os_reason(exc))
+                return
+            if removed:  # nothing of it is left to read
+                ring.ctl[Slot.KEPT] = 0
+                ring.fail("the file was removed while the run wrote it (its directory deleted?)")
+                return
+            drained += n
+            ring.ctl[Slot.KEPT] = drained
+        if final:
+            ring.ctl[Slot.STATUS] = Status.DONE
+            return
