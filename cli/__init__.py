@@ -18,9 +18,9 @@ def main() -> None:
         from tactile_dsl.signals import stop_on_termination
 
         stop_on_termination()  # SIGTERM and SIGHUP stop a run as Ctrl-C does
-        from .app import app
+        from .app import app_for
 
-        app()  # exits with the command's code
+        app_for(sys.argv[1:])()  # exits with the command's code
     except KeyboardInterrupt:
         print("\ntskill: interrupted", file=sys.stderr)
         sys.exit(130)

@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 
 from tactile_dsl.errors import TskillError
 from tactile_dsl.language.compiler import check_skill
@@ -17,7 +16,6 @@ from tactile_dsl.language.describe import policy_to_dict, policy_to_mermaid
 from tactile_dsl.language.schema import json_schema_text
 
 from .errors import EXIT_INVALID, guarded, print_problems
-from .render import policy_tree
 
 __all__ = ["register"]
 
@@ -92,6 +90,10 @@ def show(
     elif format_ is ShowFormat.mermaid:
         typer.echo(policy_to_mermaid(result.policy), nl=False)
     else:
+        from rich.console import Console  # only here: validate and schema print plain text
+
+        from .render import policy_tree
+
         Console(highlight=False).print(policy_tree(result.policy))
 
 

@@ -69,3 +69,40 @@ def test_ctrl_c_during_start_up_ends_with_one_line_not_a_traceback(
         assert proc.returncode == 3, (proc.returncode, err)
         summary = json.loads((tmp_path / "run" / "summary.json").read_text())
         assert summary["reason"].startswith("interrupted")
+
+
+def test_each_group_registers_the_commands_the_root_routes_to_it() -> None:
+    import importlib
+
+    import typer
+    from tactile_dsl.cli.app import GROUPS
+
+    for group, commands in GROUPS.items():
+        app = typer.Typer()
+        importlib.import_module(f"tactile_dsl.cli.{group}").register(app)
+        assert tuple(c.callback.__name__ for c in app.registered_commands if c.callback) == (
+            commands
+        ), group
+
+
+@pytest.mark.parametrize("command", ["validate", "show", "schema"])
+def test_the_language_commands_load_no_simulation_plot_bag_or_console_library(
+    command: str,
+) -> None:
+    """Issue 17, item 3: a command imports what it needs (validate, show and schema: the
+    language, not MuJoCo, pinocchio, matplotlib, rosbags, nor the other commands' modules)."""
+    args = [command] if command == "schema" else [command, "skills/unscrew.yaml"]
+    code = (
+        "import sys; from tactile_dsl.cli.app import app_for\n"
+        f"try: app_for({args!r})(args={args!r})\n"
+        "except SystemExit as e: assert e.code in (0, None), e.code\n"
+        "print(' '.join(sorted(m for m in sys.modules)))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    loaded = set(done.stdout.splitlines()[-1].split())  # the last line: the modules
+    heavy = {"mujoco", "pinocchio", "matplotlib", "rosbags", "tactile_dsl.cli.run"}
+    assert not heavy & loaded, heavy & loaded
+    if command == "validate":
+        assert "rich" not in loaded  # the tree and tables only for show's and the runs' output
