@@ -229,10 +229,6 @@ class RecordingWriter:
         self.error = RecordingWriteError(self.path, reason)
         raise self.error
 
-    def flush(self) -> None:
-        """Nothing to do: the writer takes the rows as they come (kept for callers that mark
-        a point where the rows so far should be on their way)."""
-
     def close(self) -> None:
         """Have the writer write what is left, wait for it and close (idempotent); raises
         :class:`RecordingWriteError` when the last rows cannot be written (the file is closed

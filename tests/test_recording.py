@@ -232,3 +232,42 @@ def test_a_recording_removed_while_written_ends_the_writer(tmp_path: Path) -> No
         w.close()
     w.close()
     assert w.rows_kept == 0  # the removed file's rows: nothing of it is left to read
+
+
+def test_a_full_ring_waits_for_the_writer_and_loses_nothing(tmp_path: Path) -> None:
+    w = RecordingWriter(tmp_path / "recording.tsrec", {}, ["t"], flush_every=8, ring_rows=64)
+    for i in range(5000):  # far faster than the writer polls: the ring fills, commits wait
+        w.row[0] = i * 1e-3
+        w.commit()
+    w.close()
+    assert w.rows_kept == 5000
+    np.testing.assert_array_equal(read_recording(tmp_path).column("t"), np.arange(5000) * 1e-3)
+
+
+def test_a_stalled_writer_ends_the_recording_after_a_bounded_wait(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from tactile_dsl import recording
+
+    monkeypatch.setattr(recording, "STALL_S", 0.2)
+    w = RecordingWriter(tmp_path / "recording.tsrec", {}, ["t"], flush_every=8, ring_rows=64)
+    for i in range(16):
+        w.row[0] = i * 1e-3
+        w.commit()
+    _wait_for(lambda: w.rows_written == 16, "the first rows")
+    os.kill(w.pid, signal.SIGSTOP)  # a disk that hangs: the writer takes no more rows
+
+    def commit_rows() -> None:
+        for i in range(16, 1000):
+            w.row[0] = i * 1e-3
+            w.commit()
+
+    try:
+        with pytest.raises(RecordingWriteError, match=r"its writer fell 64 rows behind for 0\.2 s"):
+            commit_rows()
+    finally:
+        os.kill(w.pid, signal.SIGCONT)
+    w.close()  # raised once: the close does not raise again
+    t = read_recording(tmp_path).column("t")
+    assert len(t) == w.rows_kept >= 16
+    np.testing.assert_array_equal(t, np.arange(len(t)) * 1e-3)
