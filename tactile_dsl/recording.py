@@ -56,6 +56,7 @@ RING_ROWS = 16384  # [rows] the ring: 16 s of a 1 kHz run
 CHECK_EVERY = 1024  # [rows] how often a commit looks at the writer (alive, room)
 STALL_S = 5.0  # [s] how long a commit waits for room in a full ring
 CLOSE_TIMEOUT_S = 60.0  # [s] how long close waits for the writer to finish
+_UNSEEN = -1  # the writer's wait status when another hand reaped it
 
 BASE_COLUMNS: tuple[str, ...] = (
     "t",
@@ -117,6 +118,12 @@ class RecordingWriter:
         flush_every: int = FLUSH_EVERY,
         ring_rows: int = RING_ROWS,
     ) -> None:
+        every = max(min(CHECK_EVERY, ring_rows // 2), 1)  # rows between looks at the writer
+        if not 1 <= flush_every <= ring_rows - every:
+            raise ValueError(  # the writer would wait for rows the full ring cannot hold
+                f"flush_every must be 1..{ring_rows - every} for a ring of {ring_rows} rows, "
+                f"not {flush_every}"
+            )
         self.path = path
         self.columns = tuple(columns)
         self.row = np.zeros(len(self.columns))
@@ -153,10 +160,11 @@ class RecordingWriter:
         self._ctl, self._rows, self._cap = ring.ctl, ring.data, ring_rows
         self._n = 0  # rows committed
         self._slot = 0  # the ring slot of the next row
-        self._every = max(min(CHECK_EVERY, ring_rows // 2), 1)  # rows between looks at the writer
-        self._check_at = self._every  # the next commit that looks at the writer
+        self._every = every
+        self._check_at = every  # the next commit that looks at the writer
         self._failed = False
         self._closed = False
+        self._done = False  # failed or closed: commits write nothing
 
     @property
     def rows_committed(self) -> int:
@@ -175,7 +183,10 @@ class RecordingWriter:
     def _ended(self) -> bool:
         """Whether the writer has ended (reaped here, once)."""
         if self._exit is None:
-            pid, status = os.waitpid(self._pid, os.WNOHANG)
+            try:
+                pid, status = os.waitpid(self._pid, os.WNOHANG)
+            except ChildProcessError:  # reaped elsewhere (SIGCHLD ignored): its status unknown
+                pid, status = self._pid, _UNSEEN
             if pid == 0:
                 return False
             self._exit = status
@@ -185,13 +196,17 @@ class RecordingWriter:
         status = self._exit
         if status is None:
             return f"it did not finish within {CLOSE_TIMEOUT_S:g} s"
+        if status == _UNSEEN:
+            return "its exit status was not seen: SIGCHLD ignored?"
         if os.WIFSIGNALED(status):
             return f"killed by {signal.Signals(os.WTERMSIG(status)).name}"
         return f"exit status {os.waitstatus_to_exitcode(status)}"
 
     def commit(self) -> None:
         """Append ``row``; raises :class:`RecordingWriteError` (see the class)."""
-        if self._failed:
+        if self._done:
+            if self._closed:
+                raise ValueError(f"{self.path}: a row committed after the recording was closed")
             return
         n = self._n
         if n >= self._check_at:
@@ -225,7 +240,7 @@ class RecordingWriter:
         self._fail(self._ring.message())
 
     def _fail(self, reason: str) -> NoReturn:
-        self._failed = True
+        self._failed = self._done = True
         self.error = RecordingWriteError(self.path, reason)
         raise self.error
 
@@ -235,14 +250,19 @@ class RecordingWriter:
         either way) and the failure was not raised before."""
         if self._closed:
             return
-        self._closed = True
+        self._closed = self._done = True
         with contextlib.suppress(OSError):
             os.write(self._wake, b"x")  # the end: write what is left
         deadline = time.monotonic() + CLOSE_TIMEOUT_S
         while not self._ended():
             if time.monotonic() > deadline:  # a disk that hangs: the rows on it are kept
-                os.kill(self._pid, signal.SIGKILL)
-                os.waitpid(self._pid, 0)
+                with contextlib.suppress(OSError):
+                    os.kill(self._pid, signal.SIGKILL)
+                for _ in range(5000):  # a process in a hung write may not die at once
+                    if self._ended():
+                        break
+                    time.sleep(0.001)
+                self._exit = None  # its reason: it did not finish in time
                 break
             time.sleep(0.001)
         with contextlib.suppress(OSError):

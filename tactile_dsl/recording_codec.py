@@ -2,11 +2,13 @@
 losslessly where ``tskill export`` reads them and in float32 where it does not, delta-coded,
 byte-shuffled and deflated, each chunk checksummed so that a torn or damaged one is found.
 
-A chunk is a 16-byte head, then its payload::
+A chunk is a 24-byte head, then its payload::
 
-    magic b"tsrc" | rows: uint32 | payload bytes: uint32 | CRC-32: uint32    (little-endian)
+    magic b"tsrc" | first row: uint64 | rows: uint32 | payload bytes: uint32 | CRC-32: uint32
 
-The CRC-32 covers the rows and payload-length fields and the payload. The payload is the zlib
+(little-endian). The first row is the chunk's first row's number among all the rows written
+(from 0), so that rows lost to damage are counted and the rows after it keep their numbers.
+The CRC-32 covers the three fields before it and the payload. The payload is the zlib
 stream of the chunk's columns, column by column in the header's order within two groups, the
 float64 columns first, then the float32 ones. Each column is the integer view of its values
 (int64 for float64, int32 for float32) differenced along the rows (the first row against zero,
@@ -36,11 +38,14 @@ __all__ = [
     "MAX_CHUNK_ROWS",
     "ChunkCodec",
     "ChunkDamage",
+    "DecodedChunks",
     "decode_chunks",
 ]
 
 MAGIC = b"tsrc"
-CHUNK_HEAD = struct.Struct("<4sIII")  # magic, rows, payload bytes, CRC-32
+CHUNK_HEAD = struct.Struct("<4sQIII")  # magic, first row, rows, payload bytes, CRC-32
+_COUNTS = struct.Struct("<QII")  # the fields the CRC covers, with the payload
+RESCAN_BUDGET = 4  # a damaged body's search for chunks checks at most this many times its bytes
 MAX_CHUNK_ROWS = 1 << 16  # a writer's chunks are far smaller; a larger count is damage
 DTYPES = ("f8", "f4")  # the storage types a column may have
 ZLIB_LEVEL = 1  # the fastest level: most of the gain is the shuffle's, not deflate's effort
@@ -62,8 +67,9 @@ class ChunkCodec:
         self.f4 = np.array([i for i, d in enumerate(dtypes) if d == "f4"], dtype=np.intp)
         self.row_bytes = 8 * len(self.f8) + 4 * len(self.f4)  # of the payload, once inflated
 
-    def encode(self, rows: FloatArray) -> bytes:
-        """The chunk (head and payload) of ``rows`` (n, columns), 1 ≤ n ≤ MAX_CHUNK_ROWS."""
+    def encode(self, rows: FloatArray, first_row: int) -> bytes:
+        """The chunk (head and payload) of ``rows`` (n, columns), 1 ≤ n ≤ MAX_CHUNK_ROWS, the
+        first of them row number ``first_row``."""
         n = len(rows)
         if not 1 <= n <= MAX_CHUNK_ROWS:
             raise ValueError(f"a chunk holds 1..{MAX_CHUNK_ROWS} rows, not {n}")
@@ -71,11 +77,11 @@ class ChunkCodec:
         if len(self.f8):
             parts.append(_delta_shuffle(rows[:, self.f8].view(np.int64), 8))
         if len(self.f4):
-            with np.errstate(over="ignore"):  # beyond float32's range: an infinity, as stated
+            with np.errstate(all="ignore"):  # beyond float32's range: an infinity, as stated
                 narrow = rows[:, self.f4].astype("<f4")
             parts.append(_delta_shuffle(narrow.view(np.int32), 4))
         payload = zlib.compress(b"".join(parts), ZLIB_LEVEL)
-        counts = struct.pack("<II", n, len(payload))
+        counts = _COUNTS.pack(first_row, n, len(payload))
         crc = zlib.crc32(payload, zlib.crc32(counts))
         return MAGIC + counts + struct.pack("<I", crc) + payload
 
@@ -118,73 +124,124 @@ def _unshuffle_sum(
 @dataclass(frozen=True, slots=True)
 class ChunkDamage:
     """Bytes of a chunked body that did not decode: from byte ``start`` (of the body) for
-    ``length`` bytes; ``rows`` the rows they held when their chunk head could be trusted (0
-    when not known), ``why`` what was wrong; ``at_row`` the rows decoded before them; ``torn``
-    when they are the end of the body (a write cut short)."""
+    ``length`` bytes, ``why`` what was wrong with the first of them; ``at_row`` the number of
+    the first row they held; ``rows`` how many (from the chunks either side of them), None
+    when not known (damage to the end of a body whose last head cannot be trusted); ``torn``
+    when they are a last chunk cut short (a write that did not finish)."""
 
     start: int
     length: int
-    rows: int
-    why: str
     at_row: int
+    rows: int | None
+    why: str
     torn: bool
 
 
-def decode_chunks(codec: ChunkCodec, body: bytes) -> tuple[FloatArray, list[ChunkDamage]]:
-    """The rows of every chunk of ``body`` that verifies (in file order) and the spans that do
-    not. A chunk that fails its check is skipped to the next chunk head that verifies."""
-    pieces: list[FloatArray] = []
-    damage: list[ChunkDamage] = []
-    pos, decoded, end = 0, 0, len(body)
-    while pos < end:
-        got = _chunk_at(codec, body, pos)
-        if isinstance(got, tuple):
-            rows, size = got
-            pieces.append(rows)
-            decoded += len(rows)
-            pos += size
-            continue
-        nxt = _next_chunk(codec, body, pos + 1)
-        damage.append(ChunkDamage(pos, nxt - pos, got.rows, got.why, decoded, nxt == end))
-        pos = nxt
-    data = np.concatenate(pieces) if pieces else np.empty((0, len(codec.dtypes)))
-    return data, damage
+@dataclass(frozen=True, slots=True)
+class DecodedChunks:
+    """The rows of a body's verified chunks in file order, each row's number (as written),
+    and the spans that did not decode."""
+
+    rows: FloatArray
+    numbers: npt.NDArray[np.int64]
+    damage: tuple[ChunkDamage, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class _Good:
+    first: int
+    rows: FloatArray
+    size: int
 
 
 @dataclass(frozen=True, slots=True)
 class _Bad:
     why: str
-    rows: int  # the rows its head declares, when the head can be trusted; else 0
+    declared: int | None  # the rows its head declares, when the head is whole; else None
+    cut_short: bool  # a head or payload running past the body's end
 
 
-def _chunk_at(codec: ChunkCodec, body: bytes, pos: int) -> tuple[FloatArray, int] | _Bad:
-    """The rows of the chunk at ``pos`` and its size in bytes, or what is wrong with it."""
+def decode_chunks(codec: ChunkCodec, body: bytes) -> DecodedChunks:
+    """The rows of every chunk of ``body`` that verifies (in file order) and the spans that do
+    not. A chunk that fails its check is skipped to the next chunk head that verifies; the
+    search checks at most :data:`RESCAN_BUDGET` times the body's bytes (a body made to hold
+    chunk heads everywhere stays linear), after which the rest is one damaged span."""
+    pieces: list[FloatArray] = []
+    numbers: list[npt.NDArray[np.int64]] = []
+    damage: list[ChunkDamage] = []
+    budget = [RESCAN_BUDGET * len(body) + (1 << 20)]
+    pos, expected, end = 0, 0, len(body)
+    bad_at: tuple[int, _Bad] | None = None  # the open damaged span: its start, its first fault
+
+    def close_span(stop: int, next_first: int | None) -> None:
+        assert bad_at is not None
+        start, first_bad = bad_at
+        if next_first is not None:
+            rows: int | None = max(next_first - expected, 0)
+        else:
+            rows = first_bad.declared
+        torn = next_first is None and first_bad.cut_short
+        damage.append(ChunkDamage(start, stop - start, expected, rows, first_bad.why, torn))
+
+    while pos < end:
+        got = _chunk_at(codec, body, pos, None)
+        if isinstance(got, _Good):
+            if bad_at is not None:
+                close_span(pos, got.first)
+                bad_at = None
+            pieces.append(got.rows)
+            numbers.append(np.arange(got.first, got.first + len(got.rows), dtype=np.int64))
+            expected = got.first + len(got.rows)
+            pos += got.size
+            continue
+        if bad_at is None:
+            bad_at = (pos, got)
+        pos = _next_chunk(codec, body, pos + 1, budget)
+    if bad_at is not None:
+        close_span(end, None)
+    width = len(codec.dtypes)
+    return DecodedChunks(
+        np.concatenate(pieces) if pieces else np.empty((0, width)),
+        np.concatenate(numbers) if numbers else np.empty(0, dtype=np.int64),
+        tuple(damage),
+    )
+
+
+def _chunk_at(codec: ChunkCodec, body: bytes, pos: int, budget: list[int] | None) -> _Good | _Bad:
+    """The chunk at ``pos`` or what is wrong with it; ``budget``: bytes a checksum may still
+    cost (None: no limit), decreased by what this one costs."""
     left = len(body) - pos
     if left < CHUNK_HEAD.size:
-        return _Bad(f"less than its {CHUNK_HEAD.size}-byte head", 0)
-    magic, rows, size, crc = CHUNK_HEAD.unpack_from(body, pos)
+        cut = body[pos : pos + 4] == MAGIC[: min(left, 4)]
+        return _Bad(f"less than its {CHUNK_HEAD.size}-byte head", None, cut)
+    magic, first, rows, size, crc = CHUNK_HEAD.unpack_from(body, pos)
     if magic != MAGIC:
-        return _Bad("no chunk head", 0)
+        return _Bad("no chunk head", None, False)
     if not 1 <= rows <= MAX_CHUNK_ROWS or size > max(rows * codec.row_bytes * 2, 1024):
-        return _Bad(f"a head of {rows} rows in {size} bytes, not a chunk's", 0)
+        return _Bad(f"a head of {rows} rows in {size} bytes, not a chunk's", None, False)
     start = pos + CHUNK_HEAD.size
     if start + size > len(body):
-        return _Bad(f"{len(body) - start} of its {size} bytes", rows)
+        return _Bad(f"{len(body) - start} of its {size} bytes", rows, True)
+    if budget is not None:
+        if budget[0] < size:
+            return _Bad("not searched further", None, False)
+        budget[0] -= size
     payload = body[start : start + size]
-    if zlib.crc32(payload, zlib.crc32(body[pos + 4 : pos + 12])) != crc:
-        return _Bad("its checksum does not match", rows)
+    if zlib.crc32(payload, zlib.crc32(body[pos + 4 : pos + 20])) != crc:
+        return _Bad("its checksum does not match", rows, False)
     out = codec.decode(rows, payload)
     if out is None:
-        return _Bad("it does not inflate to its rows", rows)
-    return out, CHUNK_HEAD.size + size
+        return _Bad("it does not inflate to its rows", rows, False)
+    return _Good(first, out, CHUNK_HEAD.size + size)
 
 
-def _next_chunk(codec: ChunkCodec, body: bytes, pos: int) -> int:
-    """The offset of the next chunk at or after ``pos`` that verifies, or the body's end."""
+def _next_chunk(codec: ChunkCodec, body: bytes, pos: int, budget: list[int]) -> int:
+    """The offset of the next chunk at or after ``pos`` that verifies, or the body's end (also
+    once ``budget`` is spent)."""
     while True:
         at = body.find(MAGIC, pos)
-        if at < 0:
+        if at < 0 or budget[0] <= 0:
             return len(body)
-        if isinstance(_chunk_at(codec, body, at), tuple):
+        if isinstance(_chunk_at(codec, body, at, budget), _Good):
             return at
         pos = at + 1

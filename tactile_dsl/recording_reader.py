@@ -17,8 +17,8 @@ The rule per kind of damage:
 - **A partial last row** (format 1: fewer bytes than a row, as from a write cut short), **a
   torn last chunk** (format 2): ignored, warned with its byte offset.
 - **A damaged chunk** (format 2: its checksum wrong, or not inflating to its rows): its rows
-  skipped to the next chunk that verifies, warned with the bytes' offset; rows are counted as
-  they read back.
+  skipped to the next chunk that verifies, warned with the bytes' offset and the rows lost
+  (each chunk's head numbers its first row, so rows keep their numbers as written).
 - **A row skipped** (it cannot be placed or attributed): t not finite; the primitive index not
   an integer in 0..n−1 (n the number of the header's primitives; 2³¹ when it names none;
   checked when the caller needs the column);
@@ -131,10 +131,11 @@ def read_recording(run: str | Path, *, needs: Sequence[str] = (), min_rows: int 
     line, body = _read_file(path)
     header, damage = _check_header(path, line, needs)
     if header["format"] == FORMAT:
-        data, body_damage = _decode_chunked(path, header, body, len(line))
+        data, numbers, body_damage = _decode_chunked(path, header, body, len(line))
     else:
         data, body_damage = _decode_rows(path, header, body, len(line))
-    data, keep, row_damage = _check_rows(path, header, data, needs)
+        numbers = np.arange(len(data), dtype=np.int64)
+    data, keep, row_damage = _check_rows(path, header, data, numbers, needs)
     row_damage = sorted(
         [*row_damage, *body_damage], key=lambda d: d.row if d.row is not None else -1
     )
@@ -269,7 +270,7 @@ def _num(v: float) -> str:
     return f"{float(v):.6g}"
 
 
-def _span(rows: IntArray) -> str:
+def _span(rows: npt.NDArray[np.integer]) -> str:
     """Rows by number: ``row 5``, ``rows 5..9``, ``12 rows from 5 to 40 (3 runs)``."""
     first, last, n = int(rows[0]), int(rows[-1]), len(rows)
     if n == 1:
@@ -307,13 +308,13 @@ def _decode_rows(
 
 def _decode_chunked(
     path: Path, header: dict[str, Any], body: bytes, offset: int
-) -> tuple[npt.NDArray[np.float64], list[Damage]]:
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], list[Damage]]:
     """Format 2: the rows of the chunks of ``body`` (which begins at byte ``offset`` of the
-    file) that verify, and each span that does not as damage (rows counted as they read)."""
-    data, spans = decode_chunks(ChunkCodec(header["storage"]), body)
+    file) that verify, their numbers as written, and each span that does not as damage."""
+    got = decode_chunks(ChunkCodec(header["storage"]), body)
     found = []
-    for s in spans:
-        held = f"its {s.rows} rows" if s.rows else "the rows in it"
+    for s in got.damage:
+        held = "the rows in it" if s.rows is None else f"its {s.rows} row{'s' * (s.rows != 1)}"
         if s.torn:
             what = (
                 f"the last {s.length} bytes (from byte {offset + s.start}) are an incomplete "
@@ -321,18 +322,22 @@ def _decode_chunked(
             )
         else:
             what = (
-                f"{s.length} bytes from byte {offset + s.start} are a damaged chunk ({s.why}); "
-                f"{held} skipped"
+                f"{s.length} bytes from byte {offset + s.start} are not a chunk that reads "
+                f"({s.why}); {held} skipped"
             )
-        found.append(Damage(str(path), f"row {s.at_row}", what, s.at_row, s.rows))
-    return data, found
+        found.append(Damage(str(path), f"row {s.at_row}", what, s.at_row, s.rows or 0))
+    return got.rows, got.numbers, found
 
 
 def _check_rows(
-    path: Path, header: dict[str, Any], data: npt.NDArray[np.float64], needs: Sequence[str]
+    path: Path,
+    header: dict[str, Any],
+    data: npt.NDArray[np.float64],
+    numbers: npt.NDArray[np.int64],
+    needs: Sequence[str],
 ) -> tuple[npt.NDArray[np.float64], BoolArray, list[Damage]]:
-    """A mask of the rows of ``data`` to keep and the damage found; marked fields are marked
-    in ``data`` (its own copy)."""
+    """A mask of the rows of ``data`` to keep and the damage found, rows named by ``numbers``
+    (each row's number as written); marked fields are marked in ``data`` (its own copy)."""
     cols: list[str] = header["columns"]
     n = len(data)
     keep = np.ones(n, dtype=bool)
@@ -342,8 +347,12 @@ def _check_rows(
         rows = np.flatnonzero(bad)
         if len(rows):
             i = int(rows[0])
+            named = numbers[rows]
+            first = int(named[0])
             found.append(
-                Damage(str(path), f"row {i}", f"{what(i)}; {_span(rows)} {done}", i, len(rows))
+                Damage(
+                    str(path), f"row {first}", f"{what(i)}; {_span(named)} {done}", first, len(rows)
+                )
             )
 
     if "t" in cols:

@@ -9,11 +9,12 @@ system call for its recording.
 Contracts:
 
 - **Kill-safety.** A chunk is written as soon as ``flush_every`` rows are pending (the ring is
-  looked at every :data:`POLL_S`), so that a SIGKILL of both processes loses fewer than
-  ``flush_every`` rows and two poll periods' rows (50 + 4 of a 1 kHz robot: 54 ms; at a
-  simulation's ten times real time, 50 + 40 rows). The writer runs in a session of its own and
-  ignores SIGINT, SIGTERM and SIGHUP: a Ctrl-C or a signal to the run's process group does not
-  cut it short. When the run's process dies (its end of the wake pipe closes), the writer
+  looked at every :data:`POLL_S`), so that, while the writer keeps up, a SIGKILL of both
+  processes loses fewer than ``flush_every`` rows and two poll periods' rows (50 + 4 of a 1 kHz
+  robot: 54 ms; at a simulation's ten times real time, 50 + 40 rows). A writer held up (a
+  disk slower than the rows) holds up to the ring's rows. The writer runs in a session of its
+  own and ignores SIGINT, SIGTERM and SIGHUP: a Ctrl-C or a signal to the run's process group
+  does not cut it short. When the run's process dies (its end of the wake pipe closes), the writer
   writes every row the run committed and exits: a SIGKILL of the run alone loses nothing.
 - **Visibility.** During the run, a poll writes only rows counted at the previous poll (at
   least one poll period old), so that the rows' stores are visible whatever the CPU's memory
@@ -31,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import enum
 import errno
+import fcntl
 import gc
 import mmap
 import os
@@ -124,7 +126,12 @@ def start_writer(ring: Ring, out_fd: int, codec: ChunkCodec, flush_every: int) -
     could hold) with every other descriptor closed, its own session, the collector off, and
     ends with ``os._exit``: nothing of the parent's (its atexit handlers, its buffers) runs
     in it."""
-    wake_r, wake_w = os.pipe()
+    # the child's descriptors at 3 and above: it puts /dev/null on 0-2, and a run started with
+    # its standard streams closed has its files there
+    out_fd = fcntl.fcntl(out_fd, fcntl.F_DUPFD_CLOEXEC, 3)
+    low_r, wake_w = os.pipe()
+    wake_r = fcntl.fcntl(low_r, fcntl.F_DUPFD_CLOEXEC, 3)
+    os.close(low_r)
     with warnings.catch_warnings():  # Python ≥ 3.12 warns of any fork with threads running
         warnings.simplefilter("ignore", DeprecationWarning)
         pid = os.fork()
@@ -132,16 +139,17 @@ def start_writer(ring: Ring, out_fd: int, codec: ChunkCodec, flush_every: int) -
         code = 0
         try:
             gc.disable()
+            warnings.simplefilter("ignore")  # nothing of it may print (nor raise under -W error)
             os.setsid()
             for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
                 signal.signal(sig, signal.SIG_IGN)  # the run closes us, or its death does
             null = os.open(os.devnull, os.O_RDWR)
             for fd in (0, 1, 2):
                 os.dup2(null, fd)
-            keep = sorted({out_fd, wake_r})
-            os.closerange(3, keep[0])
-            os.closerange(keep[0] + 1, keep[-1])
-            os.closerange(keep[-1] + 1, _max_fd())  # wake_w among them
+            lo, hi = sorted((out_fd, wake_r))
+            for a, b in ((3, lo), (lo + 1, hi), (hi + 1, _max_fd())):  # wake_w among them
+                if a < b:
+                    os.closerange(a, b)
             serve(ring, out_fd, wake_r, codec, flush_every)
         except BaseException as exc:  # a bug: reported as the recording's failure
             with contextlib.suppress(BaseException):
@@ -151,6 +159,7 @@ def start_writer(ring: Ring, out_fd: int, codec: ChunkCodec, flush_every: int) -
         finally:
             os._exit(code)
     os.close(wake_r)
+    os.close(out_fd)
     return pid, wake_w
 
 
@@ -188,7 +197,7 @@ def serve(ring: Ring, out_fd: int, wake_fd: int, codec: ChunkCodec, flush_every:
         seen = committed
         while upto - drained >= flush_every or (final and upto > drained):
             n = min(upto - drained, MAX_WRITE_ROWS, ring.rows)
-            chunk = codec.encode(ring.take(drained, n))
+            chunk = codec.encode(ring.take(drained, n), drained)
             ring.ctl[Slot.WRITTEN] = drained + n  # its slots are free: the rows are copied
             try:
                 write_all(out_fd, chunk)

@@ -20,6 +20,7 @@ from typer.testing import CliRunner
 
 from tactile_dsl.errors import TskillError
 from tactile_dsl.recording import CSV_COLUMNS, RecordingWriteError, RecordingWriter
+from tactile_dsl.recording_codec import ChunkCodec, decode_chunks
 from tactile_dsl.recording_reader import read_recording
 
 from .conftest import ROOT
@@ -51,12 +52,40 @@ def test_rows_round_trip_and_a_torn_chunk_is_ignored(tmp_path: Path) -> None:
     np.testing.assert_array_equal(rec.data[:, :2], rows[:, :2])
     np.testing.assert_allclose(rec.data[:, 2:], rows[:, 2:], rtol=2**-24, atol=0)
     assert rec.header["storage"] == ["f8", "f8", "f4", "f4"]
-    with open(tmp_path / "recording.tsrec", "ab") as f:
-        f.write(rec.path.read_bytes()[-40:])  # the start of a chunk's copy: a torn last chunk
+    raw = rec.path.read_bytes()
+    last = raw.rindex(b"tsrc")
+    with open(tmp_path / "recording.tsrec", "ab") as f:  # a chunk of 3 rows, cut short
+        f.write(ChunkCodec(rec.header["storage"]).encode(rows[:3], 1000)[:40])
     torn = read_recording(tmp_path)
     np.testing.assert_array_equal(torn.data[:, 0], rows[:, 0])
     (d,) = torn.damage
-    assert d.row == 1000 and "a write cut short" in d.message and "ignored" in d.message
+    assert d.row == 1000 and d.rows == 3 and "a write cut short" in d.message, d.message
+    assert f"from byte {len(raw)})" in d.message and last > 0
+
+
+def test_adjacent_damaged_chunks_count_every_row_lost(tmp_path: Path) -> None:
+    """Rows keep their numbers as written (each chunk's head numbers its first row): the rows
+    lost between two chunks that read are counted exactly, and the damage names the first."""
+    path = tmp_path / "recording.tsrec"
+    w = RecordingWriter(path, {}, ["t", "primitive"], flush_every=100)
+    for i in range(1000):
+        w.row[:] = (i * 1e-3, 0 if i != 750 else 0.5)  # row 750: not a primitive's index
+        w.commit()
+        if i % 100 == 99:
+            _wait_for(lambda i=i: w.rows_written == i + 1, "the writer's chunk")
+    w.close()
+    raw = bytearray(path.read_bytes())
+    chunks = [m for m in range(len(raw)) if raw[m : m + 4] == b"tsrc"]
+    for k in (3, 4):
+        raw[chunks[k] + 30] ^= 0xFF
+    raw[chunks[5] + 8] ^= 0x01  # the sixth's row count: its checksum fails too
+    path.write_bytes(bytes(raw))
+    rec = read_recording(path, needs=["primitive"])
+    kept = np.r_[np.arange(300), np.arange(600, 1000)]
+    np.testing.assert_array_equal(rec.column("t"), np.delete(kept, 450) * 1e-3)
+    lost, bad_index = rec.damage
+    assert (lost.row, lost.rows) == (300, 300) and "checksum" in lost.message
+    assert bad_index.row == 750 and "row 750" in bad_index.message  # its number as written
 
 
 def test_a_damaged_chunk_costs_its_rows_only(tmp_path: Path) -> None:
@@ -79,6 +108,20 @@ def test_a_damaged_chunk_costs_its_rows_only(tmp_path: Path) -> None:
     )
     (d,) = rec.damage
     assert d.row == 300 and d.rows == 100 and "checksum" in d.message
+
+
+def test_a_chunked_body_of_chunk_heads_everywhere_is_one_damaged_span() -> None:
+    """A body made of plausible chunk heads (each one's payload running over the next) is
+    searched within its budget and reported as one span; a good chunk after it still reads."""
+    codec = ChunkCodec(["f8"])
+    head = b"tsrc" + (0).to_bytes(8, "little") + (1).to_bytes(4, "little")
+    fake = b"".join(head + (4000).to_bytes(4, "little") + b"\x00" * 4 for _ in range(20000))
+    good = codec.encode(np.array([[1.0], [2.0]]), 7)
+    got = decode_chunks(codec, fake + good)
+    np.testing.assert_array_equal(got.rows[:, 0], [1.0, 2.0])
+    assert list(got.numbers) == [7, 8]
+    (span,) = got.damage
+    assert span.start == 0 and span.length == len(fake) and span.rows == 7 and not span.torn
 
 
 def test_format_1_still_reads(tmp_path: Path) -> None:
@@ -271,3 +314,51 @@ def test_a_stalled_writer_ends_the_recording_after_a_bounded_wait(
     t = read_recording(tmp_path).column("t")
     assert len(t) == w.rows_kept >= 16
     np.testing.assert_array_equal(t, np.arange(len(t)) * 1e-3)
+
+
+def test_a_signalling_nan_in_a_float32_column_codes(tmp_path: Path) -> None:
+    """The cast of a signalling NaN warns (RuntimeWarning: invalid value), which the suite
+    makes an error: the writer neither dies of it nor prints it."""
+    snan = np.array([0x7FF0000000000001], dtype=np.int64).view(np.float64)[0]
+    w = RecordingWriter(tmp_path / "recording.tsrec", {}, ["t", "vx"])
+    for i in range(10):
+        w.row[:] = (i * 1e-3, snan if i == 4 else 0.5)
+        w.commit()
+    w.close()
+    vx = read_recording(tmp_path).column("vx")
+    assert np.isnan(vx[4]) and np.all(np.delete(vx, 4) == 0.5)
+
+
+def test_a_run_whose_standard_streams_are_closed_records(tmp_path: Path) -> None:
+    """Started with stdin and stdout closed, the recording's files land on descriptors 0 and
+    1: the writer, which puts /dev/null there, keeps its own copies above them."""
+    path = tmp_path / "recording.tsrec"
+    script = (
+        "import os, sys; from pathlib import Path; "
+        "from tactile_dsl.recording import RecordingWriter; "
+        f"w = RecordingWriter(Path({str(path)!r}), {{}}, ['t']); "
+        "[(w.row.__setitem__(0, i * 1e-3), w.commit()) for i in range(3000)]; "
+        "w.close(); sys.stderr.write(str(w.rows_kept))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        check=False,
+        preexec_fn=lambda: (os.close(0), os.close(1)),
+    )
+    assert done.returncode == 0 and done.stderr.strip().endswith("3000"), done.stderr
+    np.testing.assert_array_equal(read_recording(path).column("t"), np.arange(3000) * 1e-3)
+
+
+def test_misuse_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match=r"flush_every must be 1\.\.32 for a ring of 64 rows"):
+        RecordingWriter(tmp_path / "a.tsrec", {}, ["t"], flush_every=40, ring_rows=64)
+    assert not (tmp_path / "a.tsrec").exists()
+    w = RecordingWriter(tmp_path / "b.tsrec", {}, ["t"])
+    w.close()
+    with pytest.raises(ValueError, match="a row committed after the recording was closed"):
+        w.commit()

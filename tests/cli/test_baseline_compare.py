@@ -142,7 +142,7 @@ def test_compare_warns_of_a_damaged_recording_and_of_different_skills(
 ) -> None:
     cut_short = _copy(runs[1], tmp_path / "cut_short")
     rec = cut_short / "recording.tsrec"
-    rec.write_bytes(rec.read_bytes()[:-100])  # a partial last row, as from a write cut short
+    rec.write_bytes(rec.read_bytes()[:-100])  # a last chunk cut short, as from a write cut short
     other = _copy(runs[1], tmp_path / "other_skill")
     s = _summary(other)
     s["skill"] = "lever"
@@ -150,7 +150,7 @@ def test_compare_warns_of_a_damaged_recording_and_of_different_skills(
     png = str(tmp_path / "x.png")
     result = runner.invoke(app, ["compare", str(runs[0]), str(cut_short), "-o", png])
     assert result.exit_code == 0, result.output
-    assert f"{rec}: row" in result.stderr and "partial row" in result.stderr
+    assert f"{rec}: row" in result.stderr and "an incomplete chunk" in result.stderr
     result = runner.invoke(app, ["compare", str(runs[0]), str(other), "-o", png])
     assert result.exit_code == 0, result.output
     assert "different skills" in result.stderr and str(other) in result.stderr
