@@ -30,7 +30,6 @@ import numpy as np
 
 from .compiled import FloatArray
 from .errors import TskillError
-from .recording_codec import ChunkCodec
 from .recording_writer import Ring, Slot, Status, start_writer
 from .writing import os_reason, write_whole
 
@@ -147,9 +146,9 @@ class RecordingWriter:
                 _write_all(f, line)
             except OSError as exc:
                 raise RecordingWriteError(path, os_reason(exc)) from None
-            ring = Ring(ring_rows, len(self.columns))
+            ring = Ring.create(ring_rows, len(self.columns))
             try:
-                self._pid, wake_w = start_writer(ring, f.fileno(), ChunkCodec(storage), flush_every)
+                self._pid, wake_w = start_writer(ring, f.fileno(), storage, flush_every)
             except OSError as exc:  # no process to be had (a process limit, no memory)
                 ring.close()
                 raise RecordingWriteError(

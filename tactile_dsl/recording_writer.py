@@ -1,7 +1,7 @@
 """The recording's writer process, and the shared-memory ring the run fills for it.
 
 The run's process copies each row into a preallocated ring of rows in shared memory and
-publishes its count; this process (forked by :class:`~tactile_dsl.recording.RecordingWriter`,
+publishes its count; this process (started by :class:`~tactile_dsl.recording.RecordingWriter`,
 :func:`start_writer`) drains the ring into chunks
 (:mod:`tactile_dsl.recording_codec`), so that the 1 kHz loop neither encodes nor makes a
 system call for its recording.
@@ -34,12 +34,17 @@ import enum
 import errno
 import fcntl
 import gc
+import json
 import mmap
 import os
 import select
 import signal
+import sys
+import tempfile
 import traceback
 import warnings
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -53,9 +58,11 @@ __all__ = [
     "Ring",
     "Slot",
     "Status",
+    "main",
     "serve",
     "start_writer",
     "write_all",
+    "writer_argv",
 ]
 
 POLL_S = 0.002  # [s] how often the writer looks at the ring
@@ -82,16 +89,42 @@ class Status(enum.IntEnum):
 
 
 class Ring:
-    """The shared ring of ``rows`` rows of ``columns``: an anonymous shared mapping, which the
-    writer process shares by being forked (no file: a file size limit does not bind it)."""
+    """The shared ring of ``rows`` rows of ``columns``: a memfd's mapping (``fd``), which a
+    writer started afresh maps too; or, where the file could not be given its size (a file
+    size limit, ``ulimit -f``, binds a memfd too), an anonymous shared mapping (``fd`` None),
+    which only a forked writer shares."""
 
-    def __init__(self, rows: int, columns: int) -> None:
-        self.rows, self.columns = rows, columns
-        self.map = mmap.mmap(-1, _ROWS_AT + 8 * rows * columns)  # MAP_SHARED, zeroed
+    def __init__(self, rows: int, columns: int, fd: int | None = None) -> None:
+        self.rows, self.columns, self.fd = rows, columns, fd
+        size = _ROWS_AT + 8 * rows * columns
+        if fd is None:
+            self.map = mmap.mmap(-1, size)  # MAP_SHARED, zeroed
+        else:
+            self.map = mmap.mmap(fd, size, mmap.MAP_SHARED, mmap.PROT_READ | mmap.PROT_WRITE)
         self.ctl: npt.NDArray[np.int64] = np.frombuffer(self.map, np.int64, 8)
         self.data: npt.NDArray[np.float64] = np.frombuffer(
             self.map, np.float64, rows * columns, _ROWS_AT
         ).reshape(rows, columns)
+
+    @classmethod
+    def create(cls, rows: int, columns: int) -> Ring:
+        """A new zeroed ring: in a memfd where one can be made and sized, else anonymous."""
+        size = _ROWS_AT + 8 * rows * columns
+        fd = None
+        try:
+            if hasattr(os, "memfd_create"):
+                low = os.memfd_create("tskill-recording-ring", os.MFD_CLOEXEC)
+            else:  # an unlinked file: the same sharing, where there is no memfd
+                with tempfile.TemporaryFile() as f:
+                    low = os.dup(f.fileno())
+            fd = fcntl.fcntl(low, fcntl.F_DUPFD_CLOEXEC, 3)  # above the standard streams
+            os.close(low)
+            os.ftruncate(fd, size)
+        except OSError:  # EFBIG under a file size limit, no memfd: the anonymous ring
+            if fd is not None:
+                os.close(fd)
+            fd = None
+        return cls(rows, columns, fd)
 
     def message(self) -> str:
         n = min(int(self.ctl[Slot.MESSAGE_LEN]), MESSAGE_BYTES)
@@ -111,27 +144,82 @@ class Ring:
         return np.concatenate((self.data[i:], self.data[: n - (self.rows - i)]))
 
     def close(self) -> None:
-        """Unmap (the views into it are dropped first)."""
+        """Unmap (the views into it are dropped first) and close its file."""
         del self.ctl, self.data
         with contextlib.suppress(BufferError, ValueError):
             self.map.close()
+        if self.fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self.fd)
+            self.fd = None
 
 
-def start_writer(ring: Ring, out_fd: int, codec: ChunkCodec, flush_every: int) -> tuple[int, int]:
-    """Fork the writer process on ``ring`` and the file ``out_fd``: its process id and the
-    write end of its wake pipe (a byte: close; closed with the run's process: its death).
+def writer_argv(spec: str) -> list[str]:
+    """The command that starts a writer afresh on ``spec`` (the JSON :func:`main` reads)."""
+    return [sys.executable, "-m", __name__, spec]
 
-    Forked, not started afresh, so that it shares the ring without a file. The child runs
-    only :func:`serve` (numpy copies, zlib, ``os.write``: no lock another thread of the parent
-    could hold) with every other descriptor closed, its own session, the collector off, and
-    ends with ``os._exit``: nothing of the parent's (its atexit handlers, its buffers) runs
-    in it."""
+
+def start_writer(
+    ring: Ring, out_fd: int, dtypes: Sequence[str], flush_every: int
+) -> tuple[int, int]:
+    """Start the writer process on ``ring`` and the file ``out_fd`` (its columns' storage
+    types ``dtypes``): its process id and the write end of its wake pipe (a byte: close;
+    closed with the run's process: its death).
+
+    A ring in a memfd gets a fresh interpreter (``posix_spawn``, :func:`main`), which shares
+    nothing else of the run's memory: the run's first writes to its pages after the start
+    cost no copy-on-write. An anonymous ring gets a fork, which runs only :func:`serve`
+    (numpy copies, zlib, ``os.write``: no lock another thread of the parent could hold) with
+    every other descriptor closed, and ends with ``os._exit``. Either runs in a session of its
+    own with /dev/null for its standard streams."""
     # the child's descriptors at 3 and above: it puts /dev/null on 0-2, and a run started with
     # its standard streams closed has its files there
     out_fd = fcntl.fcntl(out_fd, fcntl.F_DUPFD_CLOEXEC, 3)
     low_r, wake_w = os.pipe()
     wake_r = fcntl.fcntl(low_r, fcntl.F_DUPFD_CLOEXEC, 3)
     os.close(low_r)
+    try:
+        if ring.fd is not None:
+            return _spawn(ring, ring.fd, out_fd, wake_r, dtypes, flush_every), wake_w
+        return _fork(ring, out_fd, wake_r, wake_w, dtypes, flush_every), wake_w
+    except BaseException:
+        os.close(wake_w)
+        raise
+    finally:
+        os.close(wake_r)
+        os.close(out_fd)
+
+
+def _spawn(
+    ring: Ring, ring_fd: int, out_fd: int, wake_r: int, dtypes: Sequence[str], flush_every: int
+) -> int:
+    spec = {
+        "ring_fd": ring_fd,
+        "rows": ring.rows,
+        "out_fd": out_fd,
+        "wake_fd": wake_r,
+        "dtypes": list(dtypes),
+        "flush_every": flush_every,
+    }
+    argv = writer_argv(json.dumps(spec))
+    null = [(os.POSIX_SPAWN_OPEN, fd, os.devnull, os.O_RDWR, 0) for fd in (0, 1, 2)]
+    passed = (ring_fd, out_fd, wake_r)
+    for fd in passed:
+        os.set_inheritable(fd, True)
+    try:
+        try:
+            return os.posix_spawn(argv[0], argv, os.environ, file_actions=null, setsid=True)
+        except NotImplementedError:  # no POSIX_SPAWN_SETSID here: a process group of its own
+            return os.posix_spawn(argv[0], argv, os.environ, file_actions=null, setpgroup=0)
+    finally:
+        for fd in passed:
+            os.set_inheritable(fd, False)
+
+
+def _fork(
+    ring: Ring, out_fd: int, wake_r: int, wake_w: int, dtypes: Sequence[str], flush_every: int
+) -> int:
+    codec = ChunkCodec(dtypes)
     with warnings.catch_warnings():  # Python ≥ 3.12 warns of any fork with threads running
         warnings.simplefilter("ignore", DeprecationWarning)
         pid = os.fork()
@@ -139,10 +227,7 @@ def start_writer(ring: Ring, out_fd: int, codec: ChunkCodec, flush_every: int) -
         code = 0
         try:
             gc.disable()
-            warnings.simplefilter("ignore")  # nothing of it may print (nor raise under -W error)
             os.setsid()
-            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-                signal.signal(sig, signal.SIG_IGN)  # the run closes us, or its death does
             null = os.open(os.devnull, os.O_RDWR)
             for fd in (0, 1, 2):
                 os.dup2(null, fd)
@@ -150,17 +235,28 @@ def start_writer(ring: Ring, out_fd: int, codec: ChunkCodec, flush_every: int) -
             for a, b in ((3, lo), (lo + 1, hi), (hi + 1, _max_fd())):  # wake_w among them
                 if a < b:
                     os.closerange(a, b)
+            _quiet()
             serve(ring, out_fd, wake_r, codec, flush_every)
         except BaseException as exc:  # a bug: reported as the recording's failure
-            with contextlib.suppress(BaseException):
-                where = traceback.extract_tb(exc.__traceback__)[-1]
-                ring.fail(f"its writer failed ({type(exc).__name__}: {exc}, line {where.lineno})")
+            _report(ring, exc)
             code = 1
         finally:
             os._exit(code)
-    os.close(wake_r)
-    os.close(out_fd)
-    return pid, wake_w
+    return pid
+
+
+def _quiet() -> None:
+    """The writer's own settings: no signal from the run's terminal or group ends it (the run
+    closes it, or its death does), and nothing of it may print (nor raise under -W error)."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_IGN)
+    warnings.simplefilter("ignore")
+
+
+def _report(ring: Ring, exc: BaseException) -> None:
+    with contextlib.suppress(BaseException):
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        ring.fail(f"its writer failed ({type(exc).__name__}: {exc}, line {where.lineno})")
 
 
 def _max_fd() -> int:
@@ -214,3 +310,23 @@ def serve(ring: Ring, out_fd: int, wake_fd: int, codec: ChunkCodec, flush_every:
         if final:
             ring.ctl[Slot.STATUS] = Status.DONE
             return
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The writer started afresh (:func:`writer_argv`): ``SPEC`` is the JSON of the ring's,
+    the file's and the wake pipe's descriptors, the ring's rows, the columns' storage types
+    and ``flush_every``."""
+    _quiet()
+    spec: dict[str, Any] = json.loads((sys.argv[1:] if argv is None else argv)[0])
+    dtypes = spec["dtypes"]
+    ring = Ring(spec["rows"], len(dtypes), spec["ring_fd"])
+    try:
+        serve(ring, spec["out_fd"], spec["wake_fd"], ChunkCodec(dtypes), spec["flush_every"])
+    except BaseException as exc:  # a bug: reported as the recording's failure
+        _report(ring, exc)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

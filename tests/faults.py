@@ -4,7 +4,8 @@
 ``OSError(ENOSPC)``, as the kernel's ``write`` does on a full disk; :func:`fill_disk` puts it
 under the recording's header and, optionally, under every file written whole (the summary, a
 taught skill, a report: :func:`tactile_dsl.writing.write_whole`), and the same budget under the
-recording's writer process (its ``write_all``, which the forked process inherits patched).
+recording's writer process (its ``write_all``, in a writer started afresh through its command,
+in a forked one inherited).
 """
 
 from __future__ import annotations
@@ -14,13 +15,17 @@ import io
 import json
 import os
 import re
+from pathlib import Path
 from typing import Any
 
 import pytest
 
 from tactile_dsl import recording, recording_writer, writing
 
+from .full_writer import with_room
+
 NO_SPACE = os.strerror(errno.ENOSPC)  # 'No space left on device'
+ROOT = Path(__file__).resolve().parent.parent  # the repository: where ``tests`` imports from
 
 
 class FullFile(io.FileIO):
@@ -49,16 +54,20 @@ def fill_disk(
         return FullFile(os.fspath(path), mode, recording_room)
 
     monkeypatch.setattr(recording, "open", open_recording, raising=False)
-    real_write_all = recording_writer.write_all
+    # the writer: started afresh, its write_all wrapped by writer_with_room; forked (a ring
+    # without a memfd), it inherits this process's wrapped one
+    real_argv = recording_writer.writer_argv
 
-    def write_all(fd: int, data: bytes) -> None:  # in the writer process, forked with it
-        left = recording_room - os.fstat(fd).st_size
-        if left < len(data):
-            real_write_all(fd, data[: max(left, 0)])
-            raise OSError(errno.ENOSPC, NO_SPACE)
-        real_write_all(fd, data)
+    def writer_argv(spec: str) -> list[str]:
+        python, *_ = real_argv(spec)
+        code = (
+            f"import sys; sys.path.insert(0, {str(ROOT)!r}); "
+            f"from tests.full_writer import run_with_room; run_with_room({recording_room})"
+        )
+        return [python, "-c", code, spec]
 
-    monkeypatch.setattr(recording_writer, "write_all", write_all)
+    monkeypatch.setattr(recording_writer, "writer_argv", writer_argv)
+    monkeypatch.setattr(recording_writer, "write_all", with_room(recording_room))
     if whole_files_room is not None:
         real = os.fdopen
         room = whole_files_room

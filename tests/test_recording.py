@@ -3,6 +3,7 @@ failed write kept to its complete chunks and reported once."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -362,3 +363,33 @@ def test_misuse_is_refused(tmp_path: Path) -> None:
     w.close()
     with pytest.raises(ValueError, match="a row committed after the recording was closed"):
         w.commit()
+
+
+def _cmdline(pid: int) -> str:
+    """The process's command line, once it has one (empty while an exec is under way)."""
+    path = Path(f"/proc/{pid}/cmdline")
+    _wait_for(lambda: path.read_bytes() != b"", "the writer's command line")
+    return path.read_bytes().replace(b"\0", b" ").decode()
+
+
+@pytest.mark.skipif(not Path("/proc/self/cmdline").exists(), reason="needs /proc")
+@pytest.mark.parametrize("memfd", [True, False])
+def test_the_writer_is_a_fresh_interpreter_unless_no_memfd_can_be_sized(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, memfd: bool
+) -> None:
+    """A ring in a memfd gets a writer started afresh (it shares none of the run's memory);
+    where the memfd cannot be sized (a file size limit), a forked one on an anonymous ring.
+    Both write every row."""
+    if not memfd:
+
+        def refused(*args: object) -> None:
+            raise OSError(errno.EFBIG, os.strerror(errno.EFBIG))
+
+        monkeypatch.setattr(os, "ftruncate", refused)
+    w = RecordingWriter(tmp_path / "recording.tsrec", {}, ["t", "vx"])
+    assert ("tactile_dsl.recording_writer" in _cmdline(w.pid)) is memfd
+    for i in range(2000):
+        w.row[:] = (i * 1e-3, 0.25)
+        w.commit()
+    w.close()
+    np.testing.assert_array_equal(read_recording(tmp_path).column("t"), np.arange(2000) * 1e-3)

@@ -85,7 +85,10 @@ def test_a_full_disk_stops_the_run_cleanly_and_the_summary_says_why(
     assert (
         s["success"] is False and NO_SPACE in s["reason"] and "the run was stopped" in s["reason"]
     )
-    assert s["phases"][-1]["outcome"] == "aborted" and s["sim_time_s"] < 1.0
+    # stopped once the writer (its own process, a moment to start) reported the full disk: after
+    # the rows kept, long before the cut's 20 s
+    assert s["phases"][-1]["outcome"] == "aborted" and s["sim_time_s"] < 10.0
+    assert rows_kept(r.output) <= round(s["sim_time_s"] * 1000)
     _assert_rows_read_back(out, rows_kept(r.output))  # every row flushed before it, whole
     assert not (out / "plot.png").exists()  # not drawn from a recording cut short
 

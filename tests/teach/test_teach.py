@@ -467,4 +467,5 @@ def test_template_mismatch_and_overwrite_are_user_errors(tmp_path: Path) -> None
     previous = demo_dir.with_name(demo_dir.name + ".previous")
     assert (previous / "recording.tsrec").read_bytes() == before
     assert {p.name for p in previous.iterdir()} == {"recording.tsrec", "summary.json", "plot.png"}
-    assert (demo_dir / "recording.tsrec").stat().st_size == len(before)  # the same demonstration
+    # the same demonstration (its rows; the chunks' bounds follow the writer's polls)
+    np.testing.assert_array_equal(read_recording(demo_dir).data, read_recording(previous).data)
