@@ -69,7 +69,6 @@ POLL_S = 0.002  # [s] how often the writer looks at the ring
 MESSAGE_BYTES = 1024
 _MESSAGE_AT = 64  # [bytes] the message, after the control block
 _ROWS_AT = 4096  # [bytes] the rows, page-aligned
-MAX_WRITE_ROWS = 4096  # a chunk's rows at most (a writer that fell behind writes several)
 
 
 class Slot(enum.IntEnum):
@@ -292,7 +291,9 @@ def serve(ring: Ring, out_fd: int, wake_fd: int, codec: ChunkCodec, flush_every:
         upto = committed if final else seen
         seen = committed
         while upto - drained >= flush_every or (final and upto > drained):
-            n = min(upto - drained, MAX_WRITE_ROWS, ring.rows)
+            # chunks of flush_every rows, several when behind (its start, a slow disk): a full
+            # disk or a kill then keeps every whole chunk before it
+            n = min(upto - drained, flush_every)
             chunk = codec.encode(ring.take(drained, n), drained)
             ring.ctl[Slot.WRITTEN] = drained + n  # its slots are free: the rows are copied
             try:

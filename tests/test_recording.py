@@ -142,16 +142,15 @@ def test_the_writer_killed_loses_only_the_rows_not_yet_a_chunk(tmp_path: Path) -
     rows pending when it died: fewer than ``flush_every``, once it has looked at the ring."""
     path = tmp_path / "recording.tsrec"
     w = RecordingWriter(path, {}, ["t"], flush_every=64)
-    for i in range(64 * 7 + 63):
+    for i in range(64 * 7 + 30):
         w.row[0] = i * 1e-3
         w.commit()
-        if i == 64 * 7 + 5:  # all that is pending is written, as one chunk or more
-            _wait_for(lambda: w.rows_written == 64 * 7 + 6, "the writer's chunks")
-    time.sleep(0.05)  # ten of its polls: it writes no chunk of fewer than 64 rows
+    _wait_for(lambda: w.rows_written == 64 * 7, "the writer's chunks")  # seven of 64 rows
+    time.sleep(0.05)  # 25 of its polls: it writes no chunk of fewer than 64 rows
     os.kill(w.pid, signal.SIGKILL)
     with pytest.raises(RecordingWriteError, match="its writer process ended unexpectedly"):
         w.close()
-    assert w.rows_kept == 64 * 7 + 6
+    assert w.rows_kept == 64 * 7
     np.testing.assert_array_equal(read_recording(path).column("t"), np.arange(w.rows_kept) * 1e-3)
 
 

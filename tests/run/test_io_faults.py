@@ -146,7 +146,9 @@ def test_the_out_directory_removed_mid_run(tmp_path: Path, monkeypatch: pytest.M
     _assert_clean(r)
     removed = f"{out / 'recording.tsrec'}: cannot write the recording: the file was removed"
     assert removed in r.output
-    assert re.search(r"the run was stopped at t = 0\.[56]\d\d s", r.output)  # the next flush
+    # at the writer's next chunk after the removal: soon after 0.5 s, later by the writer's own
+    # start where it had not yet begun (its own process)
+    assert re.search(r"the run was stopped at t = (0\.[5-9]|[12]\.\d)\d\d s", r.output)
     assert "the robot is stopped; the recording keeps no rows" in r.output
     assert f"{out / 'summary.json'}: cannot write the summary: No such file" in r.output
     s = summary_in(r.output)
