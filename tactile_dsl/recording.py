@@ -15,7 +15,6 @@ Poses, twists and wrenches are in the task frame (the skill's frame), quaternion
 from __future__ import annotations
 
 import contextlib
-import errno
 import io
 import json
 import os
@@ -24,10 +23,11 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any, NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
+from . import recording_writer
 from .compiled import FloatArray
 from .errors import TskillError
 from .recording_writer import Ring, Slot, Status, start_writer
@@ -143,7 +143,7 @@ class RecordingWriter:
             raise RecordingWriteError(path, os_reason(exc)) from None
         with f:  # the writer has its own descriptor of it
             try:
-                _write_all(f, line)
+                recording_writer.write_all(f.fileno(), line)  # looked up: a test's fault seam
             except OSError as exc:
                 raise RecordingWriteError(path, os_reason(exc)) from None
             ring = Ring.create(ring_rows, len(self.columns))
@@ -278,15 +278,6 @@ class RecordingWriter:
             self._fail(message)
         if status != Status.DONE:
             self._fail(f"its writer process ended unexpectedly ({self._exit_reason()})")
-
-
-def _write_all(f: IO[bytes], data: bytes) -> None:
-    view = memoryview(data)
-    while view:  # a write may take part of it (a file size limit, a nearly full disk)
-        n = f.write(view) or 0
-        if n == 0:
-            raise OSError(errno.EIO, "the file took no more bytes")
-        view = view[n:]
 
 
 @dataclass(frozen=True, slots=True)
