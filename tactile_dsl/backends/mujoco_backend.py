@@ -45,6 +45,12 @@ class MuJoCoBackend(Backend):
         self._estimate = scene.wrench_estimate
         self._friction = scene.joint_friction  # the arm's, the plant's (None: none)
         self._qfrc_arm = d.qfrc_applied[:7]
+        # views of MuJoCo's counts of the states it reset for a position, velocity or
+        # acceleration that was not finite (or huge): the data's own, updated in place
+        w = mujoco.mjtWarning
+        self._bad = tuple(
+            d.warning[i] for i in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC)
+        )
         # the plant's command delay: the torque applied is the one sent n cycles before
         n = round(scene.plant["command_delay_cycles"])
         self._sent = np.zeros((n + 1, 7)) if n > 0 else None
@@ -86,8 +92,12 @@ class MuJoCoBackend(Backend):
         if self._friction is not None:  # from the velocity the step starts from
             self._friction.apply(self._qvel, self._qfrc_arm)
         mujoco.mj_step(sc.model, sc.data)
-        if sc.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-            raise BackendError("the simulation diverged (MuJoCo reset a bad acceleration)")
+        bad_pos, bad_vel, bad_acc = self._bad
+        if bad_pos.number or bad_vel.number or bad_acc.number:
+            what = (
+                "position" if bad_pos.number else "velocity" if bad_vel.number else "acceleration"
+            )
+            raise BackendError(f"the simulation diverged (MuJoCo reset a bad {what})")
         # mj_step leaves the poses at the state it started from: bring them to the new q, as a
         # robot's pose and joint angles are of one instant (the contact wrench stays the step's)
         mujoco.mj_kinematics(sc.model, sc.data)

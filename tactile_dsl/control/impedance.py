@@ -145,6 +145,43 @@ class ControllerInput:
     feedforward: bool = True  # include f_d itself in f_frc (the seed's Fig. 5 drops it)
 
 
+_GAIN_INDEX = np.r_[
+    law.PAR_K_NS : law.PAR_DELTA_FRC + 1,
+    law.PAR_FIXED_DAMPING,
+    law.PAR_K : law.PAR_DAMPING_SCALE + 36,
+]
+_GAIN_INDEX.flags.writeable = False
+"""Where a primitive's gains go in the law's parameters (the rest are the controller's own)."""
+
+
+def _gain_block(gains: ControllerGains) -> FloatArray:
+    """The law's parameters at :data:`_GAIN_INDEX` for ``gains``; raises for a stiffness that
+    is not 6 values."""
+    p = np.zeros(law.PAR_SIZE)
+    K = np.asarray(gains.stiffness, float)
+    if K.shape != (6,):
+        raise TskillError(f"stiffness: expected 6 values [N/m, Nm/rad], got {K.shape}")
+    p[law.PAR_K : law.PAR_K + 6] = K
+    # K_C⁻¹, 0 where K_C is 0 (no shift there)
+    np.divide(1.0, K, out=p[law.PAR_K_INV : law.PAR_K_INV + 6], where=K > 0.0)
+    p[law.PAR_FIXED_DAMPING] = 0.0 if gains.damping is None else 1.0
+    if gains.damping is not None:  # else D_C comes from the inertia and PAR_D is not read
+        p[law.PAR_D : law.PAR_D + 6] = np.asarray(gains.damping, float)
+    k4 = np.sqrt(np.sqrt(np.maximum(K, 0.0)))
+    scale = 2.0 * (gains.damping_ratio or 0.0) * np.outer(k4, k4)  # 2ζ k_i^¼ k_j^¼
+    p[law.PAR_DAMPING_SCALE : law.PAR_DAMPING_SCALE + 36] = scale.reshape(-1)
+    p[law.PAR_K_NS] = gains.nullspace_stiffness
+    p[law.PAR_D_NS] = 2.0 * math.sqrt(gains.nullspace_stiffness)
+    p[law.PAR_KP] = gains.kp
+    p[law.PAR_KI] = gains.ki
+    p[law.PAR_KD] = gains.kd
+    p[law.PAR_INTEGRAL_LIMIT] = gains.integral_limit
+    p[law.PAR_DELTA_FRC] = gains.delta_frc
+    block: FloatArray = p[_GAIN_INDEX]
+    block.flags.writeable = False
+    return block
+
+
 def _default_dynamics(robot: PinocchioPanda | Dynamics, gravity: bool) -> Dynamics:
     """``robot``'s dynamics: the compiled ones for a pinocchio chain they take."""
     if not isinstance(robot, PinocchioPanda):
@@ -241,6 +278,8 @@ class ImpedanceController:
         # in simulation the caller sets the starting command with reset(τ_hold)
         self._mem[law.MEM_HAVE_PREV] = 0.0 if compensate_gravity else 1.0
         self.use_dynamics(_default_dynamics(robot, compensate_gravity))
+        # id -> (the gains, their parameters at _GAIN_INDEX): the gains kept so the id stays theirs
+        self._gain_blocks: dict[int, tuple[ControllerGains, FloatArray]] = {}
         self.set_gains(gains)
 
     @property
@@ -281,29 +320,21 @@ class ImpedanceController:
         self._mem[law.MEM_HAVE_J_PREV] = 0.0
 
     def set_gains(self, gains: ControllerGains) -> None:
-        """Switch gains (e.g. at a primitive change); the force integral is kept."""
+        """Switch gains (e.g. at a primitive change); the force integral is kept.
+
+        The law's gain parameters of each ``gains`` object are worked out once and kept: a
+        switch inside the 1 kHz loop (a primitive's activation) is one copy."""
+        self._par[_GAIN_INDEX] = self.prepare_gains(gains)
         self.gains = gains
-        p = self._par
-        K = np.asarray(gains.stiffness, float)
-        if K.shape != (6,):
-            raise TskillError(f"stiffness: expected 6 values [N/m, Nm/rad], got {K.shape}")
-        p[law.PAR_K : law.PAR_K + 6] = K
-        k_inv = p[law.PAR_K_INV : law.PAR_K_INV + 6]
-        k_inv[:] = 0.0
-        np.divide(1.0, K, out=k_inv, where=K > 0.0)  # 0 where K_C is 0: no shift there
-        p[law.PAR_FIXED_DAMPING] = 0.0 if gains.damping is None else 1.0
-        if gains.damping is not None:
-            p[law.PAR_D : law.PAR_D + 6] = np.asarray(gains.damping, float)
-        k4 = np.sqrt(np.sqrt(np.maximum(K, 0.0)))
-        scale = 2.0 * (gains.damping_ratio or 0.0) * np.outer(k4, k4)  # 2ζ k_i^¼ k_j^¼
-        p[law.PAR_DAMPING_SCALE : law.PAR_DAMPING_SCALE + 36] = scale.reshape(-1)
-        p[law.PAR_K_NS] = gains.nullspace_stiffness
-        p[law.PAR_D_NS] = 2.0 * math.sqrt(gains.nullspace_stiffness)
-        p[law.PAR_KP] = gains.kp
-        p[law.PAR_KI] = gains.ki
-        p[law.PAR_KD] = gains.kd
-        p[law.PAR_INTEGRAL_LIMIT] = gains.integral_limit
-        p[law.PAR_DELTA_FRC] = gains.delta_frc
+
+    def prepare_gains(self, gains: ControllerGains) -> FloatArray:
+        """The law's parameters for ``gains``, worked out on the first call for these gains
+        (before the loop: what ``set_gains`` switches to then is ready)."""
+        cached = self._gain_blocks.get(id(gains))
+        if cached is None or cached[0] is not gains:
+            cached = (gains, _gain_block(gains))
+            self._gain_blocks[id(gains)] = cached
+        return cached[1]
 
     @property
     def counters(self) -> LimitCounters:

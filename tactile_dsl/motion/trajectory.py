@@ -25,6 +25,7 @@ times one 16×9 matrix, both fixed at activation.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -55,6 +56,24 @@ SETTLE = 1.0  # tables run on for this many durations after λ, while the DMP se
 ROWS_PER_STEP = 32  # rows filled at most per control step ...
 RK4_ROWS_PER_STEP = 8  # ... (for an RK4-integrated learned orientation) ...
 LEAD_ROWS = 8  # ... when fewer than this many rows ahead of the row read are filled
+
+
+_ROTATION_QUADRATIC_9 = QUAT_ROTATION_QUADRATIC.reshape(9, 4, 4)  # Q_ij, (i, j) row-major
+
+
+def _unit(q: FloatArray) -> FloatArray:
+    """q (4,) / |q| (float arithmetic: an activation is inside a control cycle)."""
+    w, x, y, z = (float(v) for v in q)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    return np.array((w / n, x / n, y / n, z / n))
+
+
+def _exp_one(r: FloatArray) -> FloatArray:
+    """exp of one vector (3,) -> a unit quaternion (4,), as :func:`quat_exp` computes it."""
+    x, y, z = (float(v) for v in r)
+    n = math.sqrt(x * x + y * y + z * z)
+    k = math.sin(n) / n if n > 1e-12 else 1.0
+    return np.array((math.cos(n), x * k, y * k, z * k))
 
 
 @dataclass(slots=True)
@@ -163,8 +182,8 @@ class PrimitiveMotion:
         line 10: g ← the last pose in contact)."""
         pol = self.policy
         x0 = np.asarray(x0_position, float)
-        q0 = np.asarray(x0_quaternion, float) / np.linalg.norm(x0_quaternion)
-        qt = np.asarray(task_quaternion, float) / np.linalg.norm(task_quaternion)
+        q0 = _unit(x0_quaternion)
+        qt = _unit(task_quaternion)
         rt = quat_to_matrix(qt)
         if pol.mode == "goal" or goal_quaternion is not None:
             # an absolute goal, or a goal set by the blending: orientation in the task frame
@@ -199,8 +218,9 @@ class PrimitiveMotion:
         # q(t) = q_F ∗ p(t) ∗ q̄_F ∗ q0, linear in p; R(q(t)) quadratic in p
         m = quat_left_matrix(frame_q) @ quat_right_matrix(quat_product(quat_conjugate(frame_q), q0))
         self._to_world[:] = m.T
-        q_mat = np.einsum("ijkl,ka,lb->abij", QUAT_ROTATION_QUADRATIC, m, m)
-        self._to_matrix[:] = q_mat.reshape(16, 9)
+        # row (a, b), column (i, j): (mᵀ Q_ij m)_ab, nine 4 × 4 products at once
+        q_mat = np.matmul(m.T, np.matmul(_ROTATION_QUADRATIC_9, m))
+        self._to_matrix[:] = q_mat.reshape(9, 16).T
         # the turn about the tool's start axis: q(t) ∗ q̄0 = q_F ∗ p ∗ q̄_F, a rotation by R_F log p
         self._turn_axis[:] = frame_rot.T @ quat_to_matrix(q0)[:, 2]
         self.start_position[:] = x0
@@ -212,11 +232,16 @@ class PrimitiveMotion:
             p_end = self._p_fixed[0][-1]
         elif self._source == "geodesic":
             assert self._unit_rot is not None
-            p_end = quat_exp(0.5 * float(self._unit_rot.y[-1, 0]) * self._r)
+            p_end = _exp_one(0.5 * float(self._unit_rot.y[-1, 0]) * self._r)
         else:  # the goal the integrated DMP converges on
             p_end = delta
         self.goal_quaternion[:] = m @ p_end
         self.filled = 0
+
+    def fill(self, rows: int) -> None:
+        """Fill the tables' rows up to ``rows`` now, in one go (no more than asked: a
+        primitive's first command fills what it reads, the rest follow once it is sent)."""
+        self._fill_to(rows)
 
     def _fill_to(self, rows: int) -> None:
         """Fill the tables' rows up to ``rows`` (in order)."""

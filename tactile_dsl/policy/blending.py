@@ -128,6 +128,8 @@ class Blender:
             )
             for p in self.skill.primitives
         ]
+        for p in self.skill.primitives:  # each primitive's gains worked out before the loop
+            self.controller.prepare_gains(p.gains)
         self._switch = ContactSwitch()
         self.attempts = [0] * len(self.skill.primitives)
         self._t0 = 0.0

@@ -38,6 +38,7 @@ class PrimitivePolicy:
         self.guard = GuardedTime(primitive.approach, dt) if primitive.approach is not None else None
         self._x_r = measured_position
         self._k = 0  # the table row the last command used
+        self._fresh = False  # True until the first command after an activation
 
     @property
     def duration(self) -> float:
@@ -69,6 +70,7 @@ class PrimitivePolicy:
         if self.guard is not None:
             self.guard.reset()
         self._k = 0
+        self._fresh = True  # the next command is the activation's own
 
     def command(
         self, t: float, tool_rotation: FloatArray, in_contact: bool, inp: ControllerInput
@@ -77,14 +79,22 @@ class PrimitivePolicy:
         (called with increasing ``t``; f_d zero when not ``in_contact``, unless made not switched
         by contact); returns the table row used."""
         guard, motion = self.guard, self.motion
+        # the activation's command fills only the rows it reads (the activation is inside the
+        # cycle that makes it); the tables' next rows are filled once it is sent (prefetch)
+        ahead = not self._fresh
+        self._fresh = False
         if guard is None:
             k = motion.index(t)
-            motion.advance(k)
+            if ahead:
+                motion.advance(k)
             motion.bind(k, inp)
         else:  # guarded time: the nearest row's R_d, the rest interpolated and scaled by ṡ
             s = guard.advance(t)
             k = motion.index(s)
-            motion.advance(k + 1)
+            if ahead:
+                motion.advance(k + 1)
+            else:  # the rows k and k + 1 it interpolates between, in one fill
+                motion.fill(k + 2)
             motion.bind(k, inp)
             motion.interpolate(s, guard.pos, guard.vel, guard.acc)
             guard.scale(motion.goal_position)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tactile_dsl.backends.base import Backend
+from tactile_dsl.backends.base import Backend, BackendError
 from tactile_dsl.backends.mujoco_backend import MuJoCoBackend
 from tactile_dsl.language.compiler import load_skill
 from tactile_dsl.sim.scenes import build_scene
@@ -46,3 +46,20 @@ def test_the_other_scenes_pass_the_contract_too(scene: str) -> None:
                 getattr(inst, name)(b)
             finally:
                 b.stop()
+
+
+def test_a_diverged_simulation_is_a_backend_error_not_a_silent_reset() -> None:
+    """MuJoCo resets a state whose acceleration is not finite and counts the warning; the
+    backend reports that as a BackendError (the run fails cleanly) instead of stepping on
+    from a reset arm. Finite commands cannot make it (they are limited and checked), so the
+    state itself is poisoned here, as a diverging contact would."""
+    backend = MuJoCoBackend(build_scene("unscrew", SKILL.tool))
+    try:
+        backend.start()
+        hold = backend.hold_torque()
+        backend.write(hold)  # a healthy step: no warning
+        backend.scene.data.qvel[0] = float("inf")
+        with pytest.raises(BackendError, match=r"diverged .*bad velocity"):
+            backend.write(hold)
+    finally:
+        backend.stop()

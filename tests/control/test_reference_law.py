@@ -188,3 +188,22 @@ def test_law_agrees_with_the_reference_over_a_sequence_with_its_limits() -> None
     # every part was exercised
     assert clamped > 10 and rho_low > 10, (clamped, rho_low)
     assert r.torque_rate_clipped_steps > 0 and r.torque_clipped_steps > 0 and r.nonfinite_steps == 1
+
+
+def test_gain_switches_back_and_forth_agree_with_the_reference() -> None:
+    """Each primitive's gains are worked out once (prepared before the loop) and switched to by
+    a copy: switching among gains with a fixed damping and with a damping ratio, back and
+    forth, steps as the reference law does with those gains."""
+    rng = np.random.default_rng(5)
+    ratio = dataclasses.replace(_random_gains(rng), damping_ratio=0.9, damping=None)
+    fixed = dataclasses.replace(
+        _random_gains(rng), damping_ratio=None, damping=np.array([40.0] * 3 + [2.0] * 3)
+    )
+    ctl, ref = _pair(ratio, gravity=True)
+    ctl.prepare_gains(fixed)
+    assert ctl.gains is ratio  # preparing does not switch
+    for k, gains in enumerate([ratio, fixed, ratio, fixed, ratio] * 4):
+        ctl.set_gains(gains)
+        ref.gains = gains
+        inp = _random_input(rng, in_contact=k % 2 == 0)
+        _close(ctl.step(inp).copy(), ref.step(inp))

@@ -76,11 +76,15 @@ class FakeController:
 
     def __init__(self) -> None:
         self.state = SimpleNamespace(force_error=0.0)
-        self.gains: list[ControllerGains] = []
+        self.gains: list[ControllerGains] = []  # as switched to
+        self.prepared: list[ControllerGains] = []  # as worked out before the loop
         self.integral_resets = 0
 
     def set_gains(self, gains: ControllerGains) -> None:
         self.gains.append(gains)
+
+    def prepare_gains(self, gains: ControllerGains) -> None:
+        self.prepared.append(gains)
 
     def reset_force_integral(self) -> None:
         self.integral_resets += 1

@@ -29,13 +29,14 @@ def test_command_fills_the_controller_input() -> None:
     np.testing.assert_array_equal(inp.f_d, 0.0)
 
 
-@pytest.mark.parametrize("skill", ["turning", "press"])
-def test_prefetched_rows_leave_the_commands_nothing_to_fill(skill: str) -> None:
+@pytest.mark.parametrize(("skill", "index"), [("turning", 1), ("press", 1), ("press", 0)])
+def test_prefetched_rows_leave_the_commands_nothing_to_fill(skill: str, index: int) -> None:
     """With ``prefetch`` after every command (as the run loop calls it, between a command and
     the next state), ``command`` finds its rows filled: the tables' fills happen outside the
-    time from a state to its command; and the rows are those an unprefetched policy reads."""
+    time from a state to its command, and the activation's own command fills only the rows it
+    reads (one, two in guarded time); the rows are those an unprefetched policy reads."""
     path = TURNING if skill == "turning" else ROOT / "skills" / "press.yaml"
-    primitive = load_skill(path).primitives[1]
+    primitive = load_skill(path).primitives[index]
     eager, lazy = PrimitivePolicy(primitive), PrimitivePolicy(primitive)
     x0, q0 = np.array([0.45, 0.0, 0.3]), np.array([0.0, 1.0, 0.0, 0.0])
     for p in (eager, lazy):
@@ -45,7 +46,10 @@ def test_prefetched_rows_leave_the_commands_nothing_to_fill(skill: str) -> None:
     for k in range(int(primitive.motion.duration * 1000) + 50):
         before = eager.motion.filled
         eager.command(k / 1000, np.eye(3), True, a)
-        assert eager.motion.filled == before or k == 0, k  # nothing filled by the command
+        if k == 0:
+            assert eager.motion.filled == (1 if primitive.approach is None else 2)
+        else:
+            assert eager.motion.filled == before, k  # nothing filled by the command
         eager.prefetch()
         fills += eager.motion.filled > before
         lazy.command(k / 1000, np.eye(3), True, b)
