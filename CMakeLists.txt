@@ -1,6 +1,8 @@
 # The compiled part of tskill: the force/impedance law's control step with the arm's dynamics
 # (tactile_dsl.control.native_law), a nanobind extension on Eigen and pinocchio's headers (both
-# header-only here; from the cmeel-eigen, libpinocchio and cmeel-boost build requirements).
+# header-only here; from the cmeel-eigen, libpinocchio and cmeel-boost build requirements); the
+# DMP's unit rollout (tactile_dsl.motion.native_dmp) and the run loop's per-cycle arithmetic
+# (tactile_dsl.run.native_cycle), plain C++.
 # Built by scikit-build-core when the project is installed (pip install ., pip install -e .).
 cmake_minimum_required(VERSION 3.18...3.31)
 project(tskill_native LANGUAGES CXX)
@@ -43,3 +45,9 @@ target_compile_definitions(native_law PRIVATE
   BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30 BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
   BOOST_FUSION_INVOKE_MAX_ARITY=12)
 install(TARGETS native_law LIBRARY DESTINATION tactile_dsl/control)
+
+nanobind_add_module(native_cycle NOMINSIZE tactile_dsl/run/native_cycle.cpp)
+install(TARGETS native_cycle LIBRARY DESTINATION tactile_dsl/run)
+
+nanobind_add_module(native_dmp NOMINSIZE tactile_dsl/motion/native_dmp.cpp)
+install(TARGETS native_dmp LIBRARY DESTINATION tactile_dsl/motion)

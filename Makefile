@@ -12,7 +12,7 @@ DEV_STAMP := $(VENV)/.tskill-dev-installed
 
 # the compiled control step is built by the install (about 2 minutes): reinstall when its
 # sources change; the dev install builds once and covers the runtime install too
-NATIVE := CMakeLists.txt $(wildcard tactile_dsl/control/native_*.cpp tactile_dsl/control/native_*.hpp)
+NATIVE := CMakeLists.txt $(wildcard tactile_dsl/*/native_*.cpp tactile_dsl/*/native_*.hpp)
 
 $(STAMP): pyproject.toml $(NATIVE)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)

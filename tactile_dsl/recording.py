@@ -55,6 +55,7 @@ RING_ROWS = 16384  # [rows] the ring: 16 s of a 1 kHz run
 CHECK_EVERY = 1024  # [rows] how often a commit looks at the writer (alive, room)
 STALL_S = 5.0  # [s] how long a commit waits for room in a full ring
 CLOSE_TIMEOUT_S = 60.0  # [s] how long close waits for the writer to finish
+READY_TIMEOUT_S = 2.0  # [s] how long a run waits for its writer to start serving the ring
 _UNSEEN = -1  # the writer's wait status when another hand reaped it
 
 BASE_COLUMNS: tuple[str, ...] = (
@@ -217,6 +218,20 @@ class RecordingWriter:
         self._slot = self._slot + 1 if self._slot + 1 < self._cap else 0
         if self._ctl[3]:  # Slot.STATUS: the writer has failed
             self._raise_reported()
+
+    def wait_ready(self, timeout_s: float = READY_TIMEOUT_S) -> bool:
+        """Wait until the writer serves the ring (True), it has ended or failed, or
+        ``timeout_s`` has passed (False; rows wait in the ring meanwhile). A run calls it before
+        its first cycle: a writer started afresh spends its first 0.1–0.3 s starting its
+        interpreter, which beside the loop stalled cycles of a 2-core machine by 1–4 ms."""
+        deadline = time.monotonic() + timeout_s
+        while not self._ctl[Slot.READY]:
+            if self._ctl[Slot.STATUS] != Status.RUNNING or self._ended():
+                return False  # raised at the next commit, or at close
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.002)
+        return True
 
     def _check_writer(self) -> None:
         """Every ``_every`` rows: the writer still alive, and room for the next ``_every``."""

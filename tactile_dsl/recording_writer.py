@@ -79,6 +79,7 @@ class Slot(enum.IntEnum):
     KEPT = 2  # rows in whole chunks on disk (by the writer)
     STATUS = 3  # a :class:`Status` (by the writer)
     MESSAGE_LEN = 4  # the error message's bytes (by the writer)
+    READY = 5  # 1 once the writer serves the ring (its interpreter started, by the writer)
 
 
 class Status(enum.IntEnum):
@@ -189,6 +190,10 @@ def start_writer(
         os.close(out_fd)
 
 
+_ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""The environment variables that keep numpy's BLAS to one thread in the spawned writer."""
+
+
 def _spawn(
     ring: Ring, ring_fd: int, out_fd: int, wake_r: int, dtypes: Sequence[str], flush_every: int
 ) -> int:
@@ -205,14 +210,22 @@ def _spawn(
     passed = (ring_fd, out_fd, wake_r)
     for fd in passed:
         os.set_inheritable(fd, True)
+    # the writer does no linear algebra: no BLAS thread pool of its own (which would start on
+    # every core at its numpy import, beside the loop); and it is a batch task, which does not
+    # preempt the loop when it wakes to drain the ring
+    env = {**os.environ, **{name: "1" for name in _ONE_THREAD}}
     try:
         try:
-            return os.posix_spawn(argv[0], argv, os.environ, file_actions=null, setsid=True)
+            pid = os.posix_spawn(argv[0], argv, env, file_actions=null, setsid=True)
         except NotImplementedError:  # no POSIX_SPAWN_SETSID here: a process group of its own
-            return os.posix_spawn(argv[0], argv, os.environ, file_actions=null, setpgroup=0)
+            pid = os.posix_spawn(argv[0], argv, env, file_actions=null, setpgroup=0)
     finally:
         for fd in passed:
             os.set_inheritable(fd, False)
+    # (posix_spawn itself sets only SCHED_OTHER, FIFO or RR: the policy is set once it runs)
+    with contextlib.suppress(AttributeError, OSError):  # no SCHED_BATCH here, or it has ended
+        os.sched_setscheduler(pid, os.SCHED_BATCH, os.sched_param(0))
+    return pid
 
 
 def _fork(
@@ -281,6 +294,7 @@ def serve(ring: Ring, out_fd: int, wake_fd: int, codec: ChunkCodec, flush_every:
     ``wake_fd``) or dies (its end closed), then write what is left and return; on a failure,
     report it in the ring and return (the module docstring has the contracts)."""
     drained, seen, final = 0, 0, False
+    ring.ctl[Slot.READY] = 1
     while True:
         ready, _, _ = select.select([wake_fd], [], [], POLL_S)
         if ready:

@@ -19,6 +19,7 @@ import pytest
 from tactile_dsl.cli.app import app
 from typer.testing import CliRunner
 
+from tactile_dsl import recording_writer
 from tactile_dsl.errors import TskillError
 from tactile_dsl.recording import CSV_COLUMNS, RecordingWriteError, RecordingWriter
 from tactile_dsl.recording_codec import ChunkCodec, decode_chunks
@@ -392,3 +393,34 @@ def test_the_writer_is_a_fresh_interpreter_unless_no_memfd_can_be_sized(
         w.commit()
     w.close()
     np.testing.assert_array_equal(read_recording(tmp_path).column("t"), np.arange(2000) * 1e-3)
+
+
+@pytest.mark.parametrize("memfd", [True, False])
+def test_a_run_can_wait_for_its_writer_to_serve_the_ring(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, memfd: bool
+) -> None:
+    """``wait_ready`` returns once the writer (started afresh, or forked) serves the ring, and
+    False at once for a writer that has ended: a run waits for its writer's start before its
+    first cycle, not through the first cycles."""
+    if not memfd:
+
+        def refused(*args: object) -> None:
+            raise OSError(errno.EFBIG, os.strerror(errno.EFBIG))
+
+        monkeypatch.setattr(os, "ftruncate", refused)
+    w = RecordingWriter(tmp_path / "recording.tsrec", {}, ["t"])
+    assert w.wait_ready(timeout_s=30.0)
+    w.row[0] = 1.0
+    w.commit()
+    w.close()
+    assert read_recording(tmp_path).column("t").tolist() == [1.0]
+    if memfd:  # a writer that ends before it serves: no wait for the timeout
+        monkeypatch.setattr(
+            recording_writer, "writer_argv", lambda spec: [sys.executable, "-c", "pass"]
+        )
+        dead = RecordingWriter(tmp_path / "dead.tsrec", {}, ["t"])
+        start = time.monotonic()
+        assert not dead.wait_ready(timeout_s=30.0)
+        assert time.monotonic() - start < 10.0
+        with pytest.raises(RecordingWriteError, match="ended unexpectedly"):
+            dead.close()

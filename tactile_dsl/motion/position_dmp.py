@@ -7,17 +7,18 @@ scalar DMP), λ the duration [s].
 Linearity makes look-ups cheap: with A(t) the unforced unit step response and B(t) the response
 to the forcing alone (zero goal), x(t) = x0 + (g − x0) A(t) + scale ∘ B(t), scale the forcing
 scale per axis (g − x0 on eq. 6 axes); :func:`unit_rollout` computes ξ = A + B and A once per
-primitive.
+primitive, integrated by compiled code (``native_dmp.cpp``; the tests hold it to a plain Python
+transcription).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..panda_limits import CONTROL_PERIOD_S
+from . import native_dmp
 from .basis import (
     DEFAULT_CONSTANTS,
     DmpConstants,
@@ -60,21 +61,6 @@ class UnitRollout:
         return y, yd, ydd
 
 
-def _rhs(
-    y: FloatArray,
-    z: FloatArray,
-    s: float,
-    w: FloatArray,
-    c: FloatArray,
-    d: FloatArray,
-    k: DmpConstants,
-) -> tuple[FloatArray, FloatArray]:
-    """λ·(ẏ, ż) of the unit DMP (x0 = 0, g = 1) for weights (D, N)."""
-    psi = np.exp(-((s - c) ** 2) / (2.0 * d**2))
-    f = (w @ psi) / max(float(psi.sum()), 1e-300) * s
-    return z, k.alpha_z * (k.beta_z * (1.0 - y) - z) + f
-
-
 def unit_rollout(
     weights: FloatArray,
     duration: float,
@@ -87,30 +73,25 @@ def unit_rollout(
     step ``dt`` [s], for ``duration`` λ [s] plus ``settle``·λ, over which the DMP converges onto
     its goal: round(λ (1 + settle) / dt) + 1 rows. ξ̈ is np.gradient of ξ̇."""
     w = np.atleast_2d(np.asarray(weights, float))
-    w = np.vstack((w, np.zeros((1, w.shape[1]))))  # last row: unforced, A(t)
+    w = np.ascontiguousarray(np.vstack((w, np.zeros((1, w.shape[1])))))  # last row: A(t)
     c = basis_centres(constants.n_basis, constants.alpha_s)
     d = basis_widths(c)
     n = round(duration * (1.0 + settle) / dt) + 1
     ys = np.zeros((n, w.shape[0]))
     zs = np.zeros_like(ys)
-    y = np.zeros(w.shape[0])
-    z = np.zeros(w.shape[0])
-    h = dt / duration  # time step in units of λ
-    for i in range(n):
-        ys[i], zs[i] = y, z
-        s = math.exp(-constants.alpha_s * i * dt / duration)
-        if integration == "euler":
-            dy, dz = _rhs(y, z, s, w, c, d, constants)
-            y, z = y + h * dy, z + h * dz
-        else:
-            s_half = s * math.exp(-constants.alpha_s * 0.5 * h)
-            s_next = s * math.exp(-constants.alpha_s * h)
-            k1y, k1z = _rhs(y, z, s, w, c, d, constants)
-            k2y, k2z = _rhs(y + 0.5 * h * k1y, z + 0.5 * h * k1z, s_half, w, c, d, constants)
-            k3y, k3z = _rhs(y + 0.5 * h * k2y, z + 0.5 * h * k2z, s_half, w, c, d, constants)
-            k4y, k4z = _rhs(y + h * k3y, z + h * k3z, s_next, w, c, d, constants)
-            y = y + h / 6.0 * (k1y + 2 * k2y + 2 * k3y + k4y)
-            z = z + h / 6.0 * (k1z + 2 * k2z + 2 * k3z + k4z)
+    native_dmp.unit_rollout(
+        w,
+        np.ascontiguousarray(c, float),
+        np.ascontiguousarray(d, float),
+        constants.alpha_z,
+        constants.beta_z,
+        constants.alpha_s,
+        dt,
+        duration,
+        integration != "euler",
+        ys,
+        zs,
+    )
     yd = zs / duration
     ydd = np.gradient(yd, dt, axis=0)
     parts = (ys[:, :-1], yd[:, :-1], ydd[:, :-1], ys[:, -1:], yd[:, -1:], ydd[:, -1:])

@@ -19,8 +19,11 @@ never ends the loop with an exception: the run stops as a guard stops it, and it
 the summary and says what failed.
 
 Nothing is allocated per cycle: the state arrays are the backend's (views), the buffers are
-made before the first cycle, scalars are checked in scalar arithmetic, and the garbage
-collector is kept out of the loop.
+made before the first cycle, and the garbage collector is kept out of the loop. The cycle's
+arithmetic (the contact force and its statistics, the guards' counts, the tip in the task
+frame, the motion's envelope, the recording row's base columns) is compiled
+(:mod:`~tactile_dsl.run.native_cycle`), bound to those arrays once: a cycle makes three calls
+to it, and the decisions (which guard ends the run, with what reason) stay here.
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ from ..policy.blending import CONTACT_FORCE_N
 from ..recording import BASE_COLUMNS, RECORDING_NAME, RecordingWriteError, RecordingWriter
 from ..signals import SignalShield, signal_name
 from ..writing import os_reason
+from . import native_cycle as nc
 from .rows import RowWriter
 from .summary import ContactForce, LimitCounts, LoopTiming, MotionEnvelope
 from .tracking import ForceTracking, TrackingAccumulator
@@ -268,29 +272,38 @@ class RunLoop:
             mujoco.mju_mat2Quat(quat, rot_flat)
             cmd.start(0.0, state, quat, inp)
             ctl.reset(backend.hold_torque())  # the rate limit starts from holding the arm
-            n_apply, sum_apply, sq_apply = 0, 0.0, 0.0  # the contact force while applying (P2)
-            n_contact, sum_contact = 0, 0.0  # ... while in contact
-            max_force = 0.0
             n_max = int(lim.timeout_s / DT)
-            over, n_over = 0, 0  # steps above the limit: in a row, and in all
             force_limit = lim.max_contact_force
             box = lim.workspace
-            lo0, lo1, lo2 = (-math.inf,) * 3 if box is None else (float(v) for v in box[0])
-            hi0, hi1, hi2 = (math.inf,) * 3 if box is None else (float(v) for v in box[1])
-            dx, local = np.zeros(3), np.zeros(3)
-            metrics, q_task = [*self.metric_fns.values()], backend.task_quaternion
-            rows = (
-                None if writer is None else RowWriter(writer, tp, q_task, ctl, inp, wrench, metrics)
+            # the cycle's arithmetic (compiled), bound to the state's arrays, the law's twist,
+            # f_d, the orientation buffer and the recording's row; its statistics in `tally`
+            tally = np.zeros(nc.T_SIZE)
+            tally[nc.T_Q_MIN : nc.T_Q_MIN + 7] = state.q
+            tally[nc.T_Q_MAX : nc.T_Q_MAX + 7] = state.q
+            local = tally[nc.T_LOCAL : nc.T_LOCAL + 3]  # the tip in the task frame [m]
+            cycle = nc.Cycle(
+                tally,
+                state.ee_position,
+                wrench,
+                state.q,
+                state.dq,
+                ctl.state.twist,
+                inp.f_d,
+                quat,
+                writer.row if writer is not None else np.zeros(0),
+                np.asarray(tp, float),
+                rt,
+                np.full(3, -math.inf) if box is None else np.asarray(box[0], float),
+                np.full(3, math.inf) if box is None else np.asarray(box[1], float),
+                force_limit,
+                CONTACT_FORCE_N,
+                OVER_LIMIT_STEPS,
             )
+            cycle.set_task_quaternion(*(float(c) for c in backend.task_quaternion))
+            metrics = [*self.metric_fns.values()]
+            rows = None if writer is None else RowWriter(writer, cycle, metrics)
             compute_ns = np.zeros(max(n_max, 1), dtype=np.int64)  # read returned -> command sent
-            q_lo, q_hi = state.q.copy(), state.q.copy()
-            dq_max, abs7 = np.zeros(7), np.zeros(7)
-            tau_ext, tau_ext_max = np.zeros(7), np.zeros(7)  # |Jᵀ w|: the contact on each joint
-            moment_max = 0.0
-            speed = [0.0, 0.0]  # tip [m/s], [rad/s]
             ctl_state = ctl.state
-            twist = ctl_state.twist
-            fd = inp.f_d
             tracking = TrackingAccumulator()
             # the true force's tracking: the scene's normal contact force against |f_d| (f_d
             # along the surface's normal, as a press's is)
@@ -300,6 +313,8 @@ class RunLoop:
             dry_run = self.dry_run
             progress = self.progress
             perf = time.perf_counter_ns
+            if writer is not None:  # its start would share the machine with the first cycles
+                writer.wait_ready()
             started_s = process_age_s()  # the start-up a user waits through, before the loop
             wall0 = time.perf_counter()
             steps = 0
@@ -321,36 +336,20 @@ class RunLoop:
             for k in range(n_max):
                 t0 = perf()
                 t = k / RATE_HZ  # k / 1000, not k * 1e-3: times read back as 31.298 s
-                x = state.ee_position
                 mujoco.mju_mat2Quat(quat, rot_flat)
-                force = math.sqrt(wrench[0] ** 2 + wrench[1] ** 2 + wrench[2] ** 2)
-                max_force = max(max_force, force)
-                if force > CONTACT_FORCE_N:
-                    n_contact += 1
-                    sum_contact += force
+                force = cycle.pre()
                 if not cmd.step(t, state, quat, force, inp):
                     break
                 applying = cmd.applying
-                if applying:
-                    n_apply += 1
-                    sum_apply += force
-                    sq_apply += force * force
-                np.subtract(x, tp, out=dx)
-                np.dot(dx, rt, out=local)  # Rᵀ (x − p): the tip in the task frame
-                if force > force_limit:
-                    over += 1
-                    n_over += 1
-                else:
-                    over = 0
-                if over >= OVER_LIMIT_STEPS:
+                verdict = cycle.guard(applying)
+                if verdict == nc.GUARD_FORCE:
                     cmd.fail(
                         t,
                         f"the contact force stayed above {lim.force_name} ({force_limit:g} N) "
                         f"for {OVER_LIMIT_STEPS} ms: {force:.1f} N",
                     )
                     break
-                l0, l1, l2 = local.tolist()
-                if not (lo0 <= l0 <= hi0 and lo1 <= l1 <= hi1 and lo2 <= l2 <= hi2):
+                if verdict == nc.GUARD_WORKSPACE:
                     cmd.fail(
                         t, f"the tool tip left limits.workspace at {np.round(local, 4).tolist()} m"
                     )
@@ -364,8 +363,7 @@ class RunLoop:
                     )
                     break
                 index = cmd.index
-                fd0, fd1, fd2 = fd[0], fd[1], fd[2]
-                fd_norm = math.sqrt(fd0 * fd0 + fd1 * fd1 + fd2 * fd2)
+                fd_norm = cycle.post(ctl.dynamics.J)
                 tracking.step(
                     cmd.activation, applying, -ctl_state.force_error, fd_norm, ctl_state.rho
                 )
@@ -373,19 +371,7 @@ class RunLoop:
                     true_error = float(true_fn()) - fd_norm if applying else 0.0
                     true_tracking.step(cmd.activation, applying, true_error, fd_norm, ctl_state.rho)
                 if rows is not None:
-                    rows.write(t, local, quat, tau, index, cmd.mu, cmd.rho)
-                np.minimum(q_lo, inp.q, out=q_lo)
-                np.maximum(q_hi, inp.q, out=q_hi)
-                np.abs(inp.dq, out=abs7)
-                np.maximum(dq_max, abs7, out=dq_max)
-                np.dot(wrench, ctl.dynamics.J, out=tau_ext)
-                np.abs(tau_ext, out=tau_ext)
-                np.maximum(tau_ext_max, tau_ext, out=tau_ext_max)
-                m0, m1, m2 = wrench[3], wrench[4], wrench[5]
-                moment_max = max(moment_max, math.sqrt(m0 * m0 + m1 * m1 + m2 * m2))
-                v0, v1, v2, w0, w1, w2 = twist.tolist()
-                speed[0] = max(speed[0], math.sqrt(v0 * v0 + v1 * v1 + v2 * v2))
-                speed[1] = max(speed[1], math.sqrt(w0 * w0 + w1 * w1 + w2 * w2))
+                    rows.write(t, inp.x_d, tau, index, cmd.mu, cmd.rho)
                 compute_ns[k] = perf() - t0
                 try:
                     backend.write(zero if dry_run else tau)
@@ -436,6 +422,9 @@ class RunLoop:
             if self.shield is None:  # its own: released however the loop ended (a bug too)
                 shield.release()
         wall = time.perf_counter() - wall0
+        n_apply = int(tally[nc.T_N_APPLY])
+        sum_apply, sq_apply = float(tally[nc.T_SUM_APPLY]), float(tally[nc.T_SQ_APPLY])
+        n_contact, sum_contact = int(tally[nc.T_N_CONTACT]), float(tally[nc.T_SUM_CONTACT])
         mean = sum_apply / n_apply if n_apply else 0.0
         std = math.sqrt(max(sq_apply / n_apply - mean * mean, 0.0)) if n_apply else 0.0
         c = ctl.counters
@@ -452,7 +441,10 @@ class RunLoop:
             steps=steps,
             wall_time_s=wall,
             contact_force=ContactForce(
-                round(mean, 4), round(std, 4), round(max_force, 4), steps_over_limit=n_over
+                round(mean, 4),
+                round(std, 4),
+                round(float(tally[nc.T_MAX_FORCE]), 4),
+                steps_over_limit=int(tally[nc.T_N_OVER]),
             ),
             mean_in_contact_n=round(sum_contact / n_contact, 4) if n_contact else 0.0,
             limits=LimitCounts(
@@ -464,18 +456,23 @@ class RunLoop:
             ),
             timing=loop_timing(compute_ns[: max(steps, 1)], started_s),
             motion=MotionEnvelope(
-                q_min_rad=[round(v, 5) for v in q_lo.tolist()],
-                q_max_rad=[round(v, 5) for v in q_hi.tolist()],
-                dq_abs_max_rad_s=[round(v, 5) for v in dq_max.tolist()],
-                tip_speed_max_m_s=round(speed[0], 5),
-                tip_angular_speed_max_rad_s=round(speed[1], 5),
-                tau_ext_abs_max_nm=[round(v, 5) for v in tau_ext_max.tolist()],
-                contact_moment_max_nm=round(moment_max, 5),
+                q_min_rad=_rounded(tally, nc.T_Q_MIN),
+                q_max_rad=_rounded(tally, nc.T_Q_MAX),
+                dq_abs_max_rad_s=_rounded(tally, nc.T_DQ_MAX),
+                tip_speed_max_m_s=round(float(tally[nc.T_SPEED_MAX]), 5),
+                tip_angular_speed_max_rad_s=round(float(tally[nc.T_ANGULAR_MAX]), 5),
+                tau_ext_abs_max_nm=_rounded(tally, nc.T_TAU_EXT_MAX),
+                contact_moment_max_nm=round(float(tally[nc.T_MOMENT_MAX]), 5),
             ),
             fault=output_fault,
             tracking=tracking.result(),
             true_tracking=true_tracking.result() if true_tracking is not None else None,
         )
+
+
+def _rounded(tally: FloatArray, at: int) -> list[float]:
+    """The tally's seven values from ``at``, to 5 decimals (the summary's joint envelope)."""
+    return [round(v, 5) for v in tally[at : at + 7].tolist()]
 
 
 def loop_timing(ns: np.ndarray, start_to_loop_s: float | None = None) -> LoopTiming:

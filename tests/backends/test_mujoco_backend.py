@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from tactile_dsl.backends.base import Backend, BackendError
@@ -48,11 +50,14 @@ def test_the_other_scenes_pass_the_contract_too(scene: str) -> None:
                 b.stop()
 
 
-def test_a_diverged_simulation_is_a_backend_error_not_a_silent_reset() -> None:
+def test_a_diverged_simulation_is_a_backend_error_not_a_silent_reset(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """MuJoCo resets a state whose acceleration is not finite and counts the warning; the
     backend reports that as a BackendError (the run fails cleanly) instead of stepping on
     from a reset arm. Finite commands cannot make it (they are limited and checked), so the
     state itself is poisoned here, as a diverging contact would."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to MUJOCO_LOG.TXT in the cwd
     backend = MuJoCoBackend(build_scene("unscrew", SKILL.tool))
     try:
         backend.start()

@@ -13,13 +13,16 @@ from tactile_dsl.geometry import quat_conj, quat_exp, quat_log, quat_mul
 from tactile_dsl.motion.basis import (
     DmpConstants,
     FloatArray,
+    Integration,
     basis_centres,
     basis_widths,
     forcing_scale,
     minimum_jerk,
 )
-from tactile_dsl.motion.position_dmp import PositionDmp
+from tactile_dsl.motion.position_dmp import PositionDmp, unit_rollout
 from tactile_dsl.motion.quaternion_dmp import QuaternionDmp
+
+from .reference_rollout import reference_unit_rollout
 
 
 def _demo(t: np.ndarray) -> np.ndarray:
@@ -186,3 +189,24 @@ def test_rk4_quaternion_rollout_converges_faster_than_euler() -> None:
     err_rk4 = max(_angle_between(a, b) for a, b in zip(fine[:n], coarse_rk4[:n], strict=True))
     err_euler = max(_angle_between(a, b) for a, b in zip(fine[:n], coarse_euler[:n], strict=True))
     assert err_rk4 < 0.1 * err_euler
+
+
+@pytest.mark.parametrize("integration", ["euler", "rk4"])
+@pytest.mark.parametrize("seed", range(3))
+def test_the_compiled_unit_rollout_is_the_python_one(integration: Integration, seed: int) -> None:
+    """The compiled rollout (native_dmp.cpp) integrates as the plain Python transcription
+    does, to 1e-12 of the motion's scale: random weights of several axes (and the identity's,
+    as the rollout fit asks for), durations and basis sizes."""
+    rng = np.random.default_rng(seed)
+    n_basis = int(rng.integers(5, 40))
+    constants = DmpConstants(n_basis, alpha_z=25.0, beta_z=6.25, alpha_s=float(rng.uniform(2, 6)))
+    weights = rng.normal(0.0, 300.0, (3, n_basis)) if seed else np.eye(n_basis)
+    duration, dt = float(rng.uniform(0.3, 4.0)), 1e-3
+    u = unit_rollout(weights, duration, constants, dt, integration, settle=0.5)
+    ys, zs = reference_unit_rollout(weights, duration, constants, dt, integration, 0.5)
+    got_y = np.hstack((u.y, u.a))
+    got_z = np.hstack((u.yd, u.ad)) * duration
+    scale = max(1.0, float(np.abs(ys).max()))
+    np.testing.assert_allclose(got_y, ys, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(got_z, zs, rtol=0, atol=1e-12 * max(1.0, float(np.abs(zs).max())))
+    assert u.y.shape == (round(duration * 1.5 / dt) + 1, weights.shape[0])
