@@ -49,6 +49,7 @@ __all__ = [
     "quat_rotation_vector",
     "quat_sign_continuous",
     "quat_slerp",
+    "quat_times",
     "quat_to_matrix",
     "quat_turn",
     "rotation_error",
@@ -205,13 +206,13 @@ def quat_slerp(x: FloatArray, xp: FloatArray, q: FloatArray) -> FloatArray:
     return out
 
 
-def quat_left_matrix(a: FloatArray) -> FloatArray:
+def quat_left_matrix(a: FloatArray | Quat) -> FloatArray:
     """L(a) (4, 4): L(a) p = a ∗ p for any quaternion p (4,)."""
     w, x, y, z = (float(v) for v in a)
     return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
 
 
-def quat_right_matrix(b: FloatArray) -> FloatArray:
+def quat_right_matrix(b: FloatArray | Quat) -> FloatArray:
     """R(b) (4, 4): R(b) p = p ∗ b for any quaternion p (4,)."""
     w, x, y, z = (float(v) for v in b)
     return np.array([[w, -x, -y, -z], [x, w, z, -y], [y, -z, w, x], [z, y, -x, w]])
@@ -259,6 +260,18 @@ def rotation_error(g: Quat, q: Quat) -> Vec3:
     nv = math.sqrt(rx * rx + ry * ry + rz * rz)
     c = 2.0 * math.atan2(nv, rw) / nv if nv > 1e-12 else 2.0
     return c * rx, c * ry, c * rz
+
+
+def quat_times(a: Quat, b: Quat) -> Quat:
+    """The Hamilton product a ∗ b (the arithmetic of :func:`quat_product`, on tuples)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
 
 
 def quat_turn(q: Quat, h: float, v: Vec3) -> Quat:

@@ -220,14 +220,18 @@ class RecordingWriter:
             self._raise_reported()
 
     def wait_ready(self, timeout_s: float = READY_TIMEOUT_S) -> bool:
-        """Wait until the writer serves the ring (True), it has ended or failed, or
-        ``timeout_s`` has passed (False; rows wait in the ring meanwhile). A run calls it before
-        its first cycle: a writer started afresh spends its first 0.1–0.3 s starting its
-        interpreter, which beside the loop stalled cycles of a 2-core machine by 1–4 ms."""
+        """Wait until the writer serves the ring (True) or ``timeout_s`` has passed (False;
+        rows wait in the ring meanwhile); raises :class:`RecordingWriteError` when the writer
+        has failed or ended first. A run calls it before its first cycle, so that such a
+        writer stops the run before the robot moves, and because a writer started afresh
+        spends its first 0.1–0.3 s starting its interpreter, which beside the loop stalled
+        cycles of a 2-core machine by 1–4 ms."""
         deadline = time.monotonic() + timeout_s
         while not self._ctl[Slot.READY]:
-            if self._ctl[Slot.STATUS] != Status.RUNNING or self._ended():
-                return False  # raised at the next commit, or at close
+            if self._ctl[Slot.STATUS] == Status.FAILED:
+                self._raise_reported()
+            if self._ended():
+                self._fail(f"its writer process ended unexpectedly ({self._exit_reason()})")
             if time.monotonic() > deadline:
                 return False
             time.sleep(0.002)

@@ -23,6 +23,7 @@ from tactile_dsl.geometry import (
     quat_rotation_vector,
     quat_sign_continuous,
     quat_slerp,
+    quat_times,
     quat_to_matrix,
     quat_turn,
     rotation_error,
@@ -92,3 +93,15 @@ def test_sign_continuity_and_slerp() -> None:
     np.testing.assert_allclose(np.linalg.norm(mid, axis=1), 1.0, atol=1e-15)
     expected = quat_exp((np.arange(19) + 0.5)[:, None] / 19.0 * np.array([[0.0, 0.0, 1.2]]))
     np.testing.assert_allclose(mid, expected, atol=1e-12)
+
+
+def test_the_tuple_product_is_the_array_product_and_the_matrices_take_tuples() -> None:
+    """``quat_times`` (float tuples, for an activation inside its cycle) gives exactly what
+    ``quat_product`` gives; L(a) and R(b) read a tuple as they read an array (L(a) b is the
+    product, to the rounding of a matrix product)."""
+    for a, b in zip(_unit(50), _unit(50), strict=True):
+        ta = (float(a[0]), float(a[1]), float(a[2]), float(a[3]))
+        tb = (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+        np.testing.assert_array_equal(np.array(quat_times(ta, tb)), quat_product(a, b))
+        np.testing.assert_allclose(quat_left_matrix(ta) @ b, quat_product(a, b), atol=1e-15)
+        np.testing.assert_array_equal(quat_right_matrix(tb), quat_right_matrix(b))

@@ -400,8 +400,9 @@ def test_a_run_can_wait_for_its_writer_to_serve_the_ring(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, memfd: bool
 ) -> None:
     """``wait_ready`` returns once the writer (started afresh, or forked) serves the ring, and
-    False at once for a writer that has ended: a run waits for its writer's start before its
-    first cycle, not through the first cycles."""
+    raises at once for a writer that has ended before it served: a run waits for its writer's
+    start before its first cycle (not through the first cycles), and a writer that cannot start
+    stops the run before the robot moves."""
     if not memfd:
 
         def refused(*args: object) -> None:
@@ -420,7 +421,7 @@ def test_a_run_can_wait_for_its_writer_to_serve_the_ring(
         )
         dead = RecordingWriter(tmp_path / "dead.tsrec", {}, ["t"])
         start = time.monotonic()
-        assert not dead.wait_ready(timeout_s=30.0)
-        assert time.monotonic() - start < 10.0
         with pytest.raises(RecordingWriteError, match="ended unexpectedly"):
-            dead.close()
+            dead.wait_ready(timeout_s=30.0)
+        assert time.monotonic() - start < 10.0
+        dead.close()  # raised once: close only cleans up

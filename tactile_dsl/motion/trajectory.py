@@ -34,13 +34,13 @@ import numpy as np
 from ..compiled import FloatArray, MotionPolicy
 from ..geometry import (
     QUAT_ROTATION_QUADRATIC,
-    quat_conjugate,
     quat_exp,
     quat_left_matrix,
     quat_log,
     quat_product,
     quat_right_matrix,
     quat_rotation_vector,
+    quat_times,
     quat_to_matrix,
 )
 from ..panda_limits import CONTROL_PERIOD_S
@@ -183,6 +183,7 @@ class PrimitiveMotion:
         pol = self.policy
         x0 = np.asarray(x0_position, float)
         q0 = _unit(x0_quaternion)
+        ow, ox, oy, oz = q0.tolist()
         qt = _unit(task_quaternion)
         rt = quat_to_matrix(qt)
         if pol.mode == "goal" or goal_quaternion is not None:
@@ -196,8 +197,11 @@ class PrimitiveMotion:
                 g = np.asarray(task_position, float) + rt @ pol.position
             else:
                 g = x0.copy()
-            qt_conj = quat_conjugate(qt)
-            delta = quat_product(quat_product(qt_conj, qg), quat_product(quat_conjugate(q0), qt))
+            # Δ = q̄ₜ ∗ q_g ∗ q̄0 ∗ qₜ, in float arithmetic (an activation is inside its cycle)
+            tw, tx, ty, tz = qt.tolist()
+            gw, gx, gy, gz = (float(v) for v in qg)
+            left = quat_times((tw, -tx, -ty, -tz), (gw, gx, gy, gz))
+            delta = np.array(quat_times(left, quat_times((ow, -ox, -oy, -oz), (tw, tx, ty, tz))))
             if self._p_run is not None:
                 self._source = "integrated"
                 self._p_run.reset(_IDENTITY, delta)
@@ -216,7 +220,10 @@ class PrimitiveMotion:
         self._shape[:] = forcing_scale(span, self._pos_fixed)[:, None] * frame_rot.T
         self._frame_t[:] = frame_rot.T
         # q(t) = q_F ∗ p(t) ∗ q̄_F ∗ q0, linear in p; R(q(t)) quadratic in p
-        m = quat_left_matrix(frame_q) @ quat_right_matrix(quat_product(quat_conjugate(frame_q), q0))
+        fw, fx, fy, fz = frame_q.tolist()
+        m = quat_left_matrix(frame_q) @ quat_right_matrix(
+            quat_times((fw, -fx, -fy, -fz), (ow, ox, oy, oz))
+        )
         self._to_world[:] = m.T
         # row (a, b), column (i, j): (mᵀ Q_ij m)_ab, nine 4 × 4 products at once
         q_mat = np.matmul(m.T, np.matmul(_ROTATION_QUADRATIC_9, m))

@@ -3,8 +3,8 @@
 Every cycle, on the state the backend returned (joint state, tool-tip pose, contact wrench,
 world frame): the task state is read, the commander (the blended policy of a skill, or a
 teleoperation operator) writes the controller's input, the guards check the contact force and
-the workspace, the law of eqs. (10)–(16) computes τ, a row is recorded, the envelope of the
-motion is updated, and τ is written (a simulation steps its physics). The guards, the
+the workspace, the law of eqs. (10)–(16) computes τ, the envelope of the motion is updated, a
+row is recorded, and τ is written (a simulation steps its physics). The guards, the
 statistics and the recording live here only, for every commander and every backend.
 
 Guards end the run through :meth:`Commander.fail` with a reason the summary reports: the
@@ -18,7 +18,7 @@ recording closed in every case, with a second signal held back until they are. A
 never ends the loop with an exception: the run stops as a guard stops it, and its caller keeps
 the summary and says what failed.
 
-Nothing is allocated per cycle: the state arrays are the backend's (views), the buffers are
+No array is allocated per cycle: the state arrays are the backend's (views), the buffers are
 made before the first cycle, and the garbage collector is kept out of the loop. The cycle's
 arithmetic (the contact force and its statistics, the guards' counts, the tip in the task
 frame, the motion's envelope, the recording row's base columns) is compiled
@@ -341,7 +341,7 @@ class RunLoop:
                 if not cmd.step(t, state, quat, force, inp):
                     break
                 applying = cmd.applying
-                verdict = cycle.guard(applying)
+                verdict = cycle.guard(bool(applying))  # a commander's truthy value, as a bool
                 if verdict == nc.GUARD_FORCE:
                     cmd.fail(
                         t,

@@ -2,19 +2,20 @@
 // statistics, the guards' counts, the tip in the task frame, the motion's envelope) and the
 // recording row's base columns.
 //
-// The same arithmetic as the loop's Python documentation states (tactile_dsl/run/loop.py,
-// tactile_dsl/run/rows.py), in the same order, so that a run's summary and recording are those
-// of the Python loop to the last bits of a sum: the force |f| = sqrt(fx^2 + fy^2 + fz^2), the
+// The arithmetic the loop did in Python before (tests/run/test_native_cycle.py keeps it as the
+// reference the tests hold this to), in the same order: the force |f| = sqrt(fx^2 + fy^2 + fz^2), the
 // running maxima kept as Python's max(old, new) keeps them (a NaN never replaces a number), the
 // joint envelope as numpy's minimum and maximum keep it (a NaN does), the tip in the task frame
-// R_t^T (x - p), the row's vectors rotated into it, its orientation q_t-bar * q.
+// R_t^T (x - p), the row's vectors rotated into it, its orientation q_t-bar * q. Sums of
+// products are plain left-to-right sums here, where numpy's products (BLAS) may round the last
+// bit otherwise.
 //
-// Contract with the Python side: every array is float64 and C-contiguous, bound once at
-// construction and kept alive here (the backend's state arrays, the controller's twist and
+// Contract with the Python side: every bound array is float64 and C-contiguous (anything else
+// is refused at construction, a TypeError, not copied), bound once and kept alive here (the backend's state arrays, the controller's twist and
 // f_d, the loop's quaternion buffer, the recording's row), so that a call passes scalars and
 // the arrays that change identity between cycles (x_d, a table's row; J, some dynamics' own);
-// `tally` holds the statistics at the offsets exported below (T_*). Nothing is allocated per
-// cycle.
+// `tally` holds the statistics at the offsets exported below (T_*). No array is allocated per
+// cycle (nanobind makes a small handle for each array argument of a call).
 
 #include <cmath>
 #include <cstdint>
@@ -229,8 +230,11 @@ NB_MODULE(native_cycle, m) {
   nb::class_<Cycle>(m, "Cycle", "The loop's per-cycle arithmetic, bound to its arrays")
       .def(nb::init<Buf, Buf, Buf, Buf, Buf, Buf, Buf, Buf, Buf, const Vec&, const Mat&,
                     const Vec&, const Vec&, double, double, int>(),
-           nb::arg("tally"), nb::arg("x"), nb::arg("wrench"), nb::arg("q"), nb::arg("dq"),
-           nb::arg("twist"), nb::arg("f_d"), nb::arg("quat"), nb::arg("row"),
+           // the bound arrays as they are (float64, C-contiguous), never a converted copy:
+           // a copy would be bound instead and read, stale, for the rest of the run
+           nb::arg("tally").noconvert(), nb::arg("x").noconvert(), nb::arg("wrench").noconvert(),
+           nb::arg("q").noconvert(), nb::arg("dq").noconvert(), nb::arg("twist").noconvert(),
+           nb::arg("f_d").noconvert(), nb::arg("quat").noconvert(), nb::arg("row").noconvert(),
            nb::arg("task_position"), nb::arg("task_rotation"), nb::arg("box_low"),
            nb::arg("box_high"), nb::arg("force_limit"), nb::arg("contact_force"),
            nb::arg("over_steps"))

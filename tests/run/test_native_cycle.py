@@ -268,3 +268,36 @@ def test_arrays_of_the_wrong_size_are_refused() -> None:
         cycle.row(0.0, z(3), z(7), 0, 1.0, 1.0)
     with pytest.raises(ValueError, match="J is 6 x 7"):
         cycle.post(z((7, 6)))
+
+
+def test_a_bound_array_that_would_be_copied_is_refused() -> None:
+    """The bound arrays are read in place for the whole run: a float32 or strided one (which a
+    conversion would copy once, leaving the cycle reading a stale copy and its guards blind)
+    is refused when the cycle is made."""
+    z = np.zeros
+
+    def make(x: np.ndarray, q: np.ndarray) -> None:
+        nc.Cycle(
+            z(nc.T_SIZE),
+            x,
+            z(6),
+            q,
+            z(7),
+            z(6),
+            z(6),
+            z(4),
+            z(0),
+            z(3),
+            np.eye(3),
+            z(3),
+            z(3),
+            1.0,
+            0.5,
+            5,
+        )
+
+    make(z(3), z(7))
+    with pytest.raises(TypeError):
+        make(z((3, 3))[:, 0], z(7))  # a column of a pose matrix: strided
+    with pytest.raises(TypeError):
+        make(z(3), z(7, dtype=np.float32))
