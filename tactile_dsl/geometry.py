@@ -39,6 +39,7 @@ __all__ = [
     "quat_conj",
     "quat_conjugate",
     "quat_exp",
+    "quat_exp_one",
     "quat_from_axis_angle",
     "quat_from_matrix",
     "quat_left_matrix",
@@ -97,14 +98,7 @@ def quat_product(a: FloatArray, b: FloatArray) -> FloatArray:
     # float arithmetic: on one quaternion numpy's per-call overhead outweighs quat_mul's work
     aw, ax, ay, az = (float(v) for v in a)
     bw, bx, by, bz = (float(v) for v in b)
-    return np.array(
-        (
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        )
-    )
+    return np.array(quat_times((aw, ax, ay, az), (bw, bx, by, bz)))
 
 
 def quat_conjugate(q: FloatArray) -> FloatArray:
@@ -263,7 +257,7 @@ def rotation_error(g: Quat, q: Quat) -> Vec3:
 
 
 def quat_times(a: Quat, b: Quat) -> Quat:
-    """The Hamilton product a ∗ b (the arithmetic of :func:`quat_product`, on tuples)."""
+    """The Hamilton product a ∗ b (:func:`quat_product` on tuples)."""
     aw, ax, ay, az = a
     bw, bx, by, bz = b
     return (
@@ -274,19 +268,14 @@ def quat_times(a: Quat, b: Quat) -> Quat:
     )
 
 
+def quat_exp_one(v: Vec3) -> Quat:
+    """exp of one vector (3,) -> a unit quaternion (:func:`quat_exp` on a tuple)."""
+    x, y, z = v
+    n = math.sqrt(x * x + y * y + z * z)
+    k = math.sin(n) / n if n > 1e-12 else 1.0
+    return math.cos(n), x * k, y * k, z * k
+
+
 def quat_turn(q: Quat, h: float, v: Vec3) -> Quat:
     """exp(h v) ∗ q (h v: half the rotation vector [rad] applied to q, world axes)."""
-    ax, ay, az = h * v[0], h * v[1], h * v[2]
-    na = math.sqrt(ax * ax + ay * ay + az * az)
-    if na > 1e-12:
-        sk = math.sin(na) / na
-        pw, px, py, pz = math.cos(na), ax * sk, ay * sk, az * sk
-    else:
-        pw, px, py, pz = math.cos(na), ax, ay, az
-    qw, qx, qy, qz = q
-    return (
-        pw * qw - px * qx - py * qy - pz * qz,
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-    )
+    return quat_times(quat_exp_one((h * v[0], h * v[1], h * v[2])), q)

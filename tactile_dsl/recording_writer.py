@@ -96,7 +96,7 @@ class Ring:
 
     def __init__(self, rows: int, columns: int, fd: int | None = None) -> None:
         self.rows, self.columns, self.fd = rows, columns, fd
-        size = _ROWS_AT + 8 * rows * columns
+        size = self.size(rows, columns)
         if fd is None:
             self.map = mmap.mmap(-1, size)  # MAP_SHARED, zeroed
         else:
@@ -106,10 +106,15 @@ class Ring:
             self.map, np.float64, rows * columns, _ROWS_AT
         ).reshape(rows, columns)
 
+    @staticmethod
+    def size(rows: int, columns: int) -> int:
+        """The mapping's bytes: the control block and message, then the float64 rows."""
+        return _ROWS_AT + 8 * rows * columns
+
     @classmethod
     def create(cls, rows: int, columns: int) -> Ring:
         """A new zeroed ring: in a memfd where one can be made and sized, else anonymous."""
-        size = _ROWS_AT + 8 * rows * columns
+        size = cls.size(rows, columns)
         fd = None
         try:
             if hasattr(os, "memfd_create"):

@@ -35,6 +35,7 @@ from ..compiled import FloatArray, MotionPolicy
 from ..geometry import (
     QUAT_ROTATION_QUADRATIC,
     quat_exp,
+    quat_exp_one,
     quat_left_matrix,
     quat_log,
     quat_product,
@@ -66,14 +67,6 @@ def _unit(q: FloatArray) -> FloatArray:
     w, x, y, z = (float(v) for v in q)
     n = math.sqrt(w * w + x * x + y * y + z * z)
     return np.array((w / n, x / n, y / n, z / n))
-
-
-def _exp_one(r: FloatArray) -> FloatArray:
-    """exp of one vector (3,) -> a unit quaternion (4,), as :func:`quat_exp` computes it."""
-    x, y, z = (float(v) for v in r)
-    n = math.sqrt(x * x + y * y + z * z)
-    k = math.sin(n) / n if n > 1e-12 else 1.0
-    return np.array((math.cos(n), x * k, y * k, z * k))
 
 
 @dataclass(slots=True)
@@ -239,7 +232,8 @@ class PrimitiveMotion:
             p_end = self._p_fixed[0][-1]
         elif self._source == "geodesic":
             assert self._unit_rot is not None
-            p_end = _exp_one(0.5 * float(self._unit_rot.y[-1, 0]) * self._r)
+            rx, ry, rz = (0.5 * float(self._unit_rot.y[-1, 0]) * self._r).tolist()
+            p_end = np.array(quat_exp_one((rx, ry, rz)))
         else:  # the goal the integrated DMP converges on
             p_end = delta
         self.goal_quaternion[:] = m @ p_end

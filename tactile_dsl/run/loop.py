@@ -292,6 +292,7 @@ class RunLoop:
                 quat,
                 writer.row if writer is not None else np.zeros(0),
                 np.asarray(tp, float),
+                np.asarray(backend.task_quaternion, float),
                 rt,
                 np.full(3, -math.inf) if box is None else np.asarray(box[0], float),
                 np.full(3, math.inf) if box is None else np.asarray(box[1], float),
@@ -299,7 +300,6 @@ class RunLoop:
                 CONTACT_FORCE_N,
                 OVER_LIMIT_STEPS,
             )
-            cycle.set_task_quaternion(*(float(c) for c in backend.task_quaternion))
             metrics = [*self.metric_fns.values()]
             rows = None if writer is None else RowWriter(writer, cycle, metrics)
             compute_ns = np.zeros(max(n_max, 1), dtype=np.int64)  # read returned -> command sent

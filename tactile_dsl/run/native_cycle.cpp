@@ -77,7 +77,8 @@ inline double np_max(double a, double b) { return (a != a || b != b) ? NAN : (b 
 class Cycle {
  public:
   Cycle(Buf tally, Buf x, Buf wrench, Buf q, Buf dq, Buf twist, Buf f_d, Buf quat, Buf row,
-        const Vec& task_position, const Mat& task_rotation, const Vec& box_low,
+        const Vec& task_position, const Vec& task_quaternion, const Mat& task_rotation,
+        const Vec& box_low,
         const Vec& box_high, double force_limit, double contact_force, int over_steps)
       : tally_a_(tally), x_a_(x), wrench_a_(wrench), q_a_(q), dq_a_(dq), twist_a_(twist),
         fd_a_(f_d), quat_a_(quat), row_a_(row), force_limit_(force_limit),
@@ -91,9 +92,14 @@ class Cycle {
     fd_ = bound(fd_a_, 6, "cycle: f_d needs 6 values");
     quat_ = bound(quat_a_, 4, "cycle: the quaternion needs 4 values");
     row_ = row_a_.shape(0) == 0 ? nullptr : bound(row_a_, ROW_BASE, "cycle: row too short");
-    if (task_position.shape(0) != 3 || task_rotation.shape(0) != 3 ||
-        task_rotation.shape(1) != 3 || box_low.shape(0) != 3 || box_high.shape(0) != 3)
-      throw nb::value_error("cycle: the task frame and the box are 3-vectors, R_t 3 x 3");
+    if (task_position.shape(0) != 3 || task_quaternion.shape(0) != 4 ||
+        task_rotation.shape(0) != 3 || task_rotation.shape(1) != 3 || box_low.shape(0) != 3 ||
+        box_high.shape(0) != 3)
+      throw nb::value_error("cycle: p_t and the box are 3-vectors, q_t 4, R_t 3 x 3");
+    const double* qt = task_quaternion.data();
+    const int64_t qs = task_quaternion.stride(0);
+    conj_[0] = qt[0];  // q_t-bar
+    for (int i = 1; i < 4; ++i) conj_[i] = -qt[i * qs];
     for (int i = 0; i < 3; ++i) {
       p_[i] = task_position.data()[i * task_position.stride(0)];
       lo_[i] = box_low.data()[i * box_low.stride(0)];
@@ -101,14 +107,6 @@ class Cycle {
       for (int j = 0; j < 3; ++j)
         rt_[i][j] = task_rotation.data()[i * task_rotation.stride(0) + j * task_rotation.stride(1)];
     }
-    // q_t-bar from R_t's quaternion is given by the caller through set_task_quaternion
-  }
-
-  void set_task_quaternion(double w, double x, double y, double z) {
-    conj_[0] = w;
-    conj_[1] = -x;
-    conj_[2] = -y;
-    conj_[3] = -z;
   }
 
   // the contact force and its statistics, before the commander's step
@@ -218,7 +216,7 @@ class Cycle {
   Buf tally_a_, x_a_, wrench_a_, q_a_, dq_a_, twist_a_, fd_a_, quat_a_, row_a_;
   double *tally_, *x_, *wrench_, *q_, *dq_, *twist_, *fd_, *quat_, *row_;
   double p_[3], lo_[3], hi_[3], rt_[3][3];
-  double conj_[4] = {1.0, 0.0, 0.0, 0.0};
+  double conj_[4];  // q_t-bar: the task frame's orientation, conjugated
   double force_limit_, contact_force_;
   int over_steps_;
 };
@@ -228,18 +226,17 @@ class Cycle {
 NB_MODULE(native_cycle, m) {
   m.doc() = "The run loop's per-cycle arithmetic: measurements and the recording row.";
   nb::class_<Cycle>(m, "Cycle", "The loop's per-cycle arithmetic, bound to its arrays")
-      .def(nb::init<Buf, Buf, Buf, Buf, Buf, Buf, Buf, Buf, Buf, const Vec&, const Mat&,
-                    const Vec&, const Vec&, double, double, int>(),
+      .def(nb::init<Buf, Buf, Buf, Buf, Buf, Buf, Buf, Buf, Buf, const Vec&, const Vec&,
+                    const Mat&, const Vec&, const Vec&, double, double, int>(),
            // the bound arrays as they are (float64, C-contiguous), never a converted copy:
            // a copy would be bound instead and read, stale, for the rest of the run
            nb::arg("tally").noconvert(), nb::arg("x").noconvert(), nb::arg("wrench").noconvert(),
            nb::arg("q").noconvert(), nb::arg("dq").noconvert(), nb::arg("twist").noconvert(),
            nb::arg("f_d").noconvert(), nb::arg("quat").noconvert(), nb::arg("row").noconvert(),
-           nb::arg("task_position"), nb::arg("task_rotation"), nb::arg("box_low"),
+           nb::arg("task_position"), nb::arg("task_quaternion"), nb::arg("task_rotation"),
+           nb::arg("box_low"),
            nb::arg("box_high"), nb::arg("force_limit"), nb::arg("contact_force"),
            nb::arg("over_steps"))
-      .def("set_task_quaternion", &Cycle::set_task_quaternion, nb::arg("w"), nb::arg("x"),
-           nb::arg("y"), nb::arg("z"))
       .def("pre", &Cycle::pre)
       .def("guard", &Cycle::guard, nb::arg("applying"))
       .def("post", &Cycle::post, nb::arg("J"))

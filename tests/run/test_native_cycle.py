@@ -162,6 +162,7 @@ def test_the_compiled_cycle_is_the_python_one(seed: int) -> None:
         quat,
         row,
         tp,
+        q_task,
         quat_to_matrix(q_task),
         lo,
         hi,
@@ -169,7 +170,6 @@ def test_the_compiled_cycle_is_the_python_one(seed: int) -> None:
         CONTACT_N,
         OVER_STEPS,
     )
-    cycle.set_task_quaternion(*q_task.tolist())
     ref = PythonCycle(tp, q_task, lo, hi, limit, q.copy())
     rt = quat_to_matrix(q_task)
     verdicts = {nc.GUARD_OK: 0, nc.GUARD_FORCE: 0, nc.GUARD_WORKSPACE: 0}
@@ -225,38 +225,24 @@ def test_the_compiled_cycle_is_the_python_one(seed: int) -> None:
     assert np.isnan(tally[nc.T_DQ_MAX : nc.T_DQ_MAX + 7]).any()  # a NaN sample was kept
 
 
-def test_arrays_of_the_wrong_size_are_refused() -> None:
+def _idle_cycle(
+    x: np.ndarray | None = None, q: np.ndarray | None = None, row: np.ndarray | None = None
+) -> nc.Cycle:
+    """A cycle on zeroed arrays of the contract's shapes (no row unless given), with ``x``,
+    ``q`` or ``row`` in their place."""
     z = np.zeros
-    with pytest.raises(ValueError, match="q needs 7"):
-        nc.Cycle(
-            z(nc.T_SIZE),
-            z(3),
-            z(6),
-            z(6),
-            z(7),
-            z(6),
-            z(6),
-            z(4),
-            z(0),
-            z(3),
-            np.eye(3),
-            z(3),
-            z(3),
-            1.0,
-            0.5,
-            5,
-        )
-    cycle = nc.Cycle(
+    return nc.Cycle(
         z(nc.T_SIZE),
-        z(3),
+        z(3) if x is None else x,
         z(6),
-        z(7),
+        z(7) if q is None else q,
         z(7),
         z(6),
         z(6),
         z(4),
-        z(0),
+        z(0) if row is None else row,
         z(3),
+        np.array([1.0, 0.0, 0.0, 0.0]),
         np.eye(3),
         z(3),
         z(3),
@@ -264,40 +250,26 @@ def test_arrays_of_the_wrong_size_are_refused() -> None:
         0.5,
         5,
     )
+
+
+def test_arrays_of_the_wrong_size_are_refused() -> None:
+    with pytest.raises(ValueError, match="q needs 7"):
+        _idle_cycle(q=np.zeros(6))
+    with pytest.raises(ValueError, match="row too short"):
+        _idle_cycle(row=np.zeros(nc.ROW_BASE - 1))
+    cycle = _idle_cycle()
     with pytest.raises(ValueError, match="without a row"):
-        cycle.row(0.0, z(3), z(7), 0, 1.0, 1.0)
+        cycle.row(0.0, np.zeros(3), np.zeros(7), 0, 1.0, 1.0)
     with pytest.raises(ValueError, match="J is 6 x 7"):
-        cycle.post(z((7, 6)))
+        cycle.post(np.zeros((7, 6)))
 
 
 def test_a_bound_array_that_would_be_copied_is_refused() -> None:
     """The bound arrays are read in place for the whole run: a float32 or strided one (which a
     conversion would copy once, leaving the cycle reading a stale copy and its guards blind)
     is refused when the cycle is made."""
-    z = np.zeros
-
-    def make(x: np.ndarray, q: np.ndarray) -> None:
-        nc.Cycle(
-            z(nc.T_SIZE),
-            x,
-            z(6),
-            q,
-            z(7),
-            z(6),
-            z(6),
-            z(4),
-            z(0),
-            z(3),
-            np.eye(3),
-            z(3),
-            z(3),
-            1.0,
-            0.5,
-            5,
-        )
-
-    make(z(3), z(7))
+    _idle_cycle()
     with pytest.raises(TypeError):
-        make(z((3, 3))[:, 0], z(7))  # a column of a pose matrix: strided
+        _idle_cycle(x=np.zeros((3, 3))[:, 0])  # a column of a pose matrix: strided
     with pytest.raises(TypeError):
-        make(z(3), z(7, dtype=np.float32))
+        _idle_cycle(q=np.zeros(7, dtype=np.float32))
