@@ -223,9 +223,9 @@ class RecordingWriter:
         """Wait until the writer serves the ring (True) or ``timeout_s`` has passed (False;
         rows wait in the ring meanwhile); raises :class:`RecordingWriteError` when the writer
         has failed or ended first. A run calls it before its first cycle, so that such a
-        writer stops the run before the robot moves, and because a writer started afresh
-        spends its first 0.1–0.3 s starting its interpreter, which beside the loop stalled
-        cycles of a 2-core machine by 1–4 ms."""
+        writer stops the run before the robot moves, and so that a writer started afresh is
+        done starting its interpreter (CPU-bound work that would compete with the first
+        cycles; measurements in docs/notes/startup.md)."""
         deadline = time.monotonic() + timeout_s
         while not self._ctl[Slot.READY]:
             if self._ctl[Slot.STATUS] == Status.FAILED:
